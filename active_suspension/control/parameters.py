@@ -7,6 +7,25 @@ from active_suspension.params import Param, ParamTable
 ESTIMATOR_METHODS = ('direct', 'observer')
 CONTROL_LAWS = ('counter_force', 'skyhook', 'groundhook', 'lqr', 'preview', 'passive')
 
+
+def _input_params(what, fallback):
+    # The input checks of the estimator and controller nodes (not used offline).
+    return [
+        Param('input_timeout', float, 0.25,
+              f'Wall time without a complete step of {what} after which they are stale: '
+              f'/diagnostics ERROR naming them; in realtime mode {fallback} [s]', 0.001,
+              60.0, read_only=True),
+        Param('input_max_ahead', float, 0.1,
+              'A message stamped further ahead than this of the node clock (lockstep: of '
+              'the newer of /clock and the last step) is dropped and counted [s]', 0.0,
+              3600.0, read_only=True),
+        Param('input_max_age', float, 0.5,
+              'Realtime mode: a message older than this when it arrives is dropped and '
+              'counted (lockstep: any stamp before the last step is) [s]', 0.001, 3600.0,
+              read_only=True),
+    ]
+
+
 ESTIMATOR_PARAMS = ParamTable('bump_estimator', [
     Param('method', str, 'direct',
           "How the road (bump) force is estimated: 'direct' is the paper's DAQ current "
@@ -19,7 +38,7 @@ ESTIMATOR_PARAMS = ParamTable('bump_estimator', [
     Param('processing_delay', float, 0.0,
           'DAQ processing delay of the estimate; a whole number of plant steps [s]',
           0.0, 1.0, read_only=True),
-])
+] + _input_params('sensors', 'the estimator restarts its filter when they return'))
 
 CONTROLLER_PARAMS = ParamTable('suspension_controller', [
     Param('law', str, 'counter_force',
@@ -59,4 +78,6 @@ CONTROLLER_PARAMS = ParamTable('suspension_controller', [
           "With wheels: how much earlier than the loop delay the rear's feed-forward is "
           "sent, to lead the actuator's lag (about 1 / (2 pi actuator.bandwidth)) [s]",
           0.0, 1.0, read_only=True),
-])
+] + _input_params(
+    'estimates', 'the controller commands zero force (passive) until they return, then '
+    'restarts its law'))

@@ -15,6 +15,25 @@ parameter ``active`` (the service sets the parameter) switch the law ON or OFF (
 from the next step on. ``gain`` and the damping parameters may change at run time too; an
 invalid value is refused with the reason.
 
+Bad input (:class:`~active_suspension.nodes.messages.StepInput`): an estimate message that
+is not finite, has arrays of the wrong size, names other than the estimator's, values beyond
+:data:`~active_suspension.nodes.messages.VALUE_LIMIT`, or a stamp outside the window
+(``input_max_ahead``, ``input_max_age``) is dropped and counted per topic and reason on
+``/diagnostics`` (WARN).
+
+Stale estimates, realtime mode: without a complete step for ``input_timeout`` (wall time)
+the controller falls back to passive: it publishes zero force on ``actuator/command`` every
+:data:`WATCHDOG_PERIOD`, stamped with its clock, and ``/diagnostics`` is ERROR naming the
+stale topics (``'estimate/road_force stale for 0.35 s'``). Zero commands rather than
+silence: the plant holds the newest command until its ``command_timeout``, so silence would
+leave the last force pushing for that long, and a plant without a timeout would hold it for
+ever; zero is the passive car the plant's own fallback gives too, and it goes through the
+actuator's rate limit. When estimates return the law and the processing delay line restart
+from zero (their memory is of the car before the gap) and commands resume. Lockstep mode:
+no step can be taken without the estimates (the plant waits, then steps with zero force
+after its ``command_timeout``); ``/diagnostics`` is ERROR, ``'waiting for estimates of step
+k for N s'``, while a step is due for longer than ``input_timeout``.
+
 The vehicle model is the plant's, read at start-up from the ``suspension_plant`` node's
 ``get_parameters`` service; the loop delay (for the ``preview`` law) needs the
 ``bump_estimator``'s ``processing_delay``, and ``preview`` drives at the ``road_profile``
@@ -33,8 +52,8 @@ from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, fetch_parameters, lean_publisher,
     lean_subscription, parameter_values, run_node)
 from active_suspension.nodes.messages import (
-    command_message, estimate_from_messages, InputStatistics, MessageError, QUEUE_DEPTH,
-    StampSynchronizer, take_step_input)
+    command_message, estimate_from_values, estimate_parsers, QUEUE_DEPTH, StepInput,
+    take_step_input)
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.sim.closed_loop import ControllerCore, LoopConfig
 from active_suspension.sim.parameters import PLANT_PARAMS
@@ -49,6 +68,9 @@ from std_srvs.srv import SetBool
 
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
+#: Wall-time period of the realtime stale-input watchdog, and of the zero commands in
+#: fall-back [s].
+WATCHDOG_PERIOD = 0.01
 #: The estimate topics of one step.
 ESTIMATE_TOPICS = ('estimate/road_force', 'estimate/state')
 #: What the preview law reads from the road_profile node.
@@ -77,13 +99,19 @@ class ControllerNode(Node):
             self.core = ControllerCore(self.plant, loop, speed)
         except ValueError as error:
             raise ParameterError(str(error)) from None
+        self.speed = speed
         self.state_names = list(self.plant.model.states)
         self.lockstep = plant_params['clock_mode'] == 'lockstep'
-        self.synchronizer = StampSynchronizer(ESTIMATE_TOPICS)
-        self.inputs = {topic: InputStatistics(deadline=self.plant.dt)
-                       for topic in ESTIMATE_TOPICS}
-        self.rejected = 0
-        self.old = 0
+        parsers = estimate_parsers(self.state_names)
+        self.step_input = StepInput(
+            {topic: parsers[topic] for topic in ESTIMATE_TOPICS}, self.lockstep,
+            self.plant.dt, self.params['input_max_ahead'], self.params['input_max_age'])
+        self.inputs = self.step_input.statistics
+        self.synchronizer = self.step_input.synchronizer
+        self.input_timeout = self.params['input_timeout']
+        self.fallback = False
+        self.fallbacks = 0
+        self.fallback_commands = 0
         self.steps = 0
         self.last_stamp = None
         self.answer = None
@@ -100,9 +128,12 @@ class ControllerNode(Node):
             lean_subscription(self, JointState, 'estimate/road_force', self.on_road_force,
                               QUEUE_DEPTH),
             lean_subscription(self, JointState, 'estimate/state', self.on_state, QUEUE_DEPTH)]
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics_timer = self.create_timer(
-            DIAGNOSTICS_PERIOD, self.on_diagnostics,
-            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            DIAGNOSTICS_PERIOD, self.on_diagnostics, clock=steady)
+        if not self.lockstep:
+            self.watchdog_timer = self.create_timer(WATCHDOG_PERIOD, self.on_watchdog,
+                                                    clock=steady)
         self._window = (time.monotonic(), self.steps)
         self.get_logger().info(
             f'law {self.params["law"]!r}, {"ON" if self.core.active else "OFF"}, processing '
@@ -117,22 +148,53 @@ class ControllerNode(Node):
         self._add('estimate/state', message)
 
     def _add(self, topic, message):
+        rejected = self.step_input.rejected
         step = take_step_input(self, topic, message, self._republish)
+        if self.step_input.rejected != rejected:
+            bad_topic, error = self.step_input.last_error
+            self.get_logger().warning(f'dropped a {bad_topic} message ({error.reason}): '
+                                      f'{error}', throttle_duration_sec=5.0)
         if step is None:
             return
-        stamp, messages = step
-        try:
-            estimate = estimate_from_messages(*(messages[t] for t in ESTIMATE_TOPICS),
-                                              self.state_names)
-        except MessageError as error:
-            self.rejected += 1
-            self.get_logger().warning(f'dropped the estimates of {stamp} ns: {error}',
-                                      throttle_duration_sec=5.0)
-            return
+        stamp, values = step
+        if self.fallback:
+            self._resume()
+        estimate = estimate_from_values(*(values[t] for t in ESTIMATE_TOPICS))
         self.answer = command_message(stamp, self.core.step(estimate))
         self.last_stamp = stamp
         self.steps += 1
         self.command_publisher.publish(self.answer)
+
+    def _restart_law(self):
+        # A fresh law and processing delay line, switched as the running one was.
+        core = ControllerCore(self.plant, self.core.loop, self.speed)
+        core.set_active(self.core.active)
+        self.core = core
+
+    def _resume(self):
+        self.fallback = False
+        self._restart_law()
+        self.get_logger().info('estimates are back: the law restarted')
+        self.on_diagnostics(window=False)
+
+    def on_watchdog(self):
+        """Realtime mode: fall back to zero force while estimates are stale."""
+        if not self.fallback:
+            report = self._stale_report()
+            if not report:
+                return
+            self.fallback = True
+            self.fallbacks += 1
+            self.get_logger().warning(f'{report}: zero force until estimates return')
+            self.on_diagnostics(window=False)
+        self.fallback_commands += 1
+        self.command_publisher.publish(
+            command_message(max(self.get_clock().now().nanoseconds, 0), (0.0, 0.0)))
+
+    def _stale_report(self):
+        return self.step_input.stale_report(
+            time.monotonic(), self.input_timeout, self.get_clock().now().nanoseconds,
+            'estimates')
 
     def _republish(self):
         if self.answer is not None:
@@ -167,29 +229,39 @@ class ControllerNode(Node):
             f'law {self.params["law"]!r} {"ON" if self.core.active else "OFF"}, gain '
             f'{self.params["gain"]:g}')
 
-    def on_diagnostics(self):
+    def on_diagnostics(self, window=True):
         """Publish the controller's health: step rate, input latencies, misses, drops."""
         start, steps = self._window
         now = time.monotonic()
-        self._window = (now, self.steps)
         values = {'law': self.params['law'], 'active': self.core.active, 'steps': self.steps,
                   'step rate [Hz]': (self.steps - steps) / max(now - start, 1e-9)}
         misses = 0
         for topic, statistics in self.inputs.items():
-            window = statistics.window()
-            if not self.lockstep:
-                values[f'{topic} latency mean [ms]'] = window['latency mean [ms]']
-                values[f'{topic} latency max [ms]'] = window['latency max [ms]']
-                misses += statistics.deadline_misses
+            if window:
+                latency = statistics.window()
+                if not self.lockstep:
+                    values[f'{topic} latency mean [ms]'] = latency['latency mean [ms]']
+                    values[f'{topic} latency max [ms]'] = latency['latency max [ms]']
+            misses += statistics.deadline_misses
+        if window:
+            self._window = (now, self.steps)
         values['deadline misses'] = misses
-        values['incomplete steps dropped'] = self.synchronizer.dropped
-        values['old steps dropped'] = self.old
-        values['rejected'] = self.rejected
+        values.update(self.step_input.diagnostic_values())
+        values['rejected'] = self.step_input.rejected
+        values['fallbacks to passive'] = self.fallbacks
+        values['zero commands in fallback'] = self.fallback_commands
+        stale = self._stale_report()
+        values['stale'] = stale or 'no'
         level = DiagnosticStatus.OK
         message = ('ON' if self.core.active else 'OFF') + (
             ', waiting for estimates' if self.steps == 0 else '')
-        if self.rejected or self.synchronizer.dropped:
-            level, message = DiagnosticStatus.WARN, message + ', estimates dropped'
+        if self.step_input.rejected or self.synchronizer.dropped or \
+                self.synchronizer.evicted:
+            level = DiagnosticStatus.WARN
+            message += ', estimates dropped: ' + self.step_input.drop_summary()
+        if stale:
+            level = DiagnosticStatus.ERROR
+            message = stale + (', zero force (passive)' if self.fallback else '')
         self.diagnostics_publisher.publish(
             diagnostic_array(self, 'controller', level, message, values))
 

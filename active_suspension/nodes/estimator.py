@@ -16,6 +16,15 @@ of one step (one stamp) are in, it runs one estimator step and publishes, with t
 What it publishes at a step is what its ``processing_delay`` line releases then. A repeated
 stamp (the plant resending an unanswered step) is answered with the same messages again.
 
+Bad input (:class:`~active_suspension.nodes.messages.StepInput`): a sensor message that is
+not finite, has arrays of the wrong size, missing, unknown or repeated names, values beyond
+:data:`~active_suspension.nodes.messages.VALUE_LIMIT`, or a stamp outside the window
+(``input_max_ahead``, ``input_max_age``) is dropped and counted per topic and reason on
+``/diagnostics`` (WARN). Stale sensors: without a complete step for ``input_timeout`` (wall
+time) ``/diagnostics`` is ERROR, naming the sensor topics without a valid message for that
+long (lockstep mode: only while a step is due, ``/clock`` ahead of the last step); in
+realtime mode the filter and delay line restart when sensors return (what they held is old).
+
 The vehicle model is the plant's: at start-up the node reads the ``suspension_plant``
 node's parameters through its ``get_parameters`` service (a relative name, so a namespaced
 graph asks its own plant) and builds the same model; one scenario file configures both.
@@ -32,8 +41,8 @@ from active_suspension.nodes.common import (
     declare_parameters, diagnostic_array, fetch_parameters, lean_publisher, lean_subscription,
     run_node)
 from active_suspension.nodes.messages import (
-    estimate_messages, InputStatistics, measurement_vector, MessageError, QUEUE_DEPTH,
-    StampSynchronizer, take_step_input)
+    estimate_messages, measurement_from_values, QUEUE_DEPTH, SENSOR_PARSERS, StepInput,
+    take_step_input)
 from active_suspension.params import ParameterError
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
 from active_suspension.sim.parameters import PLANT_PARAMS
@@ -45,6 +54,8 @@ from sensor_msgs.msg import Imu, JointState
 
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
+#: Wall-time period of the realtime stale-input watchdog [s].
+WATCHDOG_PERIOD = 0.01
 #: The sensor topics of one step.
 SENSOR_TOPICS = ('sensors/imu', 'sensors/suspension', 'sensors/road_force')
 
@@ -64,15 +75,21 @@ class EstimatorNode(Node):
                 source=self.get_fully_qualified_name())
         except ValueError as error:
             raise ParameterError(str(error)) from None
+        self.plant, self.loop = plant, loop
         self.core = EstimatorCore(plant, loop)
         self.state_names = list(plant.model.states)
         self.lockstep = self.plant_params['clock_mode'] == 'lockstep'
-        self.synchronizer = StampSynchronizer(SENSOR_TOPICS)
-        self.inputs = {topic: InputStatistics(deadline=plant.dt) for topic in SENSOR_TOPICS}
-        self.rejected = 0
-        self.old = 0
+        self.step_input = StepInput(
+            {topic: SENSOR_PARSERS[topic] for topic in SENSOR_TOPICS}, self.lockstep,
+            plant.dt, self.params['input_max_ahead'], self.params['input_max_age'])
+        self.inputs = self.step_input.statistics
+        self.synchronizer = self.step_input.synchronizer
+        self.input_timeout = self.params['input_timeout']
         self.steps = 0
+        self.restarts = 0
+        self.stale = False
         self.answer = ()
+        self.level = None
 
         self.road_force_publisher = lean_publisher(
             self, JointState, 'estimate/road_force', QUEUE_DEPTH)
@@ -86,9 +103,12 @@ class EstimatorNode(Node):
                 (Imu, 'sensors/imu', self.on_imu),
                 (JointState, 'sensors/suspension', self.on_suspension),
                 (JointState, 'sensors/road_force', self.on_road_force))]
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics_timer = self.create_timer(
-            DIAGNOSTICS_PERIOD, self.on_diagnostics,
-            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            DIAGNOSTICS_PERIOD, self.on_diagnostics, clock=steady)
+        if not self.lockstep:
+            self.watchdog_timer = self.create_timer(WATCHDOG_PERIOD, self.on_watchdog,
+                                                    clock=steady)
         self._window = (time.monotonic(), self.steps)
         self.get_logger().info(
             f'{self.params["method"]} estimator, processing delay {loop.estimator_steps} '
@@ -107,17 +127,18 @@ class EstimatorNode(Node):
         self._add('sensors/road_force', message)
 
     def _add(self, topic, message):
+        rejected = self.step_input.rejected
         step = take_step_input(self, topic, message, lambda: self._publish(self.answer))
+        if self.step_input.rejected != rejected:
+            bad_topic, error = self.step_input.last_error
+            self.get_logger().warning(f'dropped a {bad_topic} message ({error.reason}): '
+                                      f'{error}', throttle_duration_sec=5.0)
         if step is None:
             return
-        stamp, messages = step
-        try:
-            sample = measurement_vector(*(messages[t] for t in SENSOR_TOPICS))
-        except MessageError as error:
-            self.rejected += 1
-            self.get_logger().warning(f'dropped the sensors of {stamp} ns: {error}',
-                                      throttle_duration_sec=5.0)
-            return
+        stamp, values = step
+        if self.stale:
+            self._resume()
+        sample = measurement_from_values(*(values[t] for t in SENSOR_TOPICS))
         estimate = self.core.step(sample)
         self.answer = estimate_messages(stamp, estimate, self.state_names)
         self.steps += 1
@@ -128,29 +149,62 @@ class EstimatorNode(Node):
                                       answer):
             publisher.publish(message)
 
-    def on_diagnostics(self):
+    def _resume(self):
+        # Realtime mode, sensors back after a stale period: what the filter and the
+        # processing delay line hold is old; start them again from this sample on.
+        self.stale = False
+        self.restarts += 1
+        self.core = EstimatorCore(self.plant, self.loop)
+        self.get_logger().info('sensors are back: estimator restarted')
+        self.on_diagnostics(window=False)
+
+    def on_watchdog(self):
+        """Realtime mode: notice stale sensors (ERROR on /diagnostics at once)."""
+        if self.stale:
+            return
+        report = self._stale_report()
+        if report:
+            self.stale = True
+            self.get_logger().warning(f'sensors stale: {report}')
+            self.on_diagnostics(window=False)
+
+    def _stale_report(self):
+        return self.step_input.stale_report(
+            time.monotonic(), self.input_timeout, self.get_clock().now().nanoseconds,
+            'sensors')
+
+    def on_diagnostics(self, window=True):
         """Publish the estimator's health: step rate, input latencies, misses, drops."""
         start, steps = self._window
         now = time.monotonic()
-        self._window = (now, self.steps)
         values = {'method': self.params['method'], 'steps': self.steps,
                   'step rate [Hz]': (self.steps - steps) / max(now - start, 1e-9)}
         misses = 0
         for topic, statistics in self.inputs.items():
-            window = statistics.window()
-            if not self.lockstep:
-                values[f'{topic} latency mean [ms]'] = window['latency mean [ms]']
-                values[f'{topic} latency max [ms]'] = window['latency max [ms]']
-                misses += statistics.deadline_misses
+            if window:
+                latency = statistics.window()
+                if not self.lockstep:
+                    values[f'{topic} latency mean [ms]'] = latency['latency mean [ms]']
+                    values[f'{topic} latency max [ms]'] = latency['latency max [ms]']
+            misses += statistics.deadline_misses
+        if window:
+            self._window = (now, self.steps)
         values['deadline misses'] = misses
-        values['incomplete steps dropped'] = self.synchronizer.dropped
-        values['old steps dropped'] = self.old
-        values['rejected'] = self.rejected
+        values.update(self.step_input.diagnostic_values())
+        values['rejected'] = self.step_input.rejected
+        values['restarts after stale sensors'] = self.restarts
+        stale = self._stale_report()
+        values['stale'] = stale or 'no'
         level, message = DiagnosticStatus.OK, 'estimating'
         if self.steps == 0:
             message = 'waiting for sensors'
-        if self.rejected or self.synchronizer.dropped:
-            level, message = DiagnosticStatus.WARN, 'sensor messages dropped'
+        if self.step_input.rejected or self.synchronizer.dropped or \
+                self.synchronizer.evicted:
+            level, message = DiagnosticStatus.WARN, 'sensor messages dropped: ' + \
+                self.step_input.drop_summary()
+        if stale:
+            level, message = DiagnosticStatus.ERROR, stale
+        self.level = level
         self.diagnostics_publisher.publish(
             diagnostic_array(self, 'estimator', level, message, values))
 

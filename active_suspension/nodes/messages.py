@@ -15,7 +15,15 @@ Every node converts between its core's numpy values and messages here, and nowhe
   ``sensors/suspension`` and ``sensors/road_force``), the estimator's output
   (:func:`estimate_messages` / :func:`estimate_from_messages`), the actuator command;
 * :class:`StampSynchronizer` pairs the messages of several topics that carry one step (the
-  same stamp); :class:`InputStatistics` counts an input's rate and latency from stamps.
+  same stamp); :class:`InputStatistics` counts an input's rate and latency from stamps,
+  and the messages dropped by reason;
+* :class:`StepInput` is the input side of the estimator and controller without ROS: every
+  message checked (:data:`DROP_REASONS`), its stamp held to a window, paired by stamp,
+  counted per topic and reason, and the wall time of the last valid message kept (stale
+  inputs).
+
+Bad input never raises anything but :class:`MessageError` here; its ``reason`` is the
+counter it goes to.
 
 """
 
@@ -49,8 +57,38 @@ _ROAD_FORCE = [_INDEX[f'road_force_{axle}'] for axle in AXLES]
 _ACTUATOR_FORCE = [_INDEX[f'actuator_force_{axle}'] for axle in AXLES]
 
 
+#: Why a message is dropped (the keys of the per-topic counts on /diagnostics):
+#: a value not finite, an array of the wrong length, joint names missing, unknown or
+#: repeated, a value beyond :data:`VALUE_LIMIT` (or an orientation that is not a unit
+#: quaternion), a stamp outside the node's window.
+DROP_REASONS = ('non-finite', 'size', 'names', 'range', 'stamp')
+
+#: Largest magnitude the estimator and controller take in a message value (SI units: no
+#: sensor or estimate of a car comes near 1e9 m, m/s, N or rad/s); beyond it a message is
+#: dropped as 'range', so that what passes keeps every filter and law finite.
+VALUE_LIMIT = 1e9
+
+#: Most incomplete steps a :class:`StampSynchronizer` holds (a flood of distinct stamps is
+#: evicted, and counted, beyond it).
+MAX_PENDING = 64
+
+
 class MessageError(ValueError):
-    """A message that cannot be used (wrong names or lengths, not finite): drop it, count it."""
+    """
+    A message that cannot be used (wrong names or lengths, not finite): drop it, count it.
+
+    Parameters
+    ----------
+    text : str
+        What is wrong.
+    reason : str
+        One of :data:`DROP_REASONS` (default ``'size'`` for a caller that gives none).
+
+    """
+
+    def __init__(self, text, reason='size'):
+        super().__init__(text)
+        self.reason = reason if reason in DROP_REASONS else 'size'
 
 
 def stamp_ns(stamp):
@@ -103,9 +141,23 @@ def joint_state(names, stamp, position=None, velocity=None, effort=None):
     return message
 
 
-def joint_values(message, names, fields=('position', 'velocity', 'effort')):
+def joint_values(message, names, fields=('position', 'velocity', 'effort'), exact=False,
+                 limit=None):
     """
     Read ``fields`` of a JointState for ``names`` (in that order, any order in the message).
+
+    Parameters
+    ----------
+    message : sensor_msgs.msg.JointState
+        The message.
+    names : sequence of str
+        The joints wanted, in the order returned.
+    fields : sequence of str
+        Of ``'position'``, ``'velocity'``, ``'effort'``.
+    exact : bool
+        Refuse names other than ``names`` too (default: other joints are ignored).
+    limit : float, optional
+        Largest magnitude accepted (default: any finite value).
 
     Returns
     -------
@@ -115,22 +167,29 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort')):
     Raises
     ------
     MessageError
-        A name is missing, a field's length differs from ``name``'s, a value is not finite.
+        ``reason`` ``'names'``: a name is missing or repeated (or, ``exact``, unknown);
+        ``'size'``: a field's length differs from ``name``'s; ``'non-finite'``: a value is
+        not finite; ``'range'``: a value beyond ``limit``.
 
     """
-    try:
-        columns = [message.name.index(name) for name in names]
-    except ValueError:
-        raise MessageError(f'expected joints {list(names)}, got {list(message.name)}') from None
+    given = list(message.name)
+    if len(set(given)) != len(given):
+        raise MessageError(f'repeated joint names: {given}', 'names')
+    unknown = set(given) - set(names) if exact else ()
+    if unknown or not set(names) <= set(given):
+        raise MessageError(f'expected joints {list(names)}, got {given}', 'names')
+    columns = [given.index(name) for name in names]
     values = []
     for field in fields:
         array = getattr(message, field)
-        if len(array) != len(message.name):
-            raise MessageError(f'{field} has {len(array)} values for {len(message.name)} '
-                               'names')
+        if len(array) != len(given):
+            raise MessageError(f'{field} has {len(array)} values for {len(given)} names',
+                               'size')
         selected = np.array([array[k] for k in columns], dtype=float)
         if not np.all(np.isfinite(selected)):
-            raise MessageError(f'{field} is not finite: {selected.tolist()}')
+            raise MessageError(f'{field} is not finite: {selected.tolist()}', 'non-finite')
+        if limit is not None and np.any(np.abs(selected) > limit):
+            raise MessageError(f'{field} beyond +-{limit:g}: {selected.tolist()}', 'range')
         values.append(selected)
     return tuple(values)
 
@@ -168,14 +227,34 @@ def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0)):
     return message
 
 
-def imu_values(message):
-    """Return (pitch, pitch rate, vertical acceleration) of an Imu (see :func:`imu_message`)."""
+def imu_values(message, limit=None):
+    """
+    Return (pitch, pitch rate, vertical acceleration) of an Imu (see :func:`imu_message`).
+
+    Raises
+    ------
+    MessageError
+        ``'non-finite'``: a value used (or the orientation) is not finite; with ``limit``,
+        ``'range'``: the rate or acceleration is beyond it, or the orientation is not a
+        unit quaternion (to 1e-6).
+
+    """
     q = message.orientation
-    values = np.array([2.0 * math.atan2(q.y, q.w), message.angular_velocity.y,
-                       message.linear_acceleration.z])
-    if not (np.all(np.isfinite(values)) and math.isfinite(q.x) and math.isfinite(q.z)):
-        raise MessageError(f'imu is not finite: {values.tolist()}')
-    return values
+    quaternion = np.array([q.x, q.y, q.z, q.w], dtype=float)
+    rates = np.array([message.angular_velocity.y, message.linear_acceleration.z], dtype=float)
+    if not (np.all(np.isfinite(quaternion)) and np.all(np.isfinite(rates))):
+        raise MessageError(f'imu is not finite: orientation {quaternion.tolist()}, pitch '
+                           f'rate and acceleration {rates.tolist()}', 'non-finite')
+    if limit is not None:
+        with np.errstate(over='ignore'):
+            norm = float(np.sqrt(np.sum(quaternion ** 2)))
+        if not abs(norm - 1.0) <= 1e-6:
+            raise MessageError(f'imu orientation is not a unit quaternion (norm {norm:g})',
+                               'range')
+        if np.any(np.abs(rates) > limit):
+            raise MessageError(f'imu pitch rate or acceleration beyond +-{limit:g}: '
+                               f'{rates.tolist()}', 'range')
+    return np.array([2.0 * math.atan2(q.y, q.w), rates[0], rates[1]])
 
 
 def sensor_messages(stamp, sample, noise):
@@ -209,17 +288,55 @@ def sensor_messages(stamp, sample, noise):
     return imu, suspension, road_force
 
 
-def measurement_vector(imu, suspension, road_force):
-    """Return the MEASUREMENTS vector of the three sensor messages (inverse of the above)."""
+def suspension_values(message, limit=VALUE_LIMIT):
+    """Return (deflection, rate, force) of ``sensors/suspension``, checked (exact names)."""
+    return joint_values(message, SUSPENSION_NAMES, exact=True, limit=limit)
+
+
+def road_force_values(message, limit=VALUE_LIMIT):
+    """Return the measured road force per axle of ``sensors/road_force``, checked [N]."""
+    return joint_values(message, AXLES, ('effort',), exact=True, limit=limit)[0]
+
+
+def checked_imu_values(message, limit=VALUE_LIMIT):
+    """Return :func:`imu_values` with the estimator's checks (unit quaternion, limit)."""
+    return imu_values(message, limit=limit)
+
+
+#: The estimator's input topics and how each message is checked and read.
+SENSOR_PARSERS = {
+    'sensors/imu': checked_imu_values,
+    'sensors/suspension': suspension_values,
+    'sensors/road_force': road_force_values,
+}
+
+
+def measurement_from_values(imu, suspension, road_force):
+    """Return the MEASUREMENTS vector of the three checked sensor values (see below)."""
     sample = np.zeros(len(MEASUREMENTS))
-    sample[_IMU] = imu_values(imu)
-    deflection, rate, force = joint_values(suspension, SUSPENSION_NAMES)
+    sample[_IMU] = imu
+    deflection, rate, force = suspension
     sample[_DEFLECTION] = deflection[:2]
     sample[_DEFLECTION_RATE] = rate[:2]
     sample[_STRUT_FORCE] = force[:2]
     sample[_ACTUATOR_FORCE] = force[2:]
-    sample[_ROAD_FORCE] = joint_values(road_force, AXLES, ('effort',))[0]
+    sample[_ROAD_FORCE] = road_force
     return sample
+
+
+def measurement_vector(imu, suspension, road_force, limit=VALUE_LIMIT):
+    """
+    Return the MEASUREMENTS vector of the three sensor messages (inverse of the above).
+
+    Raises
+    ------
+    MessageError
+        A message is not a valid sensor message (see :func:`joint_values`).
+
+    """
+    return measurement_from_values(checked_imu_values(imu, limit),
+                                   suspension_values(suspension, limit),
+                                   road_force_values(road_force, limit))
 
 
 def truth_road_force(truth):
@@ -256,15 +373,52 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
             joint_state(state_names, stamp, estimate.state))
 
 
-def estimate_from_messages(road_force, state, state_names):
-    """Return the :class:`Estimate` of the two estimator messages (inverse of the above)."""
-    displacement, velocity, force = joint_values(road_force, AXLES)
-    wheel_velocity = np.zeros(2)
-    if any(k is not None for k in _wheel_states(state_names)):
-        wheel_velocity = joint_values(road_force, [f'wheel_{a}' for a in AXLES],
-                                      ('velocity',))[0]
-    x = joint_values(state, state_names, ('position',))[0]
-    return Estimate(force, x, displacement, velocity, wheel_velocity)
+def estimate_road_force_values(message, state_names, limit=VALUE_LIMIT):
+    """
+    Return (displacement, velocity, force, wheel velocity) of ``estimate/road_force``.
+
+    The names must be exactly those :func:`estimate_messages` writes for ``state_names``.
+
+    """
+    wheels = any(k is not None for k in _wheel_states(state_names))
+    names = list(AXLES) + ([f'wheel_{a}' for a in AXLES] if wheels else [])
+    position, velocity, effort = joint_values(message, names, exact=True, limit=limit)
+    wheel_velocity = velocity[2:] if wheels else np.zeros(2)
+    return position[:2], velocity[:2], effort[:2], wheel_velocity
+
+
+def estimate_state_values(message, state_names, limit=VALUE_LIMIT):
+    """Return the state of ``estimate/state`` (position, names exactly ``state_names``)."""
+    return joint_values(message, state_names, ('position',), exact=True, limit=limit)[0]
+
+
+def estimate_parsers(state_names, limit=VALUE_LIMIT):
+    """Return the controller's input topics and how each message is checked and read."""
+    return {
+        'estimate/road_force':
+            lambda message: estimate_road_force_values(message, state_names, limit),
+        'estimate/state': lambda message: estimate_state_values(message, state_names, limit),
+    }
+
+
+def estimate_from_values(road_force, state):
+    """Return the :class:`Estimate` of the two checked estimator values (see below)."""
+    displacement, velocity, force, wheel_velocity = road_force
+    return Estimate(force, state, displacement, velocity, wheel_velocity)
+
+
+def estimate_from_messages(road_force, state, state_names, limit=VALUE_LIMIT):
+    """
+    Return the :class:`Estimate` of the two estimator messages (inverse of the above).
+
+    Raises
+    ------
+    MessageError
+        A message is not a valid estimate message (see :func:`joint_values`).
+
+    """
+    return estimate_from_values(estimate_road_force_values(road_force, state_names, limit),
+                                estimate_state_values(state, state_names, limit))
 
 
 def command_message(stamp, force):
@@ -272,9 +426,15 @@ def command_message(stamp, force):
     return joint_state(AXLES, stamp, effort=force)
 
 
-def command_values(message):
-    """Return the commanded force per axle of an ``actuator/command`` [N]."""
-    return joint_values(message, AXLES, ('effort',))[0]
+def command_values(message, exact=False, limit=None):
+    """
+    Return the commanded force per axle of an ``actuator/command`` [N].
+
+    ``exact`` and ``limit`` as for :func:`joint_values` (by default: other joints ignored,
+    any finite force, for the plant's actuator model to limit).
+
+    """
+    return joint_values(message, AXLES, ('effort',), exact=exact, limit=limit)[0]
 
 
 class StampSynchronizer:
@@ -285,38 +445,55 @@ class StampSynchronizer:
     ----------
     topics : sequence of str
         The inputs of one step.
+    max_pending : int
+        Most incomplete steps held; beyond it the newest stamp is evicted (the one furthest
+        from the steps in use) and counted in :attr:`evicted`.
 
     Notes
     -----
     :meth:`add` returns the complete set when the last of a stamp's messages arrives.
-    A set completed for an older stamp than the newest one used is ``'old'`` (dropped and
-    counted by the caller), one for the newest stamp again is ``'repeat'`` (a resend: the
-    caller answers again with what it answered before); incomplete sets older than a
-    completed one are forgotten and counted in :attr:`dropped`.
+    A message for an older stamp than the newest one used is ``'old'`` at once (dropped and
+    counted by the caller), a set completed for the newest stamp again is ``'repeat'`` (a
+    resend: the caller answers again with what it answered before); incomplete sets older
+    than a completed one are forgotten and counted in :attr:`dropped`.
 
     """
 
-    def __init__(self, topics):
+    def __init__(self, topics, max_pending=MAX_PENDING):
         self.topics = tuple(topics)
+        self.max_pending = max(1, int(max_pending))
         self.last_stamp = None
         self.dropped = 0
+        self.evicted = 0
         self._pending = {}
+
+    @property
+    def pending(self):
+        """Return how many incomplete steps are held."""
+        return len(self._pending)
 
     def add(self, topic, stamp, message):
         """
         Add a message; return ``(kind, messages)`` once its stamp's set is complete.
 
         ``kind`` is ``'new'``, ``'repeat'`` or ``'old'``; ``messages`` is a dict topic ->
-        message. Returns ``None`` while the set is incomplete.
+        message (``None`` for ``'old'``). Returns ``None`` while the set is incomplete.
 
         """
-        entry = self._pending.setdefault(stamp, {})
+        if self.last_stamp is not None and stamp < self.last_stamp:
+            return 'old', None
+        entry = self._pending.get(stamp)
+        if entry is None:
+            entry = self._pending[stamp] = {}
+            if len(self._pending) > self.max_pending:
+                del self._pending[max(self._pending)]
+                self.evicted += 1
+                if stamp not in self._pending:
+                    return None
         entry[topic] = message
         if len(entry) < len(self.topics):
             return None
         del self._pending[stamp]
-        if self.last_stamp is not None and stamp < self.last_stamp:
-            return 'old', entry
         if stamp == self.last_stamp:
             return 'repeat', entry
         self.last_stamp = stamp
@@ -333,7 +510,8 @@ class InputStatistics:
 
     :meth:`window` returns the rate and latencies since the previous call, for a
     ``/diagnostics`` report; ``deadline`` [s] is the latency above which a message counts
-    as a deadline miss (it arrived too late for its step).
+    as a deadline miss (it arrived too late for its step). :meth:`reject` counts a
+    dropped message by reason (:attr:`dropped`, :attr:`rejected` the total).
 
     """
 
@@ -341,6 +519,7 @@ class InputStatistics:
         self.deadline = deadline
         self.received = 0
         self.rejected = 0
+        self.dropped = dict.fromkeys(DROP_REASONS, 0)
         self.deadline_misses = 0
         self._latencies = []
         self._window_start = (time.monotonic(), 0)
@@ -353,6 +532,11 @@ class InputStatistics:
         self._latencies.append(latency)
         if latency > self.deadline:
             self.deadline_misses += 1
+
+    def reject(self, reason):
+        """Count a message dropped for ``reason`` (one of :data:`DROP_REASONS`)."""
+        self.rejected += 1
+        self.dropped[reason] = self.dropped.get(reason, 0) + 1
 
     def window(self):
         """Return ``{'rate [Hz]', 'latency mean [ms]', 'latency max [ms]'}`` since last call."""
@@ -367,35 +551,213 @@ class InputStatistics:
                 'latency max [ms]': float(np.max(latencies)) * 1e3}
 
 
+class StepInput:
+    """
+    The input side of a step-driven node (estimator, controller), without ROS.
+
+    Every message is read and checked by its topic's parser (a :class:`MessageError` drops
+    it, counted by reason), then its stamp is held to the window below (``'stamp'``), then
+    paired with the other topics' messages of the same stamp (:class:`StampSynchronizer`).
+
+    Parameters
+    ----------
+    parsers : mapping
+        Topic -> function of a message returning its checked values (raising
+        :class:`MessageError`); the topics of one step.
+    lockstep : bool
+        The plant's clock mode.
+    dt : float
+        Plant step [s] (the latency deadline).
+    max_ahead : float
+        [s] A stamp further than this ahead of the node's clock is dropped. In lockstep mode
+        the reference is the newest of the node's simulated clock and the last step
+        completed; in realtime mode the node's (wall) clock.
+    max_age : float
+        [s] Realtime mode: a stamp older than this when it arrives is dropped (a backlog,
+        or a publisher far behind). Not used in lockstep mode, where the window's old end is
+        the last step completed: any stamp before it is dropped (a resend of that step is
+        answered again, see :attr:`repeats`).
+    max_pending : int
+        Incomplete steps held at most (see :class:`StampSynchronizer`).
+
+    """
+
+    def __init__(self, parsers, lockstep, dt, max_ahead, max_age, max_pending=MAX_PENDING):
+        self.parsers = dict(parsers)
+        self.topics = tuple(self.parsers)
+        self.lockstep = bool(lockstep)
+        self.dt = float(dt)
+        self.max_ahead_ns = int(round(max_ahead * 1e9))
+        self.max_age_ns = int(round(max_age * 1e9))
+        self.synchronizer = StampSynchronizer(self.topics, max_pending)
+        self.statistics = {topic: InputStatistics(deadline=dt) for topic in self.topics}
+        self.last_valid = dict.fromkeys(self.topics)
+        self.last_step_wall = None
+        self.steps = 0
+        self.repeats = 0
+        self.last_error = None
+
+    @property
+    def dropped(self):
+        """Return the drops so far, topic -> reason -> count."""
+        return {topic: dict(s.dropped) for topic, s in self.statistics.items()}
+
+    @property
+    def rejected(self):
+        """Return the number of messages dropped so far, every topic and reason."""
+        return sum(s.rejected for s in self.statistics.values())
+
+    def take(self, topic, message, now_ns, wall=None):
+        """
+        Take one message received at the node's clock ``now_ns`` [ns] (wall time ``wall``).
+
+        Returns
+        -------
+        (kind, stamp, values) or None
+            ``kind`` ``'new'`` when this message completed a new step (``values``: topic
+            -> checked values), ``'repeat'`` when it completed the last step again (a
+            resend; ``values`` None); ``None`` while a step is incomplete or when the
+            message was dropped (counted; :attr:`last_error` says why).
+
+        """
+        wall = time.monotonic() if wall is None else wall
+        statistics = self.statistics[topic]
+        try:
+            stamp = self._stamp(message)
+            values = self.parsers[topic](message)
+            self._check_window(stamp, now_ns)
+        except MessageError as error:
+            statistics.reject(error.reason)
+            self.last_error = (topic, error)
+            return None
+        statistics.add(None if self.lockstep else (now_ns - stamp) * 1e-9)
+        self.last_valid[topic] = wall
+        complete = self.synchronizer.add(topic, stamp, values)
+        if complete is None:
+            return None
+        kind, values = complete
+        if kind == 'old':   # not reached: the window refuses it first
+            statistics.reject('stamp')
+            return None
+        if kind == 'repeat':
+            self.repeats += 1
+            return 'repeat', stamp, None
+        self.steps += 1
+        self.last_step_wall = wall
+        return 'new', stamp, values
+
+    @staticmethod
+    def _stamp(message):
+        try:
+            stamp = message.header.stamp
+            sec, nanosec = int(stamp.sec), int(stamp.nanosec)
+        except (AttributeError, TypeError, ValueError):
+            raise MessageError('no header.stamp', 'stamp') from None
+        if not 0 <= nanosec < 1_000_000_000:
+            raise MessageError(f'stamp nanosec {nanosec} out of [0, 1e9)', 'stamp')
+        return sec * 1_000_000_000 + nanosec
+
+    def _check_window(self, stamp, now_ns):
+        last = self.synchronizer.last_stamp
+        if last is not None and stamp < last:
+            raise MessageError(f'stamp {stamp} ns is older than the last step, {last} ns',
+                               'stamp')
+        if stamp < 0:
+            raise MessageError(f'stamp {stamp} ns is before the start of time', 'stamp')
+        reference = max(now_ns, last or 0) if self.lockstep else now_ns
+        if stamp > reference + self.max_ahead_ns:
+            raise MessageError(f'stamp {stamp} ns is more than {self.max_ahead_ns} ns ahead '
+                               f'of {reference} ns', 'stamp')
+        if not self.lockstep and stamp < now_ns - self.max_age_ns:
+            raise MessageError(f'stamp {stamp} ns is more than {self.max_age_ns} ns older '
+                               f'than {now_ns} ns', 'stamp')
+
+    def stale(self, wall, timeout):
+        """
+        Return ``[(topic, age)]`` of the topics without a valid message for ``timeout`` [s].
+
+        Topics that never had one are left out (the node is still waiting for them).
+
+        """
+        return [(topic, wall - last) for topic, last in self.last_valid.items()
+                if last is not None and wall - last > timeout]
+
+    def stale_report(self, wall, timeout, now_ns, what):
+        """
+        Return what is stale, one line for /diagnostics, or ``''`` when nothing is.
+
+        Realtime mode: stale once the last complete step is older than ``timeout`` [s] of
+        wall time (``'estimate/road_force stale for 0.35 s'``, naming each topic without a
+        valid message for that long). Lockstep mode, where time stands while the graph
+        waits: only while a step is due (the node's clock ``now_ns`` is ahead of the last
+        step) and has been waited for longer than ``timeout`` (``'waiting for estimates of
+        step 120 for 2.0 s'``). Before the first step nothing is stale (still waiting).
+
+        """
+        if self.last_step_wall is None:
+            return ''
+        waited = wall - self.last_step_wall
+        if waited <= timeout:
+            return ''
+        topics = ', '.join(f'{topic} stale for {age:.2f} s'
+                           for topic, age in self.stale(wall, timeout))
+        if self.lockstep:
+            last = self.synchronizer.last_stamp
+            if last is None or now_ns <= last:
+                return ''
+            step = int(round(now_ns * 1e-9 / self.dt))
+            text = f'waiting for {what} of step {step} for {waited:.2f} s'
+            return text + (f' ({topics})' if topics else '')
+        return topics or f'no complete step of {what} for {waited:.2f} s'
+
+    def drop_summary(self):
+        """Return the drops so far as one line: ``'sensors/imu: 2 non-finite; ...'``."""
+        parts = []
+        for topic, statistics in self.statistics.items():
+            counts = ', '.join(f'{count} {reason}' for reason, count in
+                               statistics.dropped.items() if count)
+            if counts:
+                parts.append(f'{topic}: {counts}')
+        if self.synchronizer.dropped:
+            parts.append(f'{self.synchronizer.dropped} incomplete steps')
+        if self.synchronizer.evicted:
+            parts.append(f'{self.synchronizer.evicted} pending steps evicted')
+        return '; '.join(parts)
+
+    def diagnostic_values(self):
+        """Return the drop counts for /diagnostics: per topic, total and per reason."""
+        values = {}
+        for topic, statistics in self.statistics.items():
+            values[f'{topic} dropped'] = statistics.rejected
+            for reason, count in statistics.dropped.items():
+                values[f'{topic} dropped {reason}'] = count
+        values['incomplete steps dropped'] = self.synchronizer.dropped
+        values['pending steps'] = self.synchronizer.pending
+        values['pending steps evicted'] = self.synchronizer.evicted
+        values['resends answered'] = self.repeats
+        return values
+
+
 def take_step_input(node, topic, message, republish):
     """
     Take one input message of a step-driven node; return a new complete step, or None.
 
-    Records the message's latency (from its stamp, in realtime mode) in
-    ``node.inputs[topic]``, pairs it by stamp in ``node.synchronizer``, counts a step older
-    than the last one in ``node.old``, and calls ``republish()`` for a repeated stamp (the
-    plant resending an unanswered step). ``node`` is an estimator or controller node.
+    ``node.step_input`` (a :class:`StepInput`) checks, counts and pairs the message at the
+    node's clock; a repeated stamp (the plant resending an unanswered step) calls
+    ``republish()``. ``node`` is an estimator or controller node.
 
     Returns
     -------
-    (stamp, messages) or None
-        The step's stamp [ns] and its messages by topic, when this message completed a new
-        step.
+    (stamp, values) or None
+        The step's stamp [ns] and its checked values by topic, when this message completed
+        a new step.
 
     """
-    stamp = stamp_ns(message.header.stamp)
-    latency = None
-    if not node.lockstep:
-        latency = (node.get_clock().now().nanoseconds - stamp) * 1e-9
-    node.inputs[topic].add(latency)
-    complete = node.synchronizer.add(topic, stamp, message)
-    if complete is None:
+    result = node.step_input.take(topic, message, node.get_clock().now().nanoseconds)
+    if result is None:
         return None
-    kind, messages = complete
-    if kind == 'old':
-        node.old += 1
-        return None
+    kind, stamp, values = result
     if kind == 'repeat':
         republish()
         return None
-    return stamp, messages
+    return stamp, values
