@@ -61,6 +61,19 @@ class Scenario:
         return ScenarioError(f'{self.path}: {node}.{key}: {problem}')
 
 
+def yaml_problem(error):
+    """
+    Return a one-line description of a YAML syntax error: where and what.
+
+    ``'line 3, column 7: not valid YAML: mapping values are not allowed here'``.
+
+    """
+    where = getattr(error, 'problem_mark', None) or getattr(error, 'context_mark', None)
+    problem = getattr(error, 'problem', None) or str(error).splitlines()[0]
+    place = f'line {where.line + 1}, column {where.column + 1}: ' if where is not None else ''
+    return f'{place}not valid YAML: {problem}'
+
+
 def load_scenario(path) -> Scenario:
     """
     Read a ROS 2 parameters file.
@@ -85,9 +98,7 @@ def load_scenario(path) -> Scenario:
     try:
         document = yaml.safe_load(text)
     except yaml.YAMLError as error:
-        where = getattr(error, 'problem_mark', None)
-        line = f' (line {where.line + 1})' if where is not None else ''
-        raise ScenarioError(f'{path}{line}: not valid YAML: {error}') from None
+        raise ScenarioError(f'{path}: {yaml_problem(error)}') from None
     if not isinstance(document, dict):
         raise ScenarioError(f'{path}: expected a mapping of node names to sections')
     scenario = Scenario(path=path)

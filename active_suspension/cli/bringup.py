@@ -14,12 +14,26 @@ run ends when the plant ends the scenario; every process is then stopped (SIGINT
 SIGKILL), also on Ctrl-C or when a node dies, and a failing node's output is printed with a
 non-zero exit code. ``--record BAG`` adds the recorder node, when the package has it.
 
+Before anything starts, every section of the file is checked against its node's parameter
+table (the nodes check the same again): a bad file stops bringup with one line naming the
+file, the key and the problem (exit code 2), no node started.
+
+``--timeout S`` bounds the wall time of each run, from the start of the processes to the
+plant's end of the scenario (default: 60 s + 20 s per simulated second; 0: no limit). A
+lockstep graph runs only as fast as its slowest node, so a node that stops answering stalls
+the plant (or makes it step with zero force, see the plant's ``command_timeout``); on the
+timeout bringup stops every process and ends with exit code 3 and one line that names the
+input the plant waits for and the node behind it, from the processes' states (a node
+paused with SIGSTOP, or dead) and the plant's last warning. A node that dies ends the run at
+once (its exit code, its output).
+
 Plain Python: it never imports rclpy.
 
 """
 
 import importlib.util
 import json
+import math
 import os
 from pathlib import Path
 import random
@@ -30,6 +44,10 @@ import sys
 import tempfile
 import time
 
+from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.params import ParameterError
+from active_suspension.report.recording import RECORDER_PARAMS
+from active_suspension.road.parameters import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.parameters import PLANT_PARAMS
 
@@ -41,6 +59,24 @@ STOP_TIMEOUT = 10.0
 POLL_PERIOD = 0.1  # [s]
 #: The plant node's last log line starts so (its PEAK_LOG; this module never imports rclpy).
 PEAK_LOG = 'peak |z| [m]:'
+#: Every node's parameter table, by executable.
+PARAMETER_TABLES = {'road_profile': ROAD_PROFILE_PARAMS, 'estimator': ESTIMATOR_PARAMS,
+                    'plant': PLANT_PARAMS, 'controller': CONTROLLER_PARAMS,
+                    'recorder': RECORDER_PARAMS}
+#: Default ``--timeout``: a start-up allowance plus wall seconds per simulated second (the
+#: lockstep paper scenario runs at a real-time factor of about 0.25 on a loaded 2-core
+#: machine, 40 s for its 10 s).
+TIMEOUT_BASE, TIMEOUT_PER_SECOND = 60.0, 20.0
+#: Exit code of a run ended by ``--timeout``.
+EXIT_TIMEOUT = 3
+#: What the plant waits for from each node, in the graph's lockstep order.
+WAITS_FOR = {
+    'road_profile': 'road/profile (the road_profile node answers each /clock tick)',
+    'estimator': 'actuator/command (the controller waits for estimate/road_force and '
+                 'estimate/state from the estimator)',
+    'controller': 'actuator/command (from the controller)',
+    'recorder': 'the recorder to acknowledge its messages',
+}
 
 
 def add_arguments(parser):
@@ -60,6 +96,11 @@ def add_arguments(parser):
                         help="directory for the nodes' output (default: a temporary one)")
     parser.add_argument('--summary', default=None,
                         help="write the run's summary (peaks, exit codes) as JSON to this file")
+    parser.add_argument('--timeout', type=float, default=None, metavar='S',
+                        help='wall time a run may take, start-up included, before bringup '
+                             'stops it and names what the plant waits for (default: '
+                             f'{TIMEOUT_BASE:g} s + {TIMEOUT_PER_SECOND:g} s per simulated '
+                             'second; 0: no limit)')
 
 
 def find_executable(name, package=PACKAGE):
@@ -144,16 +185,18 @@ class Graph:
         """Return what a node printed."""
         return (self.log_dir / f'{name}.log').read_text(errors='replace')
 
-    def wait(self):
+    def wait(self, timeout=None):
         """
-        Wait until the plant ends or a node dies.
+        Wait until the plant ends, a node dies or ``timeout`` [s] of wall time passes.
 
         Returns
         -------
         (str, int) or None
-            The failing node and its exit code, or None when the plant ended the scenario.
+            The failing node and its exit code (``('timeout', EXIT_TIMEOUT)`` after the
+            timeout), or None when the plant ended the scenario.
 
         """
+        deadline = None if not timeout else time.monotonic() + timeout
         while True:
             for name, process in self.processes.items():
                 code = process.poll()
@@ -162,13 +205,63 @@ class Graph:
                 if name == 'plant' and code == 0:
                     return None
                 return name, code
+            if deadline is not None and time.monotonic() > deadline:
+                return 'timeout', EXIT_TIMEOUT
             time.sleep(POLL_PERIOD)
+
+    def states(self):
+        """Return each running process's state letter from /proc (``'T'``: stopped)."""
+        states = {}
+        for name, process in self.processes.items():
+            if process.poll() is not None:
+                continue
+            try:
+                stat = Path(f'/proc/{process.pid}/stat').read_text()
+            except OSError:
+                continue
+            states[name] = stat.rsplit(')', 1)[1].split()[0]
+        return states
+
+    def stall_report(self, timeout):
+        """Return the one-line diagnosis of a run that did not end within ``timeout``."""
+        states = self.states()
+        stopped = [name for name, state in states.items() if state in 'Tt']
+        dead = [name for name, process in self.processes.items()
+                if process.poll() is not None]
+        parts = [f'timeout: the scenario did not end within {timeout:g} s (wall time)']
+        if 'plant' in stopped:
+            parts.append(f'the plant itself (pid {self.processes["plant"].pid}) is stopped '
+                         '(SIGSTOP)')
+        for name in (n for n in ('road_profile', 'estimator', 'controller', 'recorder')
+                     if n in stopped or n in dead):
+            how = 'is stopped (SIGSTOP)' if name in stopped else 'is gone'
+            parts.append(f'the plant waits for {WAITS_FOR[name]}: {name} (pid '
+                         f'{self.processes[name].pid}) {how}')
+        if len(parts) == 1:
+            parts.append('no node is stopped or dead (a node that hangs, or a transport '
+                         'that loses messages)')
+        warning = self.plant_warning()
+        if warning:
+            parts.append(f"the plant's last warning: {warning}")
+        return '; '.join(parts)
+
+    def plant_warning(self):
+        """Return the plant's last WARN or ERROR log message, or None."""
+        try:
+            lines = self.output('plant').splitlines()
+        except OSError:
+            return None
+        for line in reversed(lines):
+            if line.startswith(('[WARN]', '[ERROR]')):
+                return line.split(']: ', 1)[-1].strip()
+        return None
 
     def stop(self):
         """Stop every process still running (SIGINT; SIGKILL after STOP_TIMEOUT)."""
         running = [p for p in self.processes.values() if p.poll() is None]
         for process in running:
             process.send_signal(signal.SIGINT)
+            process.send_signal(signal.SIGCONT)   # a paused node takes its SIGINT now
         deadline = time.monotonic() + STOP_TIMEOUT
         for process in running:
             try:
@@ -198,13 +291,16 @@ def run_graph(file, lockstep, mode, args, log_dir):
         record = f'{record}_{mode}'
     graph = Graph(node_commands(file, lockstep, mode, args.duration, record),
                   graph_environment(args.domain_id), log_dir)
+    timeout = args.timeout
     started = time.monotonic()
     print(f'{mode or "scenario"}: starting {", ".join(graph.commands)} on ROS_DOMAIN_ID '
           f'{graph.environment["ROS_DOMAIN_ID"]} (output in {log_dir})', flush=True)
     failure = None
     try:
         graph.start()
-        failure = graph.wait()
+        failure = graph.wait(timeout)
+        if failure is not None and failure[0] == 'timeout':
+            stall = graph.stall_report(timeout)
     except KeyboardInterrupt:
         failure = ('Ctrl-C', 130)
     finally:
@@ -214,9 +310,17 @@ def run_graph(file, lockstep, mode, args, log_dir):
                'peak_abs_displacement': _peaks(graph.output('plant')), 'log_dir': str(log_dir)}
     if record:
         summary['bag'] = record
+    if failure is not None and failure[0] == 'timeout':
+        summary['timeout'] = stall
+        print(f'suspension bringup: {stall}; every process stopped', file=sys.stderr)
+        return EXIT_TIMEOUT, summary
     if failure is not None:
         name, code = failure
-        print(f'suspension bringup: {name} failed (exit code {code})', file=sys.stderr)
+        killed = ''
+        if code is not None and code < 0:
+            killed = f', killed by {signal.Signals(-code).name}'
+        print(f'suspension bringup: {name} failed (exit code {code}{killed})',
+              file=sys.stderr)
         if name in graph.processes:
             print(f'--- output of {name} ---\n{graph.output(name)}', file=sys.stderr)
         return (code or 1), summary
@@ -232,11 +336,41 @@ def run_graph(file, lockstep, mode, args, log_dir):
     return (1 if failed else 0), summary
 
 
+def check_scenario(scenario):
+    """
+    Check every section of the scenario with its node's table; return the plant's values.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file, the node's key and the problem.
+
+    """
+    checked = {name: scenario.params(table) for name, table in PARAMETER_TABLES.items()}
+    return checked['plant']
+
+
+def default_timeout(duration):
+    """Return the default ``--timeout`` [s] for a run of ``duration`` simulated seconds."""
+    return TIMEOUT_BASE + TIMEOUT_PER_SECOND * duration
+
+
 def run(args):
     """Run ``suspension bringup``; return the exit code."""
     scenario = load_scenario(args.file)
-    plant = scenario.params(PLANT_PARAMS)
+    plant = check_scenario(scenario)
     lockstep = plant['clock_mode'] == 'lockstep'
+    if args.duration is not None:
+        try:
+            plant['duration'] = PLANT_PARAMS['duration'].check(args.duration)
+        except ParameterError as error:
+            raise ParameterError(f'--duration: {error}') from None
+    if args.timeout is None:
+        args.timeout = default_timeout(plant['duration'])
+    elif not math.isfinite(args.timeout) or args.timeout < 0:
+        print(f'suspension bringup: error: --timeout: {args.timeout:g} is not a number of '
+              'seconds >= 0', file=sys.stderr)
+        return 2
     file = Path(args.file).resolve()
     modes = ['passive', 'active'] if args.mode == 'both' else [args.mode]
     base = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix='bringup_'))

@@ -8,7 +8,9 @@ write ``DIR/timeseries.csv`` and ``DIR/summary.json`` (``both``: ``DIR/passive``
 ``DIR/active`` and the ratios in ``DIR/summary.json``).
 ``suspension sweep FILE --out DIR``: the active system's benefit against the loop delay.
 ``suspension netlist FILE --body coupled|star|levers [--out F]``: write the scenario's vehicle
-as a YAML netlist.
+as a YAML netlist; ``suspension netlist --check NETLIST``: load and compile a netlist file.
+A bad input (scenario, netlist, missing file) ends with one line naming the file, the key
+and the problem, and exit code 2.
 ``suspension demo``: the paper's scenario, with its headline numbers.
 ``suspension readme [--check]``: regenerate (or check) README's parameter tables.
 
@@ -94,7 +96,9 @@ def cmd_sweep(args):
 
 
 def cmd_netlist(args):
-    """Write the scenario's vehicle network as a YAML netlist."""
+    """Write the scenario's vehicle network as a YAML netlist (or check a netlist file)."""
+    if args.check:
+        return _check_netlist(args.file)
     from active_suspension.scenario import load_scenario
     from active_suspension.sim.parameters import PLANT_PARAMS
     from active_suspension.vehicle import bicycle_network, BicycleParameters
@@ -104,6 +108,17 @@ def cmd_netlist(args):
     text = network.to_yaml(args.out)
     if args.out is None:
         sys.stdout.write(text)
+    return 0
+
+
+def _check_netlist(path):
+    """Load and compile a netlist file; print its size and states."""
+    from active_suspension.network import compile_network, load_netlist
+    network = load_netlist(path)
+    model = compile_network(network)
+    print(f'{path}: network {network.name!r}: {len(network.nodes)} nodes, '
+          f'{len(network.elements)} elements, {len(model.states)} states '
+          f'({", ".join(model.states)}), inputs {", ".join(model.inputs) or "none"}')
     return 0
 
 
@@ -173,6 +188,8 @@ def build_parser():
     p.add_argument('file', help='scenario (ROS 2 parameters file)')
     p.add_argument('--body', choices=['coupled', 'star', 'levers'], default='coupled')
     p.add_argument('--out', help='netlist file (default: standard output)')
+    p.add_argument('--check', action='store_true',
+                   help='FILE is a netlist: load and compile it, print its states')
     p.set_defaults(run=cmd_netlist)
     p = sub.add_parser('demo', help="the paper's scenario and its numbers")
     p.add_argument('--out', default='out/demo', help='output directory')
@@ -197,6 +214,11 @@ def main(argv=None):
         return args.run(args)
     except (ParameterError, NetworkError) as error:
         print(f'suspension: error: {error}', file=sys.stderr)
+        return 2
+    except OSError as error:     # an output that cannot be written, a vanished input
+        where = ' -> '.join(str(f) for f in (error.filename, error.filename2) if f)
+        print(f'suspension: error: {where or args.command}: '
+              f'{error.strerror or error}', file=sys.stderr)
         return 2
 
 

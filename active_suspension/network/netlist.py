@@ -157,7 +157,10 @@ def load_netlist(path):
     except OSError as error:
         raise NetworkError(f'{path}: cannot read the netlist: {error.strerror}') from None
     except yaml.YAMLError as error:
-        raise NetworkError(f'{path}: not valid YAML: {error}') from None
+        where = getattr(error, 'problem_mark', None) or getattr(error, 'context_mark', None)
+        problem = getattr(error, 'problem', None) or str(error).splitlines()[0]
+        place = f'line {where.line + 1}, column {where.column + 1}: ' if where else ''
+        raise NetworkError(f'{path}: {place}not valid YAML: {problem}') from None
     return network_from_dict(document, source=str(path))
 
 
