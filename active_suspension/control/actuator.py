@@ -7,7 +7,8 @@ Order within a step: the command of step k leaves the delay line ``delay_steps``
 lag ``F[k] = a F[k-1] + (1 - a) c[k]`` with ``a = exp(-2 pi f_bw dt)`` (exact for a command
 held over the step; ``f_bw = 0`` is an ideal actuator, ``F[k] = c[k]``), then the rate limit
 ``|F[k] - F[k-1]| <= rate dt``, then the saturation ``|F[k]| <= F_max``. The force is held
-over step k. It is the plant's model: it limits whatever command arrives.
+over step k. It is the plant's model: it limits whatever command arrives. It counts the
+steps each limit acted (:attr:`Actuator.saturated_steps`, :attr:`Actuator.rate_limited_steps`).
 
 """
 
@@ -36,6 +37,16 @@ class Actuator:
     width : int
         Number of actuators.
 
+    Attributes
+    ----------
+    saturated, rate_limited : ndarray of bool, shape (width,)
+        Whether the force saturation (the force would have exceeded ``max_force``) or the
+        rate limit (the change would have exceeded ``max_rate dt``) acted in the last step.
+    saturated_steps, rate_limited_steps : ndarray of int, shape (width,)
+        How many steps each did, since the start.
+    steps : int
+        Steps taken.
+
     """
 
     def __init__(self, dt, delay_steps=0, bandwidth=0.0, max_force=math.inf,
@@ -45,11 +56,31 @@ class Actuator:
         self.max_force = float(max_force)
         self.max_step = float(max_rate) * dt
         self.force = np.zeros(width)
+        self.saturated = np.zeros(width, dtype=bool)
+        self.rate_limited = np.zeros(width, dtype=bool)
+        self.saturated_steps = np.zeros(width, dtype=int)
+        self.rate_limited_steps = np.zeros(width, dtype=int)
+        self.steps = 0
+        self._limited = math.isfinite(self.max_force) or math.isfinite(self.max_step)
 
     def step(self, command):
         """Take this step's command, return the force applied over this step [N]."""
         arrived = self.delay.push(command)
         target = self.lag * self.force + (1.0 - self.lag) * arrived
-        change = np.clip(target - self.force, -self.max_step, self.max_step)
-        self.force = np.clip(self.force + change, -self.max_force, self.max_force)
+        wanted = target - self.force
+        change = np.clip(wanted, -self.max_step, self.max_step)
+        unlimited = self.force + change
+        self.force = np.clip(unlimited, -self.max_force, self.max_force)
+        self.steps += 1
+        if self._limited:
+            self.rate_limited = np.abs(wanted) > self.max_step
+            self.saturated = np.abs(unlimited) > self.max_force
+            self.rate_limited_steps += self.rate_limited
+            self.saturated_steps += self.saturated
         return self.force.copy()
+
+    def counts(self):
+        """Return the saturation counters (JSON-ready): steps, and per actuator."""
+        return {'steps': self.steps,
+                'saturated_steps': [int(v) for v in self.saturated_steps],
+                'rate_limited_steps': [int(v) for v in self.rate_limited_steps]}

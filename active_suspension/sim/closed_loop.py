@@ -29,6 +29,7 @@ from active_suspension.control.delay import delay_steps, DelayLine
 from active_suspension.control.estimators import Estimate, KalmanEstimator
 from active_suspension.control.laws import make_law
 from active_suspension.network.model import Response
+from active_suspension.sim.plant import HybridResponse, LimitStepper
 from active_suspension.sim.sensors import MEASUREMENTS, noise_levels, sensor_matrices
 from active_suspension.vehicle import AXLES
 import numpy as np
@@ -101,9 +102,14 @@ class PlantCore:
     ``k - sensor_steps``); :meth:`actuate` takes the command that arrived for step k and
     advances the state to ``k + 1``.
 
+    With physical limits (``plant.limits``, :class:`~active_suspension.sim.plant.PhysicalLimits`)
+    the state advances through a :class:`~active_suspension.sim.plant.LimitStepper`: the
+    linear step bit for bit while no limit is reached, the exact hybrid step otherwise.
+    :meth:`limit_counts` reports lift-offs, air time, bump-stop time and actuator saturation.
+
     """
 
-    def __init__(self, plant, loop: LoopConfig, steps_hint=0):
+    def __init__(self, plant, loop: LoopConfig, steps_hint=0, record=False):
         self.plant, self.loop = plant, loop
         discrete = plant.discrete
         self._Ad, self._B0 = discrete.Ad, discrete.B0
@@ -118,6 +124,15 @@ class PlantCore:
         self.input = np.zeros(plant.model.ninputs)
         self.step_index = 0
         self.truth = np.zeros(len(MEASUREMENTS))
+        limits = plant.limits
+        self.stepper = None if limits is None else LimitStepper(limits, record=record)
+        if limits is not None:
+            model, vehicle = plant.model, plant.vehicle
+            l_, a_f, a_r = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
+            v_center = (a_r * model.C[model.output_index('v_front')]
+                        + a_f * model.C[model.output_index('v_rear')]) / l_
+            self._accel_limits = v_center @ limits.B_limits     # IMU row of the limit forces
+            self._accel = MEASUREMENTS.index('accel_z')
 
     def sense(self, road_height, road_rate):
         """
@@ -132,6 +147,11 @@ class PlantCore:
         self.input = self.plant.inputs(road_height, road_rate, np.zeros(2))
         H = self._H
         self.truth = H.H_x @ self.state + H.H_prev @ self.previous + H.H_now @ self.input
+        stepper = self.stepper
+        if stepper is not None and stepper.mode != stepper.limits.nominal:
+            z = np.concatenate([self.state, self.previous, [1.0]])
+            self.truth[self._accel] += self._accel_limits @ stepper.limits.limit_forces(
+                stepper.mode, z)
         sample = self.truth + self._rng.standard_normal(len(MEASUREMENTS)) * self._noise
         return self._sensor.push(sample)
 
@@ -147,10 +167,39 @@ class PlantCore:
         """
         force = self._actuator.step(np.asarray(command, dtype=float))
         self.input[self.plant.actuator_columns] = force
-        self.state = self._Ad @ self.state + self._B0 @ self.input
+        if self.stepper is None:
+            self.state = self._Ad @ self.state + self._B0 @ self.input
+        else:
+            self.state = self.stepper.step(self.state, self.input)
         self.previous = self.input
         self.step_index += 1
         return force
+
+    def limit_counts(self):
+        """
+        Return the physical-limit and actuator-saturation counters so far (JSON-ready).
+
+        Returns
+        -------
+        dict
+            ``steps``; ``actuator``: per axle ``saturated_steps``, ``rate_limited_steps``
+            and their fractions of the steps; with limits, per axle ``contact_<axle>``
+            (``air_time`` [s], ``lift_offs``, ``landings``) and ``stop_<axle>``
+            (``compression_time``, ``extension_time`` [s], engagements, ``max_excess`` [m]
+            at step ends), and ``hybrid_steps`` (steps that left the linear model).
+
+        """
+        steps = max(self._actuator.steps, 1)
+        result = {'steps': self._actuator.steps, 'actuator': {}}
+        for k, axle in enumerate(AXLES):
+            saturated = int(self._actuator.saturated_steps[k])
+            rate = int(self._actuator.rate_limited_steps[k])
+            result['actuator'][axle] = {
+                'saturated_steps': saturated, 'saturated_fraction': saturated / steps,
+                'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
+        if self.stepper is not None:
+            result.update(self.stepper.counts())
+        return result
 
 
 class BodyPoints:
@@ -247,18 +296,34 @@ def run_closed_loop(plant, road_height, road_rate, loop: LoopConfig, speed=None)
     Returns
     -------
     Response
-        States and inputs at every sample, as the open-loop simulator returns them.
+        States and inputs at every sample, as the open-loop simulator returns them; with
+        physical limits a :class:`~active_suspension.sim.plant.HybridResponse`. Its
+        ``counts`` holds :meth:`PlantCore.limit_counts` and ``saturated`` /
+        ``rate_limited`` (shape (T, 2), bool) whether each actuator limit acted in step k.
 
     """
     steps = road_height.shape[0]
-    plant_core = PlantCore(plant, loop)
+    plant_core = PlantCore(plant, loop, record=True)
     estimator = EstimatorCore(plant, loop)
     controller = ControllerCore(plant, loop, speed)
     x = np.zeros((steps, plant.model.nstates))
     u = np.zeros((steps, plant.model.ninputs))
+    saturated = np.zeros((steps, 2), dtype=bool)
+    rate_limited = np.zeros((steps, 2), dtype=bool)
+    actuator = plant_core._actuator
     for k in range(steps):
         x[k] = plant_core.state
         sample = plant_core.sense(road_height[k], road_rate[k])
         plant_core.actuate(controller.step(estimator.step(sample)))
         u[k] = plant_core.previous
-    return Response(np.arange(steps) * plant.dt, x, u, plant.model, plant.discrete)
+        saturated[k] = actuator.saturated
+        rate_limited[k] = actuator.rate_limited
+    t = np.arange(steps) * plant.dt
+    if plant_core.stepper is None:
+        response = Response(t, x, u, plant.model, plant.discrete)
+    else:
+        response = HybridResponse(t, x, u, plant.model, plant.discrete, plant.limits,
+                                  plant_core.stepper)
+    response.counts = plant_core.limit_counts()
+    response.saturated, response.rate_limited = saturated, rate_limited
+    return response

@@ -24,7 +24,8 @@ from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFIL
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
 from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
+from active_suspension.sim.plant import (GRAVITY, HybridResponse, LimitStepper, PlantConfig,
+                                         static_axle_loads, VehiclePlant)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -50,8 +51,19 @@ COLUMNS = {
 #: from static, positive in compression [N].
 TIRE_COLUMNS = {'tire_load_front': 'N', 'tire_load_rear': 'N'}
 
-#: Standard gravity, for the static axle loads [m/s^2].
-GRAVITY = 9.81
+#: Columns present only with physical limits (``limits.*``): whether each tire touches
+#: the road at ``t[k]+`` (1) or not (0), each stop's state (1 bump stop, -1 rebound stop,
+#: 0 free) and force (positive pushing the body up), the work the limit forces did.
+LIMIT_COLUMNS = {'contact_front': '', 'contact_rear': '', 'stop_front': '', 'stop_rear': '',
+                 'F_stop_front': 'N', 'F_stop_rear': 'N', 'W_limits': 'J'}
+
+#: Columns present when the actuator has a force or rate limit: whether it acted in step k.
+SATURATION_COLUMNS = {'saturated_front': '', 'saturated_rear': '',
+                      'rate_limited_front': '', 'rate_limited_rear': ''}
+
+__all__ = ['COLUMNS', 'GRAVITY', 'LIMIT_COLUMNS', 'SATURATION_COLUMNS', 'TIRE_COLUMNS',
+           'check_consistency', 'compare', 'road_under_axles', 'Run', 'simulate',
+           'state_columns', 'static_axle_loads', 'summarize']
 
 
 @dataclass
@@ -79,7 +91,7 @@ class Run:
         names = list(self.columns)
         with open(directory / 'timeseries.csv', 'w', newline='') as stream:
             writer = csv.writer(stream)
-            units = {**COLUMNS, **TIRE_COLUMNS}
+            units = {**COLUMNS, **TIRE_COLUMNS, **LIMIT_COLUMNS, **SATURATION_COLUMNS}
             writer.writerow([f'{n} [{units[n]}]' if units.get(n) else n for n in names])
             data = np.column_stack([self.columns[n] for n in names])
             writer.writerows(data.tolist())
@@ -161,14 +173,55 @@ def simulate(scenario, mode='passive', overrides=None):
     if mode == 'passive':
         actuator = np.zeros_like(height)
         response = plant.discrete.simulate(plant.inputs(height, rate, actuator))
+        if plant.limits is not None:
+            response = limited_response(plant, response)
+        counts = {'steps': len(t), 'actuator': None}
+        if isinstance(response, HybridResponse):
+            counts.update(response.counts)
     else:
         loop = dataclasses.replace(loop, active=True)
         response = run_closed_loop(plant, height, rate, loop, speed=road_params['speed'])
+        counts = response.counts
     columns = state_columns(plant, response, height)
-    summary = summarize(columns, plant.vehicle)
+    if np.isfinite(loop.max_force) or np.isfinite(loop.max_rate):
+        for k, axle in enumerate(AXLES):
+            for name in ('saturated', 'rate_limited'):
+                flags = getattr(response, name, None)
+                columns[f'{name}_{axle}'] = (np.zeros(len(t)) if flags is None
+                                             else flags[:, k].astype(float))
+    summary = summarize(columns, plant.vehicle, counts)
     summary['loop_delay'] = loop.loop_steps * plant.dt
     summary['law'] = controller_params['law'] if mode == 'active' else 'passive'
     return Run(mode, columns, summary)
+
+
+def limited_response(plant: VehiclePlant, response):
+    """
+    Redo a linear response of ``plant`` with its physical limits, from the first step one acts.
+
+    Returns
+    -------
+    HybridResponse
+        Equal to ``response`` (bit for bit) up to the first step where a guard of the
+        linear (nominal) mode fails, at its start or its end; from there stepped by a
+        :class:`~active_suspension.sim.plant.LimitStepper`.
+
+    """
+    limits = plant.limits
+    x, u = response.x, response.u
+    steps = len(x)
+    bad = ~limits.nominal_holds(x, u)
+    bad[:-1] |= ~limits.nominal_holds(x[1:], u[:-1])
+    first = int(np.argmax(bad)) if np.any(bad) else steps
+    stepper = LimitStepper(limits, record=True, step_index=first)
+    if first < steps:
+        x = x.copy()
+        state = x[first]
+        for k in range(first, steps):
+            state = stepper.step(state, u[k])
+            if k + 1 < steps:
+                x[k + 1] = state
+    return HybridResponse(response.t, x, u, plant.model, plant.discrete, limits, stepper)
 
 
 def compare(passive: Run, active: Run):
@@ -255,6 +308,22 @@ def state_columns(plant: VehiclePlant, response, road_height):
     for axle in AXLES:
         col[f'F_act_{axle}'] = response[f'F_act_{axle}']
         col[f'F_spring_{axle}'] = response[f'F_spring_{axle}']
+    hybrid = isinstance(response, HybridResponse)
+    if hybrid:
+        limits = response.limits
+        forces = response.limit_forces()
+        modes = response.mode_samples()
+        col['a_center'] = col['a_center'] + forces @ (v_center @ limits.B_limits)
+        component = {c: i for i, c in enumerate(limits.components)}
+        for axle in AXLES:
+            i = component.get(('contact', axle))
+            if i is not None:
+                col[f'contact_{axle}'] = 1.0 - modes[:, i]
+            i = component.get(('stop', axle))
+            if i is not None:
+                col[f'stop_{axle}'] = modes[:, i].astype(float)
+                col[f'F_stop_{axle}'] = forces[:, i]
+        col['W_limits'] = response.limit_work()
     kinds = model.kinds
     col['E_stored'] = sum(response.energy().values())
     col['W_road'] = -sum(work[f'road_{axle}'] for axle in AXLES)
@@ -269,28 +338,17 @@ def state_columns(plant: VehiclePlant, response, road_height):
             if force_mode:
                 tension = tension - col[f'F_road_{axle}']
             col[f'tire_load_{axle}'] = -tension
+            if hybrid and ('contact', axle) in component:
+                # airborne: the limit force takes the static load and dynamic force off
+                col[f'tire_load_{axle}'] = col[f'tire_load_{axle}'] + \
+                    forces[:, component[('contact', axle)]]
         names += list(TIRE_COLUMNS)
+    if hybrid:
+        names += [name for name in LIMIT_COLUMNS if name in col]
     return {name: col[name] + 0.0 for name in names}     # + 0.0: no '-0.0' in the CSV
 
 
-def static_axle_loads(vehicle):
-    """
-    Return the static tire load of each axle [N], (front, rear).
-
-    Notes
-    -----
-    ``(m a_r / l + m_wheel_front) g`` at the front and ``(m a_f / l + m_wheel_rear) g`` at
-    the rear: the body's weight shared by the lever rule, plus the wheel's own.
-
-    """
-    l_ = vehicle.wheelbase
-    share = {'front': vehicle.mass * vehicle.a_rear / l_,
-             'rear': vehicle.mass * vehicle.a_front / l_}
-    return {axle: (share[axle] + getattr(vehicle, f'wheel_mass_{axle}')) * GRAVITY
-            for axle in AXLES}
-
-
-def summarize(col, vehicle=None):
+def summarize(col, vehicle=None, counts=None):
     """
     Summarise a run's columns: peaks, RMS values, comfort, travel, tire load, energies.
 
@@ -300,6 +358,9 @@ def summarize(col, vehicle=None):
         Columns from :func:`state_columns`.
     vehicle : BicycleParameters, optional
         For the static axle loads of the relative dynamic tire load.
+    counts : dict, optional
+        The engine's counters (:meth:`~active_suspension.sim.closed_loop.PlantCore.limit_counts`)
+        for the ``limits`` block.
 
     Returns
     -------
@@ -310,7 +371,14 @@ def summarize(col, vehicle=None):
         ``rms`` of the deflection [m]. ``tire_load`` (with wheels): per axle ``rms``,
         ``peak`` [N], ``relative_rms``, ``relative_peak`` (over ``static_load`` [N]) and
         ``lift_off_fraction``. ``actuator``: per axle and ``total``, force r.m.s. and peak
-        [N], energy delivered, absorbed and net [J].
+        [N], energy delivered, absorbed and net [J], and with actuator limits
+        ``saturated_fraction`` and ``rate_limited_fraction`` (of the steps, from the
+        :data:`SATURATION_COLUMNS`). ``limits`` (with ``counts``): ``actuator`` (the
+        engine's counts of saturated and rate-limited steps per axle, active runs),
+        ``tire_contact`` per axle (``air_time`` [s], ``lift_offs``, ``landings``,
+        ``min_tire_force``: the smallest total tire force at the samples [N]),
+        ``bump_stops`` per axle (time on the bump and rebound stop [s], engagements,
+        ``max_excess`` [m]: the largest travel beyond a stop), ``hybrid_steps``.
 
     """
     summary = {'peak_abs': {}, 'rms': {}}
@@ -338,21 +406,53 @@ def summarize(col, vehicle=None):
                 entry['static_load'] = static
                 summary['tire_load'][axle] = entry
         summary['actuator'] = _actuator_summary(col)
+    limit_work = float(col['W_limits'][-1]) if 'W_limits' in col else 0.0
     summary['energy'] = {
         'road_work': float(col['W_road'][-1]),
         'actuator_work': float(col['W_actuator'][-1]),
         'dissipated': float(col['W_dissipated'][-1]),
         'stored_final': float(col['E_stored'][-1]),
         'stored_max': float(np.max(col['E_stored'])),
-        'balance_residual': float(col['W_road'][-1] + col['W_actuator'][-1]
+        'balance_residual': float(col['W_road'][-1] + col['W_actuator'][-1] + limit_work
                                   - col['W_dissipated'][-1] - col['E_stored'][-1]),
     }
+    if 'W_limits' in col:
+        summary['energy']['limits_work'] = limit_work
+    if counts is not None:
+        summary['limits'] = _limits_summary(col, vehicle, counts)
     summary['units'] = {'peak_abs': 'SI (m, m/s, rad)', 'energy': 'J',
                         'comfort': 'm/s^2 (vdv: m/s^1.75)', 'travel': 'm',
                         'tire_load': 'N (relative_*: -)', 'actuator': 'N, J'}
     summary['samples'] = int(len(col['t']))
     summary['dt'] = dt
     return summary
+
+
+def _limits_summary(col, vehicle, counts):
+    """Build the ``limits`` block of :func:`summarize` from the counters and columns."""
+    block = {}
+    if counts.get('actuator'):
+        block['actuator'] = counts['actuator']
+    loads = static_axle_loads(vehicle) if vehicle is not None else {}
+    tires = {}
+    stops = {}
+    for axle in AXLES:
+        contact = counts.get(f'contact_{axle}')
+        if contact is not None:
+            entry = dict(contact)
+            if f'tire_load_{axle}' in col and axle in loads:
+                entry['min_tire_force'] = float(np.min(loads[axle] + col[f'tire_load_{axle}']))
+            tires[axle] = entry
+        stop = counts.get(f'stop_{axle}')
+        if stop is not None:
+            stops[axle] = dict(stop)
+    if tires:
+        block['tire_contact'] = tires
+    if stops:
+        block['bump_stops'] = stops
+    if 'hybrid_steps' in counts:
+        block['hybrid_steps'] = counts['hybrid_steps']
+    return block
 
 
 def _actuator_summary(col):
@@ -374,6 +474,9 @@ def _actuator_summary(col):
                        'power_peak': peak(col[f'P_act_{axle}']),
                        'energy_delivered': delivered, 'energy_absorbed': absorbed,
                        'energy_net': delivered - absorbed}
+        for name in ('saturated', 'rate_limited'):
+            if f'{name}_{axle}' in col:
+                block[axle][f'{name}_fraction'] = float(np.mean(col[f'{name}_{axle}']))
     block['total'] = {key: sum(block[axle][key] for axle in AXLES)
                       for key in ('energy_delivered', 'energy_absorbed', 'energy_net')}
     return block

@@ -85,4 +85,19 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           'Noise of the strut and actuator force sensors [N]', 0.0, 1e6, read_only=True),
     Param('sensors.seed', int, 0, 'Seed of the sensor noise; the same seed, the same run',
           0, 2 ** 31 - 1, read_only=True),
-] + _VEHICLE)
+] + _VEHICLE + [
+    Param('limits.tire_contact', bool, False,
+          'Unilateral tire contact (with wheels): a tire cannot pull, the wheel leaves the '
+          'road when the total tire force (static load plus dynamic force) would go '
+          'negative and lands when the tire is compressed again. Off by default: the '
+          'presets before it are linear', read_only=True),
+    Param('limits.travel_compression', float, 0.0,
+          'Suspension travel in compression from static before the bump stop engages; 0 '
+          'for no stop [m]', 0.0, 10.0, read_only=True),
+    Param('limits.travel_extension', float, 0.0,
+          'Suspension travel in extension from static before the rebound stop engages; 0 '
+          'for no stop [m]', 0.0, 10.0, read_only=True),
+    Param('limits.bump_stop_stiffness', float, 500000.0,
+          'Stiffness of the bump and rebound stops beyond the travel, per axle (a stiff '
+          'linear spring) [N/m]', 1.0, 1e9, read_only=True),
+])
