@@ -443,3 +443,70 @@ def start_graph(launcher, scenario, mode='active', namespace=None, before_contro
 def describe_all(processes):
     """Return every process's description, for an assertion message."""
     return '\n\n'.join(process.describe() for process in processes.values())
+
+
+def _socket_inodes(pid):
+    inodes = set()
+    fd_dir = Path(f'/proc/{pid}/fd')
+    for fd in fd_dir.iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith('socket:['):
+            inodes.add(target[len('socket:['):-1])
+    return inodes
+
+
+def _address(text, version):
+    import ipaddress
+    raw = bytes.fromhex(text)
+    if version == 4:
+        return str(ipaddress.IPv4Address(raw[::-1]))
+    words = [raw[i:i + 4][::-1] for i in range(0, 16, 4)]
+    return str(ipaddress.IPv6Address(b''.join(words)))
+
+
+def process_sockets(pid):
+    """
+    Return the internet sockets process ``pid`` holds, from /proc.
+
+    Each entry is a dict: ``protocol`` (``'udp'``, ``'tcp'``, ``'udp6'``, ``'tcp6'``),
+    ``address`` and ``port`` (local), ``state`` (the kernel's hex state: ``'0A'`` is a
+    listening TCP socket, ``'07'`` an unconnected UDP one) and ``inode``. The tables
+    ``/proc/<pid>/net/*`` list the whole network namespace; the process's own sockets are
+    those whose inode is one of its ``/proc/<pid>/fd`` links.
+
+    """
+    inodes = _socket_inodes(pid)
+    found = []
+    for protocol in ('udp', 'tcp', 'udp6', 'tcp6'):
+        version = 6 if protocol.endswith('6') else 4
+        try:
+            rows = Path(f'/proc/{pid}/net/{protocol}').read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            fields = row.split()
+            if fields[9] not in inodes:
+                continue
+            address, port = fields[1].split(':')
+            found.append({'protocol': protocol, 'address': _address(address, version),
+                          'port': int(port, 16), 'state': fields[3], 'inode': fields[9]})
+    return found
+
+
+def rtps_ports(domain_id, participants=120):
+    """
+    Return the RTPS well-known UDP ports of ``domain_id`` (RTPS 2.x spec section 9.6.1.1).
+
+    ``PB + DG * domain + d0`` (discovery multicast), ``+ d2`` (user multicast), and per
+    participant ``PB + DG * domain + d1 + PG * i`` (discovery unicast) and ``+ d3``
+    (user unicast), with PB = 7400, DG = 250, PG = 2, d0 = 0, d1 = 10, d2 = 1, d3 = 11.
+
+    """
+    base = 7400 + 250 * domain_id
+    ports = {'discovery multicast': {base}, 'user multicast': {base + 1},
+             'discovery unicast': {base + 10 + 2 * i for i in range(participants)},
+             'user unicast': {base + 11 + 2 * i for i in range(participants)}}
+    return ports

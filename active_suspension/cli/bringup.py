@@ -9,7 +9,8 @@ through the ament index when the package is installed by colcon, else the entry 
 to this Python), plus ``-p use_sim_time:=true`` for every node but the plant in lockstep
 mode, ``-p active:=...`` for the controller with ``--mode`` and ``-p duration:=...`` for the
 plant with ``--duration``. The processes run on a private ``ROS_DOMAIN_ID`` (101-232) unless
-one is given (``--domain-id`` or the environment), discovery limited to this machine. The
+one is given (``--domain-id`` or the environment), discovery limited to this machine
+(see :func:`graph_environment` for what that does and does not bind). The
 run ends when the plant ends the scenario; every process is then stopped (SIGINT, then
 SIGKILL), also on Ctrl-C or when a node dies, and a failing node's output is printed with a
 non-zero exit code. ``--record BAG`` adds the recorder node, when the package has it.
@@ -24,7 +25,7 @@ lockstep graph runs only as fast as its slowest node, so a node that stops answe
 the plant (or makes it step with zero force, see the plant's ``command_timeout``); on the
 timeout bringup stops every process and ends with exit code 3 and one line that names the
 input the plant waits for and the node behind it, from the processes' states (a node
-paused with SIGSTOP, or dead) and the plant's last warning. A node that dies ends the run at
+paused with SIGSTOP, or dead) and the plant's last log message. A node that dies ends the run at
 once (its exit code, its output).
 
 Plain Python: it never imports rclpy.
@@ -152,7 +153,16 @@ def node_commands(file, lockstep, mode=None, duration=None, record=None):
 
 
 def graph_environment(domain_id=None):
-    """Return the nodes' environment: the domain, discovery on this machine only."""
+    """
+    Return the nodes' environment: the domain, discovery on this machine only.
+
+    ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: rmw_fastrtps (Jazzy) then listens to no
+    multicast, announces to 127.0.0.1 only (initial peers) and uses shared memory for data
+    between processes, but binds its UDP sockets to 0.0.0.0: the domain's discovery and user
+    unicast ports (7400 + 250 domain + 10 + 2 i and + 11 + 2 i), port 7010, and two
+    ephemeral sending ports. test_fault_containment.py measures this.
+
+    """
     environment = dict(os.environ)
     if domain_id is None:
         domain_id = environment.get('ROS_DOMAIN_ID') or random.randint(101, 232)
@@ -240,20 +250,21 @@ class Graph:
         if len(parts) == 1:
             parts.append('no node is stopped or dead (a node that hangs, or a transport '
                          'that loses messages)')
-        warning = self.plant_warning()
-        if warning:
-            parts.append(f"the plant's last warning: {warning}")
+        last = self.plant_last_message()
+        if last:
+            parts.append(f"the plant's last message: {last}")
         return '; '.join(parts)
 
-    def plant_warning(self):
-        """Return the plant's last WARN or ERROR log message, or None."""
+    def plant_last_message(self):
+        """Return the plant's last log message (level and text), or None."""
         try:
             lines = self.output('plant').splitlines()
         except OSError:
             return None
         for line in reversed(lines):
-            if line.startswith(('[WARN]', '[ERROR]')):
-                return line.split(']: ', 1)[-1].strip()
+            if line.startswith('[') and ']: ' in line:
+                level = line[1:line.index(']')]
+                return f'{level} {line.split("]: ", 1)[1].strip()}'
         return None
 
     def stop(self):

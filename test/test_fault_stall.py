@@ -1,0 +1,130 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Lockstep stalls at the command line: ``suspension bringup --timeout``.
+
+A lockstep graph runs only as fast as its slowest node. A node paused mid-run (SIGSTOP)
+stalls the plant: bringup stops every process after ``--timeout`` and ends with exit code 3
+and one line naming the input the plant waits for and the node behind it. A node killed
+mid-run ends the run at once, with its exit code and the signal.
+
+"""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from active_suspension.cli import bringup as bringup_cli
+import pytest
+from ros_process import private_domain_id, wait_for
+from test_graph_bringup import processes_on_domain
+
+pytestmark = pytest.mark.slow
+
+PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
+SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
+TIMEOUT = 20.0  # [s] bringup's --timeout in these tests
+MARGIN = 20.0  # [s] for stopping the processes on a loaded machine
+
+
+def child_pid(parent, executable):
+    """Return the pid of the child of ``parent`` running ``executable``, or None."""
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+            command = (entry / 'cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(')', 1)[1].split()[1])
+        # A console script's command line is the interpreter, then the script.
+        names = [Path(argument.decode()).name for argument in command[:2]]
+        if ppid == parent and executable in names:
+            return int(entry.name)
+    return None
+
+
+def start_bringup(tmp_path, domain_id, *extra):
+    return subprocess.Popen(
+        [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
+         '--log-dir', str(tmp_path / 'logs'), *map(str, extra)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+
+
+def wait_connected(tmp_path, process):
+    plant_log = tmp_path / 'logs' / 'plant.log'
+    assert wait_for(lambda: process.poll() is not None or (
+        plant_log.exists() and 'graph connected' in plant_log.read_text()), 60.0,
+        interval=0.1), 'the graph did not connect'
+    assert process.poll() is None, process.communicate()
+    time.sleep(1.0)   # mid-run
+
+
+def finish(process, timeout):
+    try:
+        return process.communicate(timeout=timeout)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+def test_default_timeout_grows_with_the_scenario():
+    assert bringup_cli.default_timeout(10.0) == 260.0
+    assert bringup_cli.default_timeout(0.2) == pytest.approx(64.0)
+
+
+def test_a_paused_road_profile_stalls_the_plant_and_bringup_names_it(tmp_path):
+    domain_id = 100 + private_domain_id()
+    process = start_bringup(tmp_path, domain_id, '--timeout', TIMEOUT)
+    started = time.monotonic()
+    paused = None
+    try:
+        wait_connected(tmp_path, process)
+        paused = child_pid(process.pid, 'road_profile')
+        assert paused is not None
+        signal_sent = time.monotonic()
+        os.kill(paused, signal.SIGSTOP)
+        stdout, stderr = finish(process, TIMEOUT + MARGIN)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    elapsed = time.monotonic() - started
+    print(f'\nbringup ended {elapsed:.1f} s after its start ({time.monotonic() - signal_sent:.1f}'
+          f' s after SIGSTOP), exit code {process.returncode}:\n{stderr}')
+    assert process.returncode == bringup_cli.EXIT_TIMEOUT, stdout + stderr
+    assert TIMEOUT <= elapsed < TIMEOUT + MARGIN
+    assert 'Traceback' not in stderr
+    line = [text for text in stderr.splitlines() if 'timeout' in text]
+    assert len(line) == 1, stderr
+    assert f'did not end within {TIMEOUT:g} s' in line[0]
+    assert 'the plant waits for road/profile' in line[0]
+    assert f'road_profile (pid {paused}) is stopped (SIGSTOP)' in line[0]
+    assert 'every process stopped' in line[0]
+    assert processes_on_domain(domain_id) == []
+
+
+def test_a_killed_controller_ends_bringup_at_once_with_the_signal(tmp_path):
+    domain_id = 100 + private_domain_id()
+    process = start_bringup(tmp_path, domain_id, '--timeout', 120)
+    try:
+        wait_connected(tmp_path, process)
+        controller = child_pid(process.pid, 'controller')
+        assert controller is not None
+        killed = time.monotonic()
+        os.kill(controller, signal.SIGKILL)
+        stdout, stderr = finish(process, 30.0)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    print(f'\nbringup ended {time.monotonic() - killed:.1f} s after SIGKILL: {stderr[:200]}')
+    assert process.returncode not in (0, None), stdout + stderr
+    assert 'controller failed (exit code -9, killed by SIGKILL)' in stderr
+    assert 'Traceback' not in stderr
+    assert processes_on_domain(domain_id) == []
