@@ -327,7 +327,8 @@ def state_columns(plant: VehiclePlant, response, road_height):
     kinds = model.kinds
     col['E_stored'] = sum(response.energy().values())
     col['W_road'] = -sum(work[f'road_{axle}'] for axle in AXLES)
-    col['W_dissipated'] = sum(w for name, w in work.items() if kinds[name] == 'conductance')
+    col['W_dissipated'] = sum((w for name, w in work.items() if kinds[name] == 'conductance'),
+                              np.zeros(len(response.t)))
     col['W_actuator'] = -sum(work[f'actuator_{axle}'] for axle in AXLES)
     names = list(COLUMNS)
     if all(vehicle.has_wheel(axle) for axle in AXLES):
