@@ -5,12 +5,13 @@ Transport faults in realtime mode: 10 % loss and 0-2 ms jitter on the sensor and
 
 The paper scenario in realtime mode (4 s, the bump 1.5 s in), active, twice: the plain
 graph, then with the relay of fault_relay.py (its own process) between the plant and the
-estimator (the plant's ``sensors/*`` remapped to ``raw/sensors/*``) and between the controller and the plant (the
-controller's ``actuator/command`` remapped to ``raw/actuator/command``): each message
-dropped with probability 0.1 (seeded), the others delayed uniform(0, 2 ms) each,
-independently (so reordered now and then). The loop stays stable, the peaks stay several
-times below passive (the offline passive run of the same file), the degradation is printed
-(peak with relay / peak without), and /diagnostics shows the faults.
+estimator (the plant's ``sensors/*`` remapped to ``raw/sensors/*``) and between the
+controller and the plant (the controller's ``actuator/command`` remapped to
+``raw/actuator/command``): each message dropped with probability 0.1 (seeded), the others
+delayed uniform(0, 2 ms) each, independently (so reordered now and then). The loop stays
+stable, the peaks stay several times below passive (the offline passive run of the same
+file), the degradation is printed (peak with relay / peak without), and /diagnostics shows
+the faults.
 
 """
 
