@@ -446,3 +446,15 @@ def test_fuzz_flood_of_stamps_stays_bounded(flood):
         assert inputs.synchronizer.pending <= MAX_PENDING
     sync = inputs.synchronizer
     assert inputs.steps + sync.pending + sync.evicted + sync.dropped <= len(flood)
+
+
+def test_strict_reading_holds_every_array_to_the_joint_state_rule():
+    road = joint_state(AXLES, 0, effort=[1.0, 2.0])
+    assert road_force_values(road).tolist() == [1.0, 2.0]
+    road.position = []                       # empty: not given, allowed
+    assert road_force_values(road).tolist() == [1.0, 2.0]
+    road.velocity = [0.0]                    # neither empty nor one per name
+    assert reason_of(road_force_values, road) == 'size'
+    assert joint_values(road, AXLES, ('effort',))[0].tolist() == [1.0, 2.0]   # the plant
+    road.velocity = [math.nan, 0.0]          # not read, still not finite
+    assert reason_of(road_force_values, road) == 'non-finite'

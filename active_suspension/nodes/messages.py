@@ -155,7 +155,9 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort'), exac
     fields : sequence of str
         Of ``'position'``, ``'velocity'``, ``'effort'``.
     exact : bool
-        Refuse names other than ``names`` too (default: other joints are ignored).
+        Strict, as the estimator and controller read: refuse names other than ``names``
+        too, and hold every array of the message, read or not, to the JointState rule
+        (empty or as long as ``name``) and to the checks below.
     limit : float, optional
         Largest magnitude accepted (default: any finite value).
 
@@ -179,19 +181,21 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort'), exac
     if unknown or not set(names) <= set(given):
         raise MessageError(f'expected joints {list(names)}, got {given}', 'names')
     columns = [given.index(name) for name in names]
-    values = []
-    for field in fields:
+    checked = ('position', 'velocity', 'effort') if exact else fields
+    arrays = {}
+    for field in checked:
         array = getattr(message, field)
-        if len(array) != len(given):
+        if len(array) != len(given) and (field in fields or len(array) != 0):
             raise MessageError(f'{field} has {len(array)} values for {len(given)} names',
                                'size')
-        selected = np.array([array[k] for k in columns], dtype=float)
-        if not np.all(np.isfinite(selected)):
-            raise MessageError(f'{field} is not finite: {selected.tolist()}', 'non-finite')
-        if limit is not None and np.any(np.abs(selected) > limit):
-            raise MessageError(f'{field} beyond +-{limit:g}: {selected.tolist()}', 'range')
-        values.append(selected)
-    return tuple(values)
+        array = np.array(array if exact else [array[k] for k in columns], dtype=float)
+        if not np.all(np.isfinite(array)):
+            raise MessageError(f'{field} is not finite: {array.tolist()}', 'non-finite')
+        if limit is not None and np.any(np.abs(array) > limit):
+            raise MessageError(f'{field} beyond +-{limit:g}: {array.tolist()}', 'range')
+        if field in fields:
+            arrays[field] = array[columns] if exact else array
+    return tuple(arrays[field] for field in fields)
 
 
 def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0)):

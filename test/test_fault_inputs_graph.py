@@ -1,0 +1,408 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Faults injected into a running node graph: bad messages, a stale or dead estimator.
+
+* lockstep, the paper's scenario shortened: while the graph runs, the test publishes bad
+  messages of every kind (not finite, wrong sizes, missing, unknown and repeated names,
+  values out of range, stamps far ahead, before time and before the last step) on every
+  topic the estimator and controller subscribe. The run still equals the offline
+  simulator, and each node's /diagnostics counts exactly what was injected, per topic and
+  reason;
+* realtime: the estimator is paused (SIGSTOP), resumed (SIGCONT), killed (SIGKILL) and
+  started again. The controller's /diagnostics goes to ERROR naming the stale estimate
+  topics within ``input_timeout`` plus a diagnostics period, its commands go to zero, and
+  it resumes the law (non-zero commands, OK) when estimates return; the times are printed
+  (``pytest -s``). The plant paused the same way makes the estimator report its sensors
+  stale.
+
+"""
+
+import math
+from pathlib import Path
+import signal
+import threading
+import time
+
+from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.nodes.messages import estimate_messages, MAX_PENDING, sensor_messages
+from active_suspension.scenario import load_scenario
+from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
+from active_suspension.sim.parameters import PLANT_PARAMS
+from active_suspension.sim.plant import PlantConfig, VehiclePlant
+from active_suspension.sim.sensors import MEASUREMENTS
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import pytest
+from rclpy.duration import Duration
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_process import describe_all, scenario_copy, start_graph, TopicRecorder, wait_for
+from sensor_msgs.msg import Imu, JointState
+from test_graph_lockstep import assert_equals_offline
+
+pytestmark = pytest.mark.slow
+
+PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
+DURATION = 2.0  # [s] simulated, lockstep
+RUN_TIMEOUT = 90.0  # [s] wall
+# Realtime graphs on this loaded 2-core machine stall for a few hundred ms at times (a
+# stall longer than input_timeout is a genuine fall-back, and a message older than
+# input_max_age a genuine drop); the defaults are 0.25 s and 0.5 s, the tests give room.
+INPUT_TIMEOUT = 0.5  # [s]
+STALE_PARAMETERS = {'input_timeout': INPUT_TIMEOUT, 'input_max_age': 2.0}
+DIAGNOSTICS_PERIOD = 1.0  # [s]
+SENSOR_TOPICS = ('sensors/imu', 'sensors/suspension', 'sensors/road_force')
+ESTIMATE_TOPICS = ('estimate/road_force', 'estimate/state')
+
+
+def paper_model():
+    scenario = load_scenario(PAPER)
+    plant_params = scenario.params(PLANT_PARAMS)
+    plant = VehiclePlant(PlantConfig.from_params(plant_params))
+    loop = LoopConfig.from_params(plant.dt, plant_params, scenario.params(ESTIMATOR_PARAMS),
+                                  scenario.params(CONTROLLER_PARAMS))
+    return plant, loop
+
+
+def stamp(message, sec, nanosec=0):
+    message.header.stamp = Time(sec=sec, nanosec=nanosec)
+    return message
+
+
+def bad_joint_states(make):
+    """
+    Return ``(reason, message)`` pairs of bad JointStates built from ``make()``, a valid one.
+
+    One message per way of being bad; every one would be valid but for that.
+
+    """
+    def variant(change):
+        message = make()
+        change(message)
+        return message
+
+    def set_value(field, value):
+        def change(message):
+            values = list(getattr(message, field))
+            values[0] = value
+            setattr(message, field, values)
+        return change
+
+    def renamed(names):
+        def change(message):
+            message.name = names(list(message.name))
+        return change
+
+    def resized(message):
+        message.velocity = list(message.velocity) + [0.0]
+
+    def drop_last(message):
+        message.name = list(message.name)[:-1]
+        for field in ('position', 'velocity', 'effort'):
+            setattr(message, field, list(getattr(message, field))[:-1])
+
+    return [
+        ('non-finite', variant(set_value('position', math.nan))),
+        ('non-finite', variant(set_value('effort', -math.inf))),
+        ('size', variant(resized)),
+        ('size', variant(lambda m: setattr(m, 'position', list(m.position)[:-1]))),
+        ('names', variant(renamed(lambda n: n[:-1] + ['not_a_joint']))),   # unknown
+        ('names', variant(drop_last)),                                      # missing
+        ('names', variant(renamed(lambda n: [n[0]] + n[:-1]))),            # repeated
+        ('range', variant(set_value('velocity', 1e12))),
+        ('stamp', stamp(make(), 1_000_000)),        # 1e6 s ahead
+        ('stamp', stamp(make(), -100)),             # before the start of time
+        ('stamp', stamp(make(), 0)),                # before the last step (sent later on)
+    ]
+
+
+def bad_imus(make):
+    """Return ``(reason, message)`` pairs of bad Imu messages built from ``make()``."""
+    def variant(change):
+        message = make()
+        change(message)
+        return message
+
+    return [
+        ('non-finite', variant(lambda m: setattr(m.linear_acceleration, 'z', math.nan))),
+        ('non-finite', variant(lambda m: setattr(m.orientation, 'x', math.inf))),
+        ('range', variant(lambda m: setattr(m.angular_velocity, 'y', -1e12))),
+        ('range', variant(lambda m: setattr(m.orientation, 'w', 2.0))),   # not a unit q
+        ('stamp', stamp(make(), 1_000_000)),
+        ('stamp', stamp(make(), -100)),
+        ('stamp', stamp(make(), 0)),
+    ]
+
+
+def injections():
+    """Return topic -> [(reason, message)]: the bad messages of every kind, per topic."""
+    plant, loop = paper_model()
+    sample = np.linspace(-0.1, 0.1, len(MEASUREMENTS))
+
+    def sensors(k):
+        return lambda: sensor_messages(0, sample, np.zeros(len(MEASUREMENTS)))[k]
+
+    def estimates(k):
+        estimate = EstimatorCore(plant, loop).step(sample)
+        return lambda: estimate_messages(0, estimate, list(plant.model.states))[k]
+
+    return {
+        'sensors/imu': bad_imus(sensors(0)),
+        'sensors/suspension': bad_joint_states(sensors(1)),
+        'sensors/road_force': bad_joint_states(sensors(2)),
+        'estimate/road_force': bad_joint_states(estimates(0)),
+        'estimate/state': bad_joint_states(estimates(1)),
+    }
+
+
+def latest_status(diagnostics, node, after=0):
+    """Return (level, message, values) of the newest status of ``node``, or None."""
+    for array in reversed(diagnostics.snapshot()[after:]):
+        for status in array.status:
+            if status.name.startswith(f'/{node}:'):
+                return (status.level, status.message,
+                        {kv.key: kv.value for kv in status.values})
+    return None
+
+
+def level_of(level):
+    return level if isinstance(level, int) else int.from_bytes(level, 'little')
+
+
+def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tmp_path):
+    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
+                             {'suspension_plant': {'duration': DURATION}})
+    state = TopicRecorder(probe, JointState, '/suspension/state')
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    publishers = {topic: probe.node.create_publisher(
+        Imu if topic == 'sensors/imu' else JointState, f'/{topic}', qos)
+        for topic in SENSOR_TOPICS + ESTIMATE_TOPICS}
+    bad = injections()
+
+    def connect(processes):
+        assert wait_for(lambda: state.connected, 20.0), describe_all(processes)
+
+    processes = start_graph(launcher, scenario, 'active', None, connect)
+    plant = processes['plant']
+    # Inject once the graph is stepping (a stamp-0 message is then before the last step),
+    # into subscriptions already matched (none of it lost to discovery).
+    assert wait_for(lambda: len(state.snapshot()) > 100 or not plant.running, RUN_TIMEOUT), \
+        describe_all(processes)
+    assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in publishers.values()),
+                    20.0), describe_all(processes)
+    injected_at = len(state.snapshot())
+    for rounds in range(2):
+        for topic, messages in bad.items():
+            for _, message in messages:
+                publishers[topic].publish(message)
+        time.sleep(0.05)
+    for publisher in publishers.values():
+        assert publisher.wait_for_all_acked(Duration(seconds=10.0)), publisher.topic_name
+    injected_by = len(state.snapshot())
+    assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
+    assert plant.wait(5.0) == 0, plant.describe()
+
+    # The run is the clean one: equal to the offline simulator sample for sample.
+    error, _ = assert_equals_offline(state.snapshot(), scenario, 'active')
+
+    expected = {topic: {} for topic in bad}
+    for topic, messages in bad.items():
+        for reason, _ in messages:
+            expected[topic][reason] = expected[topic].get(reason, 0) + 2
+    nodes = {'bump_estimator': SENSOR_TOPICS, 'suspension_controller': ESTIMATE_TOPICS}
+    resends = int(latest_status(diagnostics, 'suspension_plant')[2]['resends'])
+
+    def counted(node, topics):
+        status = latest_status(diagnostics, node)
+        if status is None:
+            return False
+        values = status[2]
+        for topic in topics:
+            for reason, count in expected[topic].items():
+                seen = int(values[f'{topic} dropped {reason}'])
+                # A resend of step k can lose the race with step k + 1 (lockstep): its
+                # late messages count as 'stamp' too. Without resends, exactly.
+                if not (count <= seen <= count + (3 * resends if reason == 'stamp' else 0)):
+                    return False
+        return status
+
+    for node, topics in nodes.items():
+        status = wait_for(lambda: counted(node, topics), 3 * DIAGNOSTICS_PERIOD + 5.0)
+        assert status, (node, expected, latest_status(diagnostics, node))
+        level, message, values = status
+        assert level_of(level) == 1, (node, message)          # WARN with the counts
+        assert 'dropped' in message, message
+        assert int(values['pending steps']) <= MAX_PENDING
+        assert processes[node.split('_')[-1] if node != 'bump_estimator'
+                         else 'estimator'].running, node
+    print(f'\ninjected during steps {injected_at}-{injected_by} of '
+          f'{int(DURATION * 1000) + 1}, plant resends {resends}, max |z - offline| = '
+          f'{error:.3g} m')
+    for node, topics in nodes.items():
+        values = latest_status(diagnostics, node)[2]
+        for topic in topics:
+            shown = ', '.join(f'{reason} {count}/{values[f"{topic} dropped {reason}"]}'
+                              for reason, count in expected[topic].items())
+            print(f'  {node} {topic} (injected/dropped): {shown}')
+
+
+class CommandLog:
+    """The commands the controller sends, with the test's receive time (monotonic)."""
+
+    def __init__(self, probe, topic='/actuator/command'):
+        self.lock = threading.Lock()
+        self.entries = []
+        self.subscription = probe.node.create_subscription(
+            JointState, topic, self.on_message,
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+
+    def on_message(self, message):
+        with self.lock:
+            self.entries.append((time.monotonic(), tuple(message.effort)))
+
+    def since(self, start):
+        with self.lock:
+            return [effort for received, effort in self.entries if received >= start]
+
+    def first(self, start, predicate):
+        """Return the receive time of the first command after ``start`` meeting predicate."""
+        with self.lock:
+            for received, effort in self.entries:
+                if received >= start and predicate(effort):
+                    return received
+        return None
+
+
+def wait_status(diagnostics, node, predicate, timeout, after=0):
+    """
+    Wait for a status of ``node`` meeting predicate; return (test time seen, status).
+
+    Only statuses from the ``after``-th /diagnostics message on count.
+
+    """
+    found = wait_for(lambda: (lambda s: s if s is not None and predicate(s) else None)(
+        latest_status(diagnostics, node, after)), timeout, interval=0.01)
+    return (time.monotonic(), found) if found else (None, latest_status(diagnostics, node))
+
+
+def is_zero(effort):
+    return all(value == 0.0 for value in effort)
+
+
+def is_law(effort):
+    return all(abs(value + 100.0) < 1e-6 for value in effort)   # -K A on each axle
+
+
+def realtime_step_scenario(tmp_path, name):
+    # A step road under both axles from t = 0: a constant road force of K A = 100 N, so the
+    # counter-force command is -100 N on every step while the law runs.
+    return scenario_copy(PAPER, tmp_path / name, {
+        'road_profile': {'profile': 'step', 'step.height': 0.05, 'step.start_distance': -10.0},
+        'suspension_plant': {'clock_mode': 'realtime', 'duration': 120.0,
+                             'command_timeout': 1.0},
+        'bump_estimator': STALE_PARAMETERS, 'suspension_controller': STALE_PARAMETERS})
+
+
+def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, tmp_path):
+    scenario = realtime_step_scenario(tmp_path, 'realtime_step.yaml')
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    commands = CommandLog(probe)
+    processes = start_graph(launcher, scenario, 'active', None,
+                            lambda _: wait_for(lambda: diagnostics.connected, 20.0),
+                            lockstep=False)
+    controller = 'suspension_controller'
+    ok = (lambda s: level_of(s[0]) < 2 and s[2]['stale'] == 'no' and int(s[2]['steps']) > 0)
+    error = (lambda s: level_of(s[0]) == 2 and 'estimate/road_force stale' in s[1]
+             and 'estimate/state stale' in s[1])
+    assert wait_for(lambda: commands.first(0.0, is_law), 40.0), describe_all(processes)
+    assert wait_status(diagnostics, controller, ok, 20.0)[0], describe_all(processes)
+    estimator = processes['estimator']
+    timings = {}
+
+    def fall_back(label, action):
+        after = len(diagnostics.snapshot())
+        start = time.monotonic()
+        action()
+        seen, status = wait_status(diagnostics, controller, error, 20.0, after)
+        assert seen, (label, status, describe_all(processes))
+        zero = wait_for(lambda: commands.first(start, is_zero), 10.0)
+        assert zero, (label, commands.since(start)[-5:])
+        # Zero from then on while the estimates are stale (nothing else is commanded).
+        time.sleep(0.3)
+        after = commands.since(zero)
+        assert after and all(is_zero(e) for e in after), (label, after[-5:])
+        timings[label] = (seen - start, zero - start)
+        assert all(processes[n].running for n in ('plant', 'controller')), label
+        return status
+
+    def resume(label, action):
+        after = len(diagnostics.snapshot())
+        start = time.monotonic()
+        action()
+        back = wait_for(lambda: commands.first(start, is_law), 40.0)
+        assert back, (label, commands.since(start)[-5:], describe_all(processes))
+        seen, status = wait_status(diagnostics, controller, ok, 20.0, after)
+        assert seen, (label, status)
+        timings[label] = (seen - start, back - start)
+
+    status = fall_back('SIGSTOP', lambda: estimator.process.send_signal(signal.SIGSTOP))
+    assert 'zero force' in status[1], status
+    resume('SIGCONT', lambda: estimator.process.send_signal(signal.SIGCONT))
+    fall_back('SIGKILL', estimator.process.kill)
+    estimator.process.wait(5.0)
+
+    def restart():
+        processes['estimator'] = launcher.start('estimator', scenario)
+
+    resume('restart', restart)
+    values = latest_status(diagnostics, controller)[2]
+    assert int(values['fallbacks to passive']) >= 2, values
+    print(f'\ninput_timeout {INPUT_TIMEOUT} s, diagnostics period {DIAGNOSTICS_PERIOD} s; '
+          'seconds from the action to (ERROR or OK on /diagnostics, first zero or law '
+          'command):')
+    for label, (status_time, command_time) in timings.items():
+        print(f'  {label}: status {status_time:.3f} s, commands {command_time:.3f} s')
+    print(f'  controller: {values["fallbacks to passive"]} fallbacks, '
+          f'{values["zero commands in fallback"]} zero commands')
+    # The brief's bound, with room for a loaded machine: ERROR within input_timeout and one
+    # diagnostics period (the controller reports at once; the bound is not on speed).
+    for label in ('SIGSTOP', 'SIGKILL'):
+        assert timings[label][0] < INPUT_TIMEOUT + DIAGNOSTICS_PERIOD + 2.0, timings
+
+
+def test_paused_plant_makes_the_estimator_report_stale_sensors(launcher, probe, tmp_path):
+    scenario = realtime_step_scenario(tmp_path, 'realtime_pause.yaml')
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    commands = CommandLog(probe)
+    processes = start_graph(launcher, scenario, 'active', None,
+                            lambda _: wait_for(lambda: diagnostics.connected, 20.0),
+                            lockstep=False)
+    estimator = 'bump_estimator'
+    assert wait_for(lambda: commands.first(0.0, is_law), 40.0), describe_all(processes)
+    assert wait_status(diagnostics, estimator, lambda s: s[2]['stale'] == 'no', 20.0)[0]
+    plant = processes['plant']
+    after = len(diagnostics.snapshot())
+    start = time.monotonic()
+    plant.process.send_signal(signal.SIGSTOP)
+    try:
+        seen, status = wait_status(
+            diagnostics, estimator,
+            lambda s: level_of(s[0]) == 2 and all(f'{t} stale' in s[1] for t in SENSOR_TOPICS),
+            20.0, after)
+        assert seen, status
+    finally:
+        plant.process.send_signal(signal.SIGCONT)
+    stale_after = seen - start
+    after = len(diagnostics.snapshot())
+    resumed = time.monotonic()
+    seen, status = wait_status(
+        diagnostics, estimator,
+        lambda s: level_of(s[0]) < 2 and int(s[2]['restarts after stale sensors']) >= 1, 20.0,
+        after)
+    assert seen, status
+    assert wait_for(lambda: commands.first(resumed, is_law), 20.0)
+    print(f'\nplant paused: estimator ERROR after {stale_after:.3f} s, back after '
+          f'{seen - resumed:.3f} s: {status[1]}')
+    assert all(p.running for p in processes.values()), describe_all(processes)
