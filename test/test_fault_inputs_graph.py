@@ -406,3 +406,38 @@ def test_paused_plant_makes_the_estimator_report_stale_sensors(launcher, probe, 
     print(f'\nplant paused: estimator ERROR after {stale_after:.3f} s, back after '
           f'{seen - resumed:.3f} s: {status[1]}')
     assert all(p.running for p in processes.values()), describe_all(processes)
+
+
+def test_lockstep_controller_reports_the_step_it_waits_for(launcher, probe, tmp_path):
+    # Lockstep: no step without the estimates. A paused estimator leaves the controller
+    # nothing to answer; it reports the step it waits for, and goes on when they return.
+    scenario = scenario_copy(PAPER, tmp_path / 'lockstep_long.yaml', {
+        'suspension_plant': {'duration': 600.0},
+        'bump_estimator': STALE_PARAMETERS, 'suspension_controller': STALE_PARAMETERS})
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    state = TopicRecorder(probe, JointState, '/suspension/state')
+    processes = start_graph(launcher, scenario, 'active', None,
+                            lambda _: wait_for(lambda: state.connected, 20.0))
+    assert wait_for(lambda: len(state.snapshot()) > 100, RUN_TIMEOUT), describe_all(processes)
+    estimator = processes['estimator']
+    after = len(diagnostics.snapshot())
+    start = time.monotonic()
+    estimator.process.send_signal(signal.SIGSTOP)
+    try:
+        seen, status = wait_status(
+            diagnostics, 'suspension_controller',
+            lambda s: level_of(s[0]) == 2 and 'waiting for estimates of step' in s[1],
+            INPUT_TIMEOUT + 3 * DIAGNOSTICS_PERIOD + 20.0, after)
+        assert seen, (status, describe_all(processes))
+    finally:
+        estimator.process.send_signal(signal.SIGCONT)
+    waited = seen - start
+    steps = len(state.snapshot())
+    after = len(diagnostics.snapshot())
+    back, status_back = wait_status(
+        diagnostics, 'suspension_controller', lambda s: s[2]['stale'] == 'no', 30.0, after)
+    assert back, (status_back, describe_all(processes))
+    assert wait_for(lambda: len(state.snapshot()) > steps + 100, 30.0), describe_all(processes)
+    print(f'\nlockstep, estimator paused: controller ERROR after {waited:.3f} s: '
+          f'{status[1]!r}')
+    assert all(p.running for p in processes.values()), describe_all(processes)
