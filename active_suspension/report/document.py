@@ -54,6 +54,16 @@ TABLE_ROWS = (
     ('road power rear, peak', ('road_power', 'rear', 'peak'), 1.0, 'W'),
     ('road work front, net', ('road_power', 'front', 'net'), 1.0, 'J'),
     ('road work rear, net', ('road_power', 'rear', 'net'), 1.0, 'J'),
+    ('tire in the air front, of the samples', ('limits', 'front', 'air_fraction'), 1e2, '%'),
+    ('tire in the air rear, of the samples', ('limits', 'rear', 'air_fraction'), 1e2, '%'),
+    ('lift-offs front', ('limits', 'front', 'lift_offs'), 1.0, 'count'),
+    ('lift-offs rear', ('limits', 'rear', 'lift_offs'), 1.0, 'count'),
+    ('on a bump or rebound stop front', ('limits', 'front', 'stop_fraction'), 1e2, '%'),
+    ('on a bump or rebound stop rear', ('limits', 'rear', 'stop_fraction'), 1e2, '%'),
+    ('actuator saturated front', ('limits', 'front', 'saturated_fraction'), 1e2, '%'),
+    ('actuator saturated rear', ('limits', 'rear', 'saturated_fraction'), 1e2, '%'),
+    ('actuator rate-limited front', ('limits', 'front', 'rate_limited_fraction'), 1e2, '%'),
+    ('actuator rate-limited rear', ('limits', 'rear', 'rate_limited_fraction'), 1e2, '%'),
 )
 
 #: Rows of the latency table: (label, keys in the latency dict).

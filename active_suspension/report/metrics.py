@@ -84,7 +84,11 @@ def run_metrics(columns):
         ``actuator``: per axle, :class:`~active_suspension.metrics.ActuatorEffort` [N, W, J],
         when the run has ``F_act_*``;
         ``road_power``: per axle, the peak |P| [W] and the energy the road delivers and
-        takes back [J] (Fig. 9a).
+        takes back [J] (Fig. 9a);
+        ``limits``: per axle, from the offline run's physical-limit and saturation columns
+        where present (``contact_*``, ``stop_*``, ``saturated_*``, ``rate_limited_*``):
+        ``air_fraction`` and ``lift_offs`` (at the samples), ``stop_fraction``,
+        ``saturated_fraction``, ``rate_limited_fraction``.
 
     """
     t = columns['t']
@@ -120,7 +124,29 @@ def run_metrics(columns):
             result['road_power'][axle] = {
                 'peak': peak(columns[f'P_{axle}']), 'delivered': energy.delivered,
                 'absorbed': energy.absorbed, 'net': energy.net}
+    limits = _limit_metrics(columns)
+    if limits:
+        result['limits'] = limits
     return result
+
+
+def _limit_metrics(columns):
+    """Per axle: fractions of the samples in the air, on a stop, at an actuator limit."""
+    block = {}
+    for axle in AXLES:
+        entry = {}
+        contact = columns.get(f'contact_{axle}')
+        if contact is not None:
+            entry['air_fraction'] = float(np.mean(contact == 0.0))
+            entry['lift_offs'] = int(np.sum((contact[1:] == 0.0) & (contact[:-1] != 0.0)))
+        if f'stop_{axle}' in columns:
+            entry['stop_fraction'] = float(np.mean(columns[f'stop_{axle}'] != 0.0))
+        for name in ('saturated', 'rate_limited'):
+            if f'{name}_{axle}' in columns:
+                entry[f'{name}_fraction'] = float(np.mean(columns[f'{name}_{axle}'] != 0.0))
+        if entry:
+            block[axle] = entry
+    return block
 
 
 #: Measures compared between a passive and an active run: (label, path in the metrics).
