@@ -266,6 +266,15 @@ class CommandLog:
         with self.lock:
             return [effort for received, effort in self.entries if received >= start]
 
+    def zero_since(self, start):
+        """Return the receive time of the first of the zero commands ending the log."""
+        with self.lock:
+            entries = [(r, e) for r, e in self.entries if r >= start]
+        first = None
+        for received, effort in entries:
+            first = (first or received) if is_zero(effort) else None
+        return first
+
     def first(self, start, predicate):
         """Return the receive time of the first command after ``start`` meeting predicate."""
         with self.lock:
@@ -327,12 +336,12 @@ def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, t
         action()
         seen, status = wait_status(diagnostics, controller, error, 20.0, after)
         assert seen, (label, status, describe_all(processes))
-        zero = wait_for(lambda: commands.first(start, is_zero), 10.0)
-        assert zero, (label, commands.since(start)[-5:])
-        # Zero from then on while the estimates are stale (nothing else is commanded).
-        time.sleep(0.3)
-        after = commands.since(zero)
-        assert after and all(is_zero(e) for e in after), (label, after[-5:])
+        # Zero from then on while the estimates are stale (nothing else is commanded); a
+        # zero from the law itself (a restarted delay line) before it does not count.
+        time.sleep(0.5)
+        zero = commands.zero_since(start)
+        assert zero and zero <= seen + 1.0, (label, commands.since(start)[-5:])
+        assert len(commands.since(seen + 0.1)) >= 3, label   # every WATCHDOG_PERIOD
         timings[label] = (seen - start, zero - start)
         assert all(processes[n].running for n in ('plant', 'controller')), label
         return status
