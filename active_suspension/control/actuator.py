@@ -72,9 +72,9 @@ class Actuator:
         unlimited = self.force + change
         self.force = np.clip(unlimited, -self.max_force, self.max_force)
         self.steps += 1
-        if self._limited:
-            self.rate_limited = np.abs(wanted) > self.max_step
-            self.saturated = np.abs(unlimited) > self.max_force
+        if self._limited:       # a limit acted where it changed the value
+            self.rate_limited = change != wanted
+            self.saturated = self.force != unlimited
             self.rate_limited_steps += self.rate_limited
             self.saturated_steps += self.saturated
         return self.force.copy()

@@ -419,8 +419,9 @@ def summarize(col, vehicle=None, counts=None):
     }
     if 'W_limits' in col:
         summary['energy']['limits_work'] = limit_work
-    if counts is not None:
-        summary['limits'] = _limits_summary(col, vehicle, counts)
+    limits = _limits_summary(col, vehicle, counts) if counts is not None else {}
+    if limits:
+        summary['limits'] = limits
     summary['units'] = {'peak_abs': 'SI (m, m/s, rad)', 'energy': 'J',
                         'comfort': 'm/s^2 (vdv: m/s^1.75)', 'travel': 'm',
                         'tire_load': 'N (relative_*: -)', 'actuator': 'N, J'}

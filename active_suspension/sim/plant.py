@@ -474,9 +474,9 @@ class LimitStepper:
         limits = self.limits
         if self.mode == limits.nominal:
             gu = limits.guard_u @ u + limits.guard_0
-            if np.min(limits.guard_x @ x + gu) >= 0.0:
+            if min((limits.guard_x @ x + gu).tolist()) >= 0.0:
                 x_next = limits.Ad @ x + limits.B0 @ u
-                if np.min(limits.guard_x @ x_next + gu) >= 0.0:
+                if min((limits.guard_x @ x_next + gu).tolist()) >= 0.0:
                     self.step_index += 1
                     return x_next
         x_next = self._hybrid(x, u)
