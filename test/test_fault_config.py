@@ -285,9 +285,6 @@ RCL_CASES = [
 ]
 
 
-@pytest.mark.xfail(reason='nodes/common.py run_node calls rclpy.init outside its error '
-                          'handling: rcl refuses the file with RCLError and a traceback '
-                          '(exit code 1); the nodes owner is to catch it', strict=False)
 @pytest.mark.parametrize('make', [c[1] for c in RCL_CASES], ids=[c[0] for c in RCL_CASES])
 def test_node_with_an_unreadable_params_file_says_so_in_one_line(tmp_path, make):
     path = make(tmp_path)

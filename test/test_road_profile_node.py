@@ -138,7 +138,7 @@ def test_wall_clock_samples_at_rate_with_the_right_heights(launcher, graph, ramp
     rate_hz, speed, wheelbase = 200.0, 12.5, 2.5
     process = launcher.start('road_profile', parameters={
         'profile': 'csv', 'csv.file': str(ramp_csv), 'rate_hz': rate_hz, 'speed': speed,
-        'wheelbase': wheelbase, 'initial_distance': 3.0})
+        'wheelbase': wheelbase, 'initial_distance': 3.0, 'drive_start': 'node'})
     recorder = ProfileRecorder(graph, '/road/profile')
     statuses = []
     graph.node.create_subscription(DiagnosticArray, '/diagnostics',
@@ -168,6 +168,40 @@ def test_wall_clock_samples_at_rate_with_the_right_heights(launcher, graph, ramp
     assert values['profile'] == 'csv'
     assert float(values['distance [m]']) >= 3.0
     assert float(values['publish rate [Hz]']) == pytest.approx(rate_hz, rel=0.2)
+
+
+def test_wall_clock_drive_starts_at_the_plants_first_step(launcher, graph, ramp_csv):
+    # drive_start: plant (the default): standing at initial_distance until the first
+    # suspension/state message, then x = initial_distance + speed * (t - its stamp).
+    speed = 12.5
+    process = launcher.start('road_profile', parameters={
+        'profile': 'csv', 'csv.file': str(ramp_csv), 'rate_hz': 200.0, 'speed': speed,
+        'initial_distance': 3.0})
+    recorder = ProfileRecorder(graph, '/road/profile')
+    plant = graph.node.create_publisher(JointState, 'suspension/state', 10)
+    connect(graph, process, publishers=[plant], recorder=recorder)
+    assert wait_for(lambda: len(recorder.samples) > 20, 10.0), process.describe()
+    _, standing, standing_rate, _, _ = recorder.arrays()
+    np.testing.assert_allclose(standing[:, 0], 3.0 * RAMP_SLOPE, rtol=0.0, atol=1e-12)
+    np.testing.assert_array_equal(standing_rate, 0.0)
+
+    start = graph.node.get_clock().now()
+    started = JointState(name=['front'], position=[0.0], velocity=[0.0], effort=[0.0])
+    started.header.stamp = start.to_msg()
+    plant.publish(started)
+    count = len(recorder.samples)
+    assert wait_for(lambda: len(recorder.samples) > count + 40, 10.0), process.describe()
+    stamps, position, velocity, _, _ = recorder.arrays()
+    # the samples taken before the start message arrived still stand
+    moving = position[:, 0] > 3.0 * RAMP_SLOPE + 1e-12
+    first = np.argmax(moving)
+    assert moving[first:].all() and moving.sum() > 20
+    assert 0 <= stamps[first] - start.nanoseconds < 1e9, 'driving within 1 s of the start'
+    seconds = (stamps[moving] - start.nanoseconds) / 1e9
+    np.testing.assert_allclose(position[moving, 0] / RAMP_SLOPE, 3.0 + speed * seconds,
+                               rtol=0.0, atol=1e-9)
+    np.testing.assert_allclose(velocity[moving], RAMP_SLOPE * speed, rtol=1e-12)
+    assert 'the plant started' in process.output
 
 
 def test_distance_from_odometry_is_the_integral_of_its_speed(launcher, graph, ramp_csv):

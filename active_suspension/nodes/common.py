@@ -21,6 +21,7 @@ The rclpy glue every node of the package shares.
 
 import array
 import math
+import re
 
 from active_suspension.params import Param, ParameterError, ParamTable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -283,6 +284,20 @@ def _text(value):
     return str(value)
 
 
+def rcl_reason(error):
+    """
+    Return an rcl error message as one line, without rcl's source locations.
+
+    ``failed to initialize rcl: Couldn't parse params file: '--params-file x.yaml'. Error:
+    Error opening YAML file, at /project/src/parser.c:271, at ...`` becomes ``Couldn't parse
+    params file: '--params-file x.yaml'. Error: Error opening YAML file``.
+
+    """
+    text = ' '.join(str(error).split())
+    text = re.sub(r', at [^ ,]+:\d+', '', text)
+    return text.split('failed to initialize rcl: ', 1)[-1]
+
+
 def run_node(node_class, args=None, node_name=None):
     """
     Run one node until Ctrl-C or shutdown: the body of every node's ``main``.
@@ -299,8 +314,9 @@ def run_node(node_class, args=None, node_name=None):
     Returns
     -------
     int
-        0 after a normal shutdown, :data:`EXIT_PARAMETER_ERROR` when the node refused its
-        parameters (the problem is logged as one error line, without a traceback), or the
+        0 after a normal shutdown, :data:`EXIT_PARAMETER_ERROR` when rcl refused the
+        arguments (a params file it cannot read) or the node refused its parameters (the
+        problem is logged as one error line, without a traceback), or the
         integer result of the node's ``finished`` future.
 
     Notes
@@ -309,7 +325,12 @@ def run_node(node_class, args=None, node_name=None):
     the plant ends at the end of its scenario.
 
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except RuntimeError as error:   # rcl's RCLError: e.g. a params file it cannot read
+        rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
+            f'invalid arguments, not starting: {rcl_reason(error)}')
+        return EXIT_PARAMETER_ERROR
     node = None
     code = 0
     try:

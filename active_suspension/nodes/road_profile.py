@@ -13,8 +13,11 @@ Health on ``/diagnostics`` about once a second (wall time).
 
 Distance: the front axle is at ``x(t)``, the rear one at ``x(t) - wheelbase``. With
 ``speed_source: parameter``, ``x(t) = initial_distance + speed * t``, ``t`` counted from
-simulated time zero with ``use_sim_time``, else from the node's start (a run-time change of
-``speed`` continues from the distance reached). With ``speed_source: odom``, the speed is
+simulated time zero with ``use_sim_time``; on the wall clock from the stamp of the plant's
+first ``suspension/state`` message (``drive_start: plant``, the default: a realtime run
+meets its bump however long the graph took to connect; until then the car stands at
+``initial_distance``), or from the node's start (``drive_start: node``). A run-time change
+of ``speed`` continues from the distance reached. With ``speed_source: odom``, the speed is
 ``twist.twist.linear.x`` of ``nav_msgs/Odometry`` on topic ``odom``: the forward speed in
 the vehicle frame (``child_frame_id``), signed, so reversing drives back along the road;
 the lateral component is side slip, not travel along the road, and is ignored. It is
@@ -61,6 +64,12 @@ class RoadProfileNode(Node):
         # Times are seconds since an epoch: simulated time zero, or the node's start.
         use_sim_time = self.get_parameter('use_sim_time').value
         self._epoch_ns = 0 if use_sim_time else self.get_clock().now().nanoseconds
+        self.plant_subscription = None
+        if (not use_sim_time and self.params['speed_source'] == 'parameter'
+                and self.params['drive_start'] == 'plant'):
+            self._epoch_ns = None   # standing until the plant's first step
+            self.plant_subscription = self.create_subscription(
+                JointState, 'suspension/state', self.on_plant_started, 10)
         self.integrator = DistanceIntegrator(self.params['initial_distance'])
         self.odometry_received = 0
         if self.params['speed_source'] == 'parameter':
@@ -95,7 +104,19 @@ class RoadProfileNode(Node):
             f'{self.profile_publisher.topic_name}')
 
     def _seconds(self, nanoseconds):
+        if self._epoch_ns is None:
+            return 0.0
         return (nanoseconds - self._epoch_ns) / 1e9
+
+    def on_plant_started(self, message):
+        """Start the drive at the stamp of the plant's first step (drive_start: plant)."""
+        if self._epoch_ns is None:
+            self._epoch_ns = Time.from_msg(message.header.stamp).nanoseconds
+            self.get_logger().info(
+                f'the plant started at {self._epoch_ns * 1e-9:.6f} s: driving')
+        if self.plant_subscription is not None:
+            self.destroy_subscription(self.plant_subscription)
+            self.plant_subscription = None
 
     def on_timer(self):
         """Sample the road at the wall clock's time (without use_sim_time)."""
@@ -118,7 +139,7 @@ class RoadProfileNode(Node):
         """Publish the road under both axles at a time of the node's clock [ns]."""
         t = self._seconds(nanoseconds)
         distance = self.integrator.distance(t)
-        speed = self.integrator.speed(t)
+        speed = self.integrator.speed(t) if self._epoch_ns is not None else 0.0
         heights, rates = self.sampler.sample(distance, speed)
         message = JointState()
         message.header.stamp = Time(nanoseconds=nanoseconds).to_msg()
@@ -168,7 +189,9 @@ class RoadProfileNode(Node):
         rate = (self.samples_published - start_count) / elapsed if elapsed > 0 else 0.0
         self._window_start = (now_ns, self.samples_published)
         level, message = DiagnosticStatus.OK, 'publishing'
-        if elapsed <= 0.0:
+        if self._epoch_ns is None:
+            message = 'standing at initial_distance until the plant starts'
+        elif elapsed <= 0.0:
             message = 'waiting for the clock to advance'
         elif rate < 0.9 * self.params['rate_hz']:
             level, message = DiagnosticStatus.WARN, 'publishing below rate_hz'

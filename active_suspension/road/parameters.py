@@ -19,6 +19,9 @@ PROFILE_TYPES = ('flat', 'pulse', 'haversine', 'trapezoid', 'pothole', 'step', '
 #: The values of the ``speed_source`` parameter.
 SPEED_SOURCES = ('parameter', 'odom')
 
+#: The values of the ``drive_start`` parameter.
+DRIVE_STARTS = ('plant', 'node')
+
 _LENGTH_MIN = 1e-3  # [m] shortest bump, ramp, wavelength or sweep
 _DISTANCE_LIMIT = 1e7  # [m] largest distance a parameter may give
 _HEIGHT_LIMIT = 1.0  # [m] largest bump height, step or amplitude
@@ -34,6 +37,11 @@ ROAD_PROFILE_PARAMS = ParamTable('road_profile', [
     Param('speed', float, 10.0,
           'Vehicle speed when speed_source is parameter; negative drives backwards [m/s]',
           min=-100.0, max=100.0),
+    Param('drive_start', str, 'plant',
+          'On the wall clock (without use_sim_time) with speed_source parameter, when time '
+          'zero of the drive is: plant (the stamp of the first suspension/state message, '
+          'so a realtime run meets its bump; standing at initial_distance until then) or '
+          'node (when the node started)', choices=DRIVE_STARTS, read_only=True),
     Param('initial_distance', float, 0.0,
           'Distance of the front axle along the road at time zero [m]',
           min=-_DISTANCE_LIMIT, max=_DISTANCE_LIMIT, read_only=True),
