@@ -37,6 +37,19 @@ road sample and command, in a thread of its own that sleeps to each step's absol
 its deadline is a deadline miss, and late steps are caught up at once. Zero force when the
 newest command is older than ``command_timeout``.
 
+Faults (DESIGN section 5): a road sample or command that is not finite, names the wrong
+joints, has wrongly sized arrays, holds a value beyond 1e9, or carries a stamp the plant can
+never use (ahead of its clock by more than :data:`MAX_AHEAD`; in realtime, older than
+``command_timeout``) is dropped and counted per reason on ``/diagnostics``; a lockstep
+message for another step (a resent answer) is counted, not used. Stale commands make the
+status ERROR (``actuator/command stale for 0.53 s: zero actuator force (passive)``) until a
+command for the plant's step arrives; a lockstep step that waits longer than
+:data:`STALL_AFTER` for its road sample is an ERROR naming the step, logged every
+:data:`WAITING_LOG_PERIOD`; more than one publisher on ``road/profile`` or
+``actuator/command`` is reported as a conflict (the actuator model limits the applied force
+in magnitude and rate whoever sends the command). The physical-limit and saturation counters
+of :meth:`~active_suspension.sim.closed_loop.PlantCore.limit_counts` are in every status.
+
 The node ends (exit code 0) after ``duration`` of simulated time, the last messages
 acknowledged by their subscribers.
 
@@ -78,6 +91,14 @@ DIAGNOSTICS_PERIOD = 1.0
 PEAK_LOG = 'peak |z| [m]:'
 #: How long the plant waits at the end for its last messages to be acknowledged [s].
 FINAL_ACK_TIMEOUT = 2.0
+#: Wall time a lockstep step may wait for its road sample before the plant reports a stall [s].
+STALL_AFTER = 1.0
+#: Wall-time period of the log line while the plant waits (start-up, stalls) [s].
+WAITING_LOG_PERIOD = 5.0
+#: How far ahead of the plant's clock a stamp may be (realtime: of the wall clock) [s].
+MAX_AHEAD = 0.1
+#: Largest force or road value the plant takes from a message (beyond it: a bad message).
+VALUE_LIMIT = 1e9
 
 
 def _without_processing(table):
@@ -133,9 +154,15 @@ class PlantNode(Node):
         self.latest_command = None
         self.peak_displacement = np.zeros(len(self.points.names))
         self.resends = 0
+        self.fallbacks = 0
         self.stale_steps = 0
         self.late_steps = 0
         self.rejected = {'road/profile': 0, 'actuator/command': 0}
+        self.rejected_reasons = {topic: {} for topic in self.rejected}
+        self.other_steps = {'road/profile': 0, 'actuator/command': 0}
+        self.last_command_at = time.monotonic()
+        self.publisher_counts = {'road/profile': 0, 'actuator/command': 0}
+        self.last_waiting_log = 0.0
         self.road_input = InputStatistics(deadline=self.plant.dt)
         self.command_input = InputStatistics(deadline=self.plant.dt)
         self._window = (time.monotonic(), 0)
@@ -184,10 +211,16 @@ class PlantNode(Node):
     def on_watchdog(self):
         """Start when the graph is connected; resend unanswered messages; time out commands."""
         now = time.monotonic()
+        self._check_publishers()
         if self.phase == 'starting':
             if self._start():
                 self._await_road()
+            else:
+                self._log_waiting(now, 'waiting for ' + ', '.join(self._missing_peers()))
             return
+        stall = self.stall(now)
+        if stall:
+            self._log_waiting(now, stall)
         if self.phase == 'road' and now - self.last_resend > RESEND_PERIOD:
             self.clock_publisher.publish(clock_message(self.step_stamp))
             self.resends += 1
@@ -198,7 +231,8 @@ class PlantNode(Node):
                     self.get_logger().warning(
                         f'no actuator/command for step {self.step} within '
                         f'{self.command_timeout:g} s: zero force until commands return')
-                self.fallback = True
+                    self.fallback = True
+                    self.fallbacks += 1
                 self._finish_step(np.zeros(2), stale=True)
             elif now - self.last_resend > RESEND_PERIOD:
                 for publisher, message in zip(self._sensor_publishers(), self.sensor_set):
@@ -215,17 +249,20 @@ class PlantNode(Node):
     def on_road(self, message):
         """Take a road sample: in lockstep, the one of this step starts the step."""
         try:
-            heights, rates = joint_values(message, AXLES, ('position', 'velocity'))
+            heights, rates = joint_values(message, AXLES, ('position', 'velocity'),
+                                          limit=VALUE_LIMIT)
+            stamp = self._check_stamp(message)
         except MessageError as error:
             self._reject('road/profile', error)
             return
-        stamp = stamp_ns(message.header.stamp)
         if self.lockstep:
             self.road_input.add()
             if self.phase == 'road' and stamp == self.step_stamp:
                 self._sense(heights, rates)
                 if self.fallback:
                     self._finish_step(np.zeros(2), stale=True)
+            else:
+                self.other_steps['road/profile'] += 1
         else:
             self.road_input.add(self._latency(stamp))
             self.latest_road = (heights, rates)
@@ -233,21 +270,68 @@ class PlantNode(Node):
     def on_command(self, message):
         """Take an actuator command: in lockstep, the one of this step ends the step."""
         try:
-            force = command_values(message)
+            force = command_values(message, limit=VALUE_LIMIT)
+            stamp = self._check_stamp(message)
         except MessageError as error:
             self._reject('actuator/command', error)
             return
-        stamp = stamp_ns(message.header.stamp)
-        if self.fallback:
-            self.get_logger().info('actuator commands are back')
-            self.fallback = False
         if self.lockstep:
             self.command_input.add()
             if self.phase == 'command' and stamp == self.step_stamp:
+                self._commands_back()
                 self._finish_step(force)
+            else:
+                self.other_steps['actuator/command'] += 1
         else:
             self.command_input.add(self._latency(stamp))
             self.latest_command = (force, time.monotonic())
+            self._commands_back()
+
+    def _commands_back(self):
+        self.last_command_at = time.monotonic()
+        if self.fallback:
+            self.get_logger().info('actuator commands are back')
+            self.fallback = False
+
+    def _check_stamp(self, message):
+        # A stamp the plant can never use: ahead of its clock (lockstep: of the step it
+        # waits for) by more than MAX_AHEAD, or, in realtime, older than command_timeout.
+        stamp = stamp_ns(message.header.stamp)
+        if message.header.stamp.nanosec >= 1_000_000_000 or message.header.stamp.sec < 0:
+            raise MessageError('stamp: not a valid time', reason='stamp')
+        now = self.step_stamp if self.lockstep else self.get_clock().now().nanoseconds
+        if stamp > now + MAX_AHEAD * 1e9:
+            raise MessageError(f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
+                               f'({now * 1e-9:.6f} s)', reason='stamp')
+        if not self.lockstep and stamp < now - self.command_timeout * 1e9:
+            raise MessageError(f'stamp {stamp * 1e-9:.6f} s is older than command_timeout',
+                               reason='stamp')
+        return stamp
+
+    def _check_publishers(self):
+        # More than one publisher on an input is a conflict (a rogue or a second graph):
+        # reported; the actuator model limits whatever arrives.
+        for topic, subscription in (('road/profile', self.road_subscription),
+                                    ('actuator/command', self.command_subscription)):
+            count = subscription.get_publisher_count()
+            if count > 1 and count != self.publisher_counts[topic]:
+                self.get_logger().warning(
+                    f'{count} publishers on {topic}: their messages conflict (the actuator '
+                    'model limits the applied force whoever sends it)')
+            self.publisher_counts[topic] = count
+
+    def stall(self, now=None):
+        """Return what a stalled lockstep step waits for, or '' (not stalled)."""
+        now = time.monotonic() if now is None else now
+        if not self.lockstep or self.phase != 'road' or now - self.phase_since < STALL_AFTER:
+            return ''
+        return (f'waiting for road/profile of step {self.step} '
+                f'({self.step_stamp * 1e-9:.3f} s) for {now - self.phase_since:.1f} s')
+
+    def _log_waiting(self, now, text):
+        if now - self.last_waiting_log >= WAITING_LOG_PERIOD:
+            self.last_waiting_log = now
+            self.get_logger().warning(text)
 
     # Realtime -------------------------------------------------------------------------
 
@@ -289,6 +373,7 @@ class PlantNode(Node):
             self.get_logger().warning(
                 f'no new actuator/command for {self.command_timeout:g} s: zero force')
             self.fallback = True
+            self.fallbacks += 1
         self._finish_step(command, stale=stale)
 
     # Both modes -----------------------------------------------------------------------
@@ -348,6 +433,9 @@ class PlantNode(Node):
 
     def _reject(self, topic, error):
         self.rejected[topic] += 1
+        reason = getattr(error, 'reason', None) or 'invalid'
+        reasons = self.rejected_reasons[topic]
+        reasons[reason] = reasons.get(reason, 0) + 1
         self.get_logger().warning(f'dropped a {topic} message: {error}',
                                   throttle_duration_sec=5.0)
 
@@ -359,11 +447,20 @@ class PlantNode(Node):
         rate = (self.step - start_step) / elapsed if elapsed > 0 else 0.0
         self._window = (now, self.step)
         level, message = DiagnosticStatus.OK, self.phase
+        stall = self.stall(now)
+        conflicts = [f'{count} publishers on {topic}'
+                     for topic, count in self.publisher_counts.items() if count > 1]
         if self.phase == 'starting':
             level, message = DiagnosticStatus.WARN, 'waiting for ' + ', '.join(
                 self._missing_peers() or ['the first step'])
         elif self.fallback:
-            level, message = DiagnosticStatus.WARN, 'commands stale: zero actuator force'
+            level, message = DiagnosticStatus.ERROR, (
+                f'actuator/command stale for {now - self.last_command_at:.2f} s: zero '
+                'actuator force (passive)')
+        elif stall:
+            level, message = DiagnosticStatus.ERROR, stall
+        elif conflicts:
+            level, message = DiagnosticStatus.WARN, ', '.join(conflicts) + ': conflict'
         elif any(self.rejected.values()):
             level, message = DiagnosticStatus.WARN, f'{self.phase}, messages dropped'
         elif not self.lockstep and self.phase == 'running' and rate < 0.9 * self.rate_hz:
@@ -378,6 +475,7 @@ class PlantNode(Node):
             'real-time factor': rate / self.rate_hz,
             'deadline misses (late steps)': self.late_steps,
             'steps without a command': self.stale_steps,
+            'fallbacks to zero force': self.fallbacks,
             'resends': self.resends,
         }
         for name, statistics in (('road/profile', self.road_input),
@@ -389,8 +487,32 @@ class PlantNode(Node):
                 values[f'{name} latency max [ms]'] = window['latency max [ms]']
                 values[f'{name} deadline misses'] = statistics.deadline_misses
             values[f'{name} dropped'] = self.rejected[name]
+            for reason, count in sorted(self.rejected_reasons[name].items()):
+                values[f'{name} dropped {reason}'] = count
+            values[f'{name} publishers'] = self.publisher_counts[name]
+            if self.lockstep:
+                values[f'{name} for other steps'] = self.other_steps[name]
+        values.update(_limit_values(self.core.limit_counts()))
         self.diagnostics_publisher.publish(
             diagnostic_array(self, 'plant', level, message, values))
+
+
+def _limit_values(counts):
+    # PlantCore.limit_counts() as flat /diagnostics values: 'actuator front saturated
+    # steps', 'contact front lift_offs', ...
+    values = {}
+    for group, entries in counts.items():
+        if not isinstance(entries, dict):
+            if group != 'steps':
+                values[group.replace('_', ' ')] = entries
+            continue
+        for key, entry in entries.items():
+            if isinstance(entry, dict):
+                for name, value in entry.items():
+                    values[f'{group} {key} {name}'.replace('_', ' ')] = value
+            else:
+                values[f'{group} {key}'.replace('_', ' ')] = entry
+    return values
 
 
 def main(args=None):
