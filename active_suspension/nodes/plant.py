@@ -37,13 +37,14 @@ road sample and command, in a thread of its own that sleeps to each step's absol
 its deadline is a deadline miss, and late steps are caught up at once. Zero force when the
 newest command is older than ``command_timeout``.
 
-Faults (DESIGN section 5): a road sample or command that is not finite, names the wrong
-joints, has wrongly sized arrays, holds a value beyond 1e9, or carries a stamp the plant can
+Faults (DESIGN section 5): a road sample or command that is not finite, names joints other
+than ``front`` and ``rear`` (or one twice), has an array that is neither empty nor one value
+per joint, holds a value beyond 1e9, or carries a stamp the plant can
 never use (ahead of its clock by more than :data:`MAX_AHEAD`; in realtime, older than
 ``command_timeout``) is dropped and counted per reason on ``/diagnostics``; a lockstep
 message for another step (a resent answer) is counted, not used. Stale commands make the
 status ERROR (``actuator/command stale for 0.53 s: zero actuator force (passive)``) until a
-command for the plant's step arrives; a lockstep step that waits longer than
+command arrives again; a lockstep step that waits longer than
 :data:`STALL_AFTER` for its road sample is an ERROR naming the step, logged every
 :data:`WAITING_LOG_PERIOD`; more than one publisher on ``road/profile`` or
 ``actuator/command`` is reported as a conflict (the actuator model limits the applied force
@@ -250,7 +251,7 @@ class PlantNode(Node):
         """Take a road sample: in lockstep, the one of this step starts the step."""
         try:
             heights, rates = joint_values(message, AXLES, ('position', 'velocity'),
-                                          limit=VALUE_LIMIT)
+                                          exact=True, limit=VALUE_LIMIT)
             stamp = self._check_stamp(message)
         except MessageError as error:
             self._reject('road/profile', error)
@@ -270,15 +271,17 @@ class PlantNode(Node):
     def on_command(self, message):
         """Take an actuator command: in lockstep, the one of this step ends the step."""
         try:
-            force = command_values(message, limit=VALUE_LIMIT)
+            force = command_values(message, exact=True, limit=VALUE_LIMIT)
             stamp = self._check_stamp(message)
         except MessageError as error:
             self._reject('actuator/command', error)
             return
         if self.lockstep:
             self.command_input.add()
+            # Any valid command shows the controller is back: the next step waits for its
+            # command again (in fallback a step goes on with zero force at its road sample).
+            self._commands_back()
             if self.phase == 'command' and stamp == self.step_stamp:
-                self._commands_back()
                 self._finish_step(force)
             else:
                 self.other_steps['actuator/command'] += 1
@@ -446,6 +449,7 @@ class PlantNode(Node):
         elapsed = now - start
         rate = (self.step - start_step) / elapsed if elapsed > 0 else 0.0
         self._window = (now, self.step)
+        self._check_publishers()
         level, message = DiagnosticStatus.OK, self.phase
         stall = self.stall(now)
         conflicts = [f'{count} publishers on {topic}'

@@ -1,0 +1,248 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Faults at the plant, injected into a running node graph.
+
+* lockstep, the paper's scenario shortened: bad ``road/profile`` and ``actuator/command``
+  messages of every kind are published while the graph runs; the run still equals the
+  offline simulator and the plant's /diagnostics counts them exactly, per topic and reason;
+* lockstep: the road_profile node paused (SIGSTOP) stalls the plant, which waits without
+  spinning and reports ERROR naming the step it waits for; resumed (SIGCONT), the run goes
+  on and still equals the offline simulator;
+* realtime, a step road (the counter-force law commands -100 N on every step): a rogue
+  second publisher on ``actuator/command`` sending +-1 MN at a kilohertz; the applied force
+  (``actuator/state``) stays within the actuator's force and rate limits, and the plant
+  reports two publishers; then the controller is killed (SIGKILL): the plant reports ERROR
+  naming the stale commands within ``command_timeout`` plus a diagnostics period and the
+  applied force goes to zero through the rate limit; a restarted controller brings the law
+  back. ``pytest -s`` prints the counts and times.
+
+"""
+
+from pathlib import Path
+import signal
+import threading
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import pytest
+from rclpy.duration import Duration
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from ros_process import describe_all, scenario_copy, start_graph, TopicRecorder, wait_for
+from sensor_msgs.msg import JointState
+from test_fault_inputs_graph import bad_joint_states, latest_status, level_of, wait_status
+from test_graph_lockstep import assert_equals_offline
+
+pytestmark = pytest.mark.slow
+
+PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
+DURATION = 2.0  # [s] simulated, lockstep
+RUN_TIMEOUT = 90.0  # [s] wall
+DIAGNOSTICS_PERIOD = 1.0  # [s]
+PLANT = 'suspension_plant'
+TICKS = 100  # clock ticks per second of /proc/<pid>/stat
+
+
+def cpu_seconds(pid):
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS
+
+
+def joint_state(names, effort=None, position=None, velocity=None):
+    message = JointState(name=list(names))
+    message.position = list(position if position is not None else [0.0] * len(names))
+    message.velocity = list(velocity if velocity is not None else [0.0] * len(names))
+    message.effort = list(effort if effort is not None else [0.0] * len(names))
+    return message
+
+
+def plant_injections():
+    """Bad messages per plant input; the stamp-0 variant is another step's, not bad."""
+    injections = {}
+    for topic in ('road/profile', 'actuator/command'):
+        bad = bad_joint_states(lambda: joint_state(('front', 'rear')))
+        # a stamp before the last step is a message for another step in lockstep: counted
+        # as such, not dropped as bad
+        injections[topic] = [(reason, message) for reason, message in bad
+                             if not (reason == 'stamp' and message.header.stamp.sec == 0)]
+    return injections
+
+
+def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, tmp_path):
+    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
+                             {'suspension_plant': {'duration': DURATION}})
+    state = TopicRecorder(probe, JointState, '/suspension/state')
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    bad = plant_injections()
+    publishers = {topic: probe.node.create_publisher(JointState, f'/{topic}', qos)
+                  for topic in bad}
+    processes = start_graph(launcher, scenario, 'active', None,
+                            lambda p: wait_for(lambda: state.connected, 20.0))
+    plant = processes['plant']
+    assert wait_for(lambda: len(state.snapshot()) > 100 or not plant.running, RUN_TIMEOUT), \
+        describe_all(processes)
+    for rounds in range(2):
+        for topic, messages in bad.items():
+            for _, message in messages:
+                publishers[topic].publish(message)
+        time.sleep(0.05)
+    for publisher in publishers.values():
+        assert publisher.wait_for_all_acked(Duration(seconds=10.0)), publisher.topic_name
+    assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
+    assert plant.wait(5.0) == 0, plant.describe()
+
+    error, _ = assert_equals_offline(state.snapshot(), scenario, 'active')
+    status = wait_for(lambda: latest_status(diagnostics, PLANT), 5.0)
+    assert status, describe_all(processes)
+    level, message, values = status
+    print(f'\nmax |z - offline| = {error:.3g} m; plant ({message}):')
+    for topic, messages in bad.items():
+        expected = {}
+        for reason, _ in messages:
+            expected[reason] = expected.get(reason, 0) + 2
+        for reason, count in expected.items():
+            assert int(values[f'{topic} dropped {reason}']) == count, (topic, reason, values)
+        assert int(values[f'{topic} dropped']) == sum(expected.values())
+        print(f'  {topic}: injected {sum(expected.values())}, dropped '
+              f'{values[f"{topic} dropped"]} ({expected})')
+        assert int(values[f'{topic} publishers']) == 2     # the test's and the node's
+    assert level_of(level) == 1 and 'dropped' in message or 'publishers' in message, message
+
+
+def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(launcher, probe,
+                                                                      tmp_path):
+    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
+                             {'suspension_plant': {'duration': DURATION}})
+    state = TopicRecorder(probe, JointState, '/suspension/state')
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    processes = start_graph(launcher, scenario, 'passive', None,
+                            lambda p: wait_for(lambda: state.connected, 20.0))
+    plant, road = processes['plant'], processes['road_profile']
+    assert wait_for(lambda: len(state.snapshot()) > 300 or not plant.running, RUN_TIMEOUT), \
+        describe_all(processes)
+    road.process.send_signal(signal.SIGSTOP)
+    paused = time.monotonic()
+    try:
+        after = len(diagnostics.snapshot())
+        seen, status = wait_status(
+            diagnostics, PLANT,
+            lambda s: level_of(s[0]) == 2 and 'waiting for road/profile of step' in s[1],
+            20.0, after)
+        assert seen, (status, describe_all(processes))
+        cpu_before = cpu_seconds(plant.process.pid)
+        steps_before = len(state.snapshot())
+        time.sleep(2.0)
+        cpu = cpu_seconds(plant.process.pid) - cpu_before
+        assert len(state.snapshot()) == steps_before     # waiting, not stepping
+        assert cpu < 0.6, f'the waiting plant used {cpu:.2f} s of CPU in 2 s'
+        assert plant.running
+    finally:
+        road.process.send_signal(signal.SIGCONT)
+    assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
+    assert plant.wait(5.0) == 0, plant.describe()
+    assert_equals_offline(state.snapshot(), scenario, 'passive')
+    assert 'waiting for road/profile of step' in plant.output
+    print(f'\nstall reported {seen - paused:.2f} s after SIGSTOP ({status[1]}); the waiting '
+          f'plant used {cpu:.2f} s CPU in 2 s')
+
+
+class AppliedForce:
+    """The plant's actuator/state (applied force per step), with receive times."""
+
+    def __init__(self, probe):
+        self.lock = threading.Lock()
+        self.entries = []
+        self.subscription = probe.node.create_subscription(
+            JointState, '/actuator/state', self.on_message,
+            QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE))
+
+    def on_message(self, message):
+        with self.lock:
+            self.entries.append((time.monotonic(), message.header.stamp.sec * 10 ** 9
+                                 + message.header.stamp.nanosec, tuple(message.effort)))
+
+    def since(self, start):
+        with self.lock:
+            return [(t, s, e) for t, s, e in self.entries if t >= start]
+
+
+MAX_FORCE = 150.0  # [N]
+MAX_RATE = 20000.0  # [N/s]: 20 N a step
+COMMAND_TIMEOUT = 0.3  # [s]
+
+
+def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(launcher, probe,
+                                                                    tmp_path):
+    # A step road under both axles from t = 0: the law's command is -100 N on every step.
+    scenario = scenario_copy(PAPER, tmp_path / 'realtime_step.yaml', {
+        'road_profile': {'profile': 'step', 'step.height': 0.05, 'step.start_distance': -10.0},
+        'suspension_plant': {'clock_mode': 'realtime', 'duration': 120.0,
+                             'command_timeout': COMMAND_TIMEOUT,
+                             'actuator': {'max_force': MAX_FORCE, 'max_rate': MAX_RATE}}})
+    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+    applied = AppliedForce(probe)
+    processes = start_graph(launcher, scenario, 'active', None,
+                            lambda p: wait_for(lambda: diagnostics.connected, 20.0),
+                            lockstep=False)
+    law = (lambda e: all(abs(f + 100.0) < 1e-6 for f in e[2]))
+    assert wait_for(lambda: any(law(e) for e in applied.since(0.0)), 40.0), \
+        describe_all(processes)
+
+    # A rogue publisher: +-1 MN alternating, stamped now, at about 1 kHz for 1 s.
+    rogue = probe.node.create_publisher(
+        JointState, '/actuator/command', QoSProfile(depth=100,
+                                                    reliability=ReliabilityPolicy.RELIABLE))
+    assert wait_for(lambda: rogue.get_subscription_count() > 0, 20.0)
+    start = time.monotonic()
+    sent = 0
+    while time.monotonic() - start < 1.0:
+        message = joint_state(('front', 'rear'), effort=[1e6 * (-1) ** sent] * 2)
+        message.header.stamp = probe.node.get_clock().now().to_msg()
+        rogue.publish(message)
+        sent += 1
+        time.sleep(0.001)
+    conflict = wait_status(diagnostics, PLANT,
+                           lambda s: s[2].get('actuator/command publishers') == '2', 10.0)
+    probe.node.destroy_publisher(rogue)
+    assert conflict[0], (conflict[1], describe_all(processes))
+    during = applied.since(start)
+    force = np.array([e for _, _, e in during])
+    assert len(force) > 100
+    assert np.max(np.abs(force)) <= MAX_FORCE + 1e-9
+    assert np.max(np.abs(np.diff(force, axis=0))) <= MAX_RATE * 1e-3 + 1e-9
+    print(f'\nrogue: {sent} commands of +-1 MN; applied |F| <= {np.max(np.abs(force)):.1f} N '
+          f'(max {MAX_FORCE:g}), |dF| <= {np.max(np.abs(np.diff(force, axis=0))):.2f} N a '
+          f'step (max {MAX_RATE * 1e-3:g}); plant: {conflict[1][1]!r}')
+    assert wait_for(lambda: any(law(e) for e in applied.since(time.monotonic() - 0.05)),
+                    20.0), 'the law is back after the rogue'
+
+    # The controller dies: zero force through the rate limit, ERROR naming the commands.
+    controller = processes['controller']
+    controller.process.send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    after = len(diagnostics.snapshot())
+    seen, status = wait_status(
+        diagnostics, PLANT,
+        lambda s: level_of(s[0]) == 2 and 'actuator/command stale' in s[1], 20.0, after)
+    assert seen, (status, describe_all(processes))
+    assert seen - killed < COMMAND_TIMEOUT + DIAGNOSTICS_PERIOD + 2.0
+    zero = wait_for(lambda: next((t for t, _, e in applied.since(killed)
+                                  if all(f == 0.0 for f in e)), None), 10.0)
+    assert zero, 'the applied force goes to zero'
+    ramp = np.array([e for _, _, e in applied.since(killed)])
+    assert np.max(np.abs(np.diff(ramp, axis=0))) <= MAX_RATE * 1e-3 + 1e-9
+    print(f'controller killed: zero force {zero - killed:.2f} s later, ERROR after '
+          f'{seen - killed:.2f} s ({status[1]!r})')
+
+    processes['controller'] = launcher.start('controller', scenario, {'active': True})
+    restarted = time.monotonic()
+    back = wait_for(lambda: next((t for t, _, e in applied.since(restarted) if law((0, 0, e))),
+                                 None), 40.0)
+    assert back, describe_all(processes)
+    seen, status = wait_status(diagnostics, PLANT, lambda s: level_of(s[0]) < 2, 20.0,
+                               len(diagnostics.snapshot()))
+    assert seen, status
+    print(f'controller restarted: the law back {back - restarted:.2f} s later, plant '
+          f'{status[1]!r}')
