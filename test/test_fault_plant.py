@@ -191,9 +191,8 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(launcher, p
         describe_all(processes)
 
     # A rogue publisher: +-1 MN alternating, stamped now, at about 1 kHz for 1 s.
-    rogue = probe.node.create_publisher(
-        JointState, '/actuator/command', QoSProfile(depth=100,
-                                                    reliability=ReliabilityPolicy.RELIABLE))
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    rogue = probe.node.create_publisher(JointState, '/actuator/command', qos)
     assert wait_for(lambda: rogue.get_subscription_count() > 0, 20.0)
     start = time.monotonic()
     sent = 0
