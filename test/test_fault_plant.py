@@ -111,8 +111,8 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
     assert level_of(level) == 1 and 'dropped' in message or 'publishers' in message, message
 
 
-def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(launcher, probe,
-                                                                      tmp_path):
+def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(
+        launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
                              {'suspension_plant': {'duration': DURATION}})
     state = TopicRecorder(probe, JointState, '/suspension/state')
@@ -173,8 +173,8 @@ MAX_RATE = 20000.0  # [N/s]: 20 N a step
 COMMAND_TIMEOUT = 0.3  # [s]
 
 
-def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(launcher, probe,
-                                                                    tmp_path):
+def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
+        launcher, probe, tmp_path):
     # A step road under both axles from t = 0: the law's command is -100 N on every step.
     scenario = scenario_copy(PAPER, tmp_path / 'realtime_step.yaml', {
         'road_profile': {'profile': 'step', 'step.height': 0.05, 'step.start_distance': -10.0},
