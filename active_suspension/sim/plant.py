@@ -155,7 +155,7 @@ class VehiclePlant:
 
     @property
     def limits(self):
-        """The :class:`PhysicalLimits` of this plant, or None when no limit applies."""
+        """Return the :class:`PhysicalLimits` of this plant, or None when no limit applies."""
         if self._limits is None and self.config.limits.enabled(self.vehicle):
             self._limits = PhysicalLimits(self)
         return self._limits
