@@ -41,8 +41,11 @@ Faults (DESIGN section 5): a road sample or command that is not finite, names jo
 than ``front`` and ``rear`` (or one twice), has an array that is neither empty nor one value
 per joint, holds a value beyond 1e9, or carries a stamp the plant can
 never use (ahead of its clock by more than :data:`MAX_AHEAD`; in realtime, older than
-``command_timeout``) is dropped and counted per reason on ``/diagnostics``; a lockstep
-message for another step (a resent answer) is counted, not used. Stale commands make the
+:data:`MAX_AGE`) is dropped and counted per reason on ``/diagnostics``; a lockstep
+message for another step (a resent answer) is counted, not used. In realtime a command
+whose stamp (the time of the measurement it was computed from) is older than
+``command_timeout`` is counted and not applied: it was computed for a road that has moved
+on, and an overloaded loop goes passive instead of pushing at the wrong time. Stale commands make the
 status ERROR (``actuator/command stale for 0.53 s: zero actuator force (passive)``) until a
 command arrives again; a lockstep step that waits longer than
 :data:`STALL_AFTER` for its road sample is an ERROR naming the step, logged every
@@ -98,6 +101,9 @@ STALL_AFTER = 1.0
 WAITING_LOG_PERIOD = 5.0
 #: How far ahead of the plant's clock a stamp may be (realtime: of the wall clock) [s].
 MAX_AHEAD = 0.1
+#: In realtime, how old a stamp may be [s]: older is from a stalled or replaying sender (a
+#: merely late message is taken; staleness is command_timeout's, by receive time).
+MAX_AGE = 1.0
 #: Largest force or road value the plant takes from a message (beyond it: a bad message).
 VALUE_LIMIT = 1e9
 
@@ -156,6 +162,7 @@ class PlantNode(Node):
         self.peak_displacement = np.zeros(len(self.points.names))
         self.resends = 0
         self.fallbacks = 0
+        self.late_commands = 0
         self.stale_steps = 0
         self.late_steps = 0
         self.rejected = {'road/profile': 0, 'actuator/command': 0}
@@ -286,7 +293,14 @@ class PlantNode(Node):
             else:
                 self.other_steps['actuator/command'] += 1
         else:
-            self.command_input.add(self._latency(stamp))
+            latency = self._latency(stamp)
+            self.command_input.add(latency)
+            if latency > self.command_timeout:
+                # computed from a measurement older than command_timeout: for a road that
+                # has moved on since, so not applied (a stalled or overloaded loop goes
+                # passive instead of pushing at the wrong time)
+                self.late_commands += 1
+                return
             self.latest_command = (force, time.monotonic())
             self._commands_back()
 
@@ -298,7 +312,7 @@ class PlantNode(Node):
 
     def _check_stamp(self, message):
         # A stamp the plant can never use: ahead of its clock (lockstep: of the step it
-        # waits for) by more than MAX_AHEAD, or, in realtime, older than command_timeout.
+        # waits for) by more than MAX_AHEAD, or, in realtime, older than MAX_AGE.
         stamp = stamp_ns(message.header.stamp)
         if message.header.stamp.nanosec >= 1_000_000_000 or message.header.stamp.sec < 0:
             raise MessageError('stamp: not a valid time', reason='stamp')
@@ -306,8 +320,8 @@ class PlantNode(Node):
         if stamp > now + MAX_AHEAD * 1e9:
             raise MessageError(f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
                                f'({now * 1e-9:.6f} s)', reason='stamp')
-        if not self.lockstep and stamp < now - self.command_timeout * 1e9:
-            raise MessageError(f'stamp {stamp * 1e-9:.6f} s is older than command_timeout',
+        if not self.lockstep and stamp < now - MAX_AGE * 1e9:
+            raise MessageError(f'stamp {stamp * 1e-9:.6f} s is more than {MAX_AGE:g} s old',
                                reason='stamp')
         return stamp
 
@@ -480,6 +494,7 @@ class PlantNode(Node):
             'deadline misses (late steps)': self.late_steps,
             'steps without a command': self.stale_steps,
             'fallbacks to zero force': self.fallbacks,
+            'commands older than command_timeout': self.late_commands,
             'resends': self.resends,
         }
         for name, statistics in (('road/profile', self.road_input),
