@@ -39,20 +39,20 @@ newest command is older than ``command_timeout``.
 
 Faults (DESIGN section 5): a road sample or command that is not finite, names joints other
 than ``front`` and ``rear`` (or one twice), has an array that is neither empty nor one value
-per joint, holds a value beyond 1e9, or carries a stamp the plant can
-never use (ahead of its clock by more than :data:`MAX_AHEAD`; in realtime, older than
-:data:`MAX_AGE`) is dropped and counted per reason on ``/diagnostics``; a lockstep
-message for another step (a resent answer) is counted, not used. In realtime a command
-whose stamp (the time of the measurement it was computed from) is older than
-``command_timeout`` is counted and not applied: it was computed for a road that has moved
-on, and an overloaded loop goes passive instead of pushing at the wrong time. Stale commands make the
-status ERROR (``actuator/command stale for 0.53 s: zero actuator force (passive)``) until a
-command arrives again; a lockstep step that waits longer than
-:data:`STALL_AFTER` for its road sample is an ERROR naming the step, logged every
-:data:`WAITING_LOG_PERIOD`; more than one publisher on ``road/profile`` or
-``actuator/command`` is reported as a conflict (the actuator model limits the applied force
-in magnitude and rate whoever sends the command). The physical-limit and saturation counters
-of :meth:`~active_suspension.sim.closed_loop.PlantCore.limit_counts` are in every status.
+per joint, holds a value beyond 1e9, or carries a stamp the plant can never use (ahead of
+its clock by more than :data:`MAX_AHEAD`; in realtime, older than :data:`MAX_AGE`) is
+dropped and counted per reason on ``/diagnostics``; a lockstep message for another step (a
+resent answer) is counted, not used. In realtime a command whose stamp (the time of the
+measurement it was computed from) is older than ``command_timeout`` is counted and not
+applied: it was computed for a road that has moved on, and an overloaded loop goes passive
+instead of pushing at the wrong time. Stale commands make the status ERROR
+(``actuator/command stale for 0.53 s: zero actuator force (passive)``) until a command
+arrives again; a lockstep step that waits longer than :data:`STALL_AFTER` for its road
+sample is an ERROR naming the step, logged every :data:`WAITING_LOG_PERIOD`; more than one
+publisher on ``road/profile`` or ``actuator/command`` is reported as a conflict (the
+actuator model limits the applied force in magnitude and rate whoever sends the command).
+The physical-limit and saturation counters of
+:meth:`~active_suspension.sim.closed_loop.PlantCore.limit_counts` are in every status.
 
 The node ends (exit code 0) after ``duration`` of simulated time, the last messages
 acknowledged by their subscribers.
