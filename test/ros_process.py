@@ -144,7 +144,8 @@ class RosProcess:
         with open(self.output_path, 'wb') as output:
             self.process = subprocess.Popen(
                 self.command, env=self.environment, stdout=output,
-                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                preexec_fn=bringup.die_with_parent)
         return self
 
     @property

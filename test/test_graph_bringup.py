@@ -118,3 +118,26 @@ def test_ctrl_c_stops_every_process(tmp_path):
     assert process.returncode == 130, stdout + stderr
     assert 'Ctrl-C' in stderr
     assert processes_on_domain(domain_id) == []
+
+
+def test_a_killed_bringup_takes_its_nodes_with_it(tmp_path):
+    # SIGKILL gives bringup no chance to stop its nodes: the kernel does (PR_SET_PDEATHSIG),
+    # so no orphaned graph keeps the cores busy.
+    domain_id = 100 + private_domain_id()
+    process = subprocess.Popen(
+        [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
+         '--log-dir', str(tmp_path / 'logs')], stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+    try:
+        plant_log = tmp_path / 'logs' / 'plant.log'
+        assert wait_for(lambda: plant_log.exists() and 'graph connected' in
+                        plant_log.read_text(), 60.0, interval=0.1)
+        assert len(processes_on_domain(domain_id)) == 4
+        process.kill()
+        process.wait()
+        assert wait_for(lambda: processes_on_domain(domain_id) == [], 15.0, interval=0.1), \
+            processes_on_domain(domain_id)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()

@@ -173,6 +173,26 @@ def graph_environment(domain_id=None):
     return environment
 
 
+#: Linux prctl option: the signal a process gets when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent(sig=signal.SIGTERM):
+    """
+    Ask the kernel to send ``sig`` to this process when its parent dies (Linux).
+
+    For ``subprocess.Popen(preexec_fn=...)``: a node started by ``suspension bringup`` (or a
+    test) that is killed with SIGKILL, so it cannot stop its nodes, still stops them; its
+    own session keeps Ctrl-C in the terminal for bringup alone. Does nothing elsewhere.
+
+    """
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
 class Graph:
     """The node processes of one run; their output goes to files in ``log_dir``."""
 
@@ -189,7 +209,7 @@ class Graph:
                 self.processes[name] = subprocess.Popen(
                     self.commands[name], env=self.environment, stdout=output,
                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    start_new_session=True)
+                    start_new_session=True, preexec_fn=die_with_parent)
 
     def output(self, name):
         """Return what a node printed."""
