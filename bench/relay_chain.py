@@ -5,9 +5,13 @@ A bare relay chain with the node graph's processes, hops and message types (no p
 
 ``python bench/relay_chain.py ROLE STEPS``, ROLE one of ``plant``, ``road``, ``estimator``,
 ``controller``: each process only forwards messages as the graph's node of that name does in
-lockstep mode (``/clock`` -> ``road/profile`` -> three sensor messages -> two estimates ->
-``actuator/command`` -> the next ``/clock``), with the same QoS, so its rate is the rclpy and
-DDS limit of the graph on this machine. The plant role prints ``steps seconds`` at the end.
+lockstep mode, with the same QoS and the same protocol: ``/clock`` t[k] -> ``road/profile``
+samples up to ``LOOKAHEAD`` steps ahead; the plant sends step k's three sensor messages
+stamped t[k + SENSOR_STEPS] -> two estimates -> ``actuator/command``, and finishes step k
+(``suspension/state``, ``actuator/state``, the next ``/clock``) once the command stamped
+t[k - ACTUATOR_STEPS] is in (the paper's 1 and 2 steps), after the first command has come
+back. So its rate is the rclpy and DDS limit of the graph on this machine. The plant role
+prints ``steps seconds`` at the end; an unanswered step is sent again after 0.1 s.
 
 """
 
@@ -22,6 +26,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
 NAMES = ('front', 'rear')
+#: The protocol's constants (the paper scenario's and road_profile's defaults).
+SENSOR_STEPS, ACTUATOR_STEPS, LOOKAHEAD = 1, 2, 10
+PERIOD_NS = 1_000_000
+RESEND_PERIOD = 0.1  # [s]
 
 
 class Relay(Node):
@@ -32,6 +40,10 @@ class Relay(Node):
         self.role, self.steps, self.step = role, steps, 0
         self.done = False
         self.pending = {}
+        self.roads, self.commands = set(), set()
+        self.sensed = self.connected = False
+        self.next_road = 0
+        self.progress = time.monotonic()
         if role == 'plant':
             self.clock = lean_publisher(self, Clock, '/clock', QUEUE_DEPTH)
             self.sensors = [lean_publisher(self, Imu, 'sensors/imu', QUEUE_DEPTH),
@@ -44,6 +56,7 @@ class Relay(Node):
             self.command = lean_subscription(self, JointState, 'actuator/command',
                                              self.on_command, QUEUE_DEPTH)
             self.timer = self.create_timer(0.02, self.on_start)
+            self.resend = self.create_timer(RESEND_PERIOD, self.on_resend)
         elif role == 'road':
             self.out = lean_publisher(self, JointState, 'road/profile', QUEUE_DEPTH)
             self.sub = lean_subscription(self, Clock, '/clock', self.on_clock, QUEUE_DEPTH)
@@ -65,19 +78,67 @@ class Relay(Node):
                 and self.clock.get_subscription_count()
                 and all(p.get_subscription_count() for p in self.sensors)):
             self.timer.cancel()
-            self.start = time.monotonic()
+            self.start = self.progress = time.monotonic()
             self.clock.publish(clock_message(0))
+            self.publish_sensors(0)
+            self.advance()
+
+    def on_resend(self):
+        if hasattr(self, 'start') and not self.done and \
+                time.monotonic() - self.progress > RESEND_PERIOD:
+            self.clock.publish(clock_message(self.step * PERIOD_NS))
+            self.publish_sensors(max(self.step - ACTUATOR_STEPS, 0) if self.connected else 0)
+            self.progress = time.monotonic()
 
     def on_clock(self, message):
-        self.out.publish(joint_state(NAMES, stamp_ns(message.clock)))
+        horizon = stamp_ns(message.clock) // PERIOD_NS + LOOKAHEAD
+        while self.next_road <= horizon:
+            self.out.publish(joint_state(NAMES, self.next_road * PERIOD_NS))
+            self.next_road += 1
 
-    def on_road(self, message):
-        stamp = stamp_ns(message.header.stamp)
+    def publish_sensors(self, index):
+        stamp = index * PERIOD_NS
         imu = Imu()
-        imu.header.stamp = message.header.stamp
+        imu.header.stamp = joint_state(NAMES, stamp).header.stamp
         self.sensors[0].publish(imu)
         self.sensors[1].publish(joint_state(NAMES * 2, stamp))
         self.sensors[2].publish(joint_state(NAMES, stamp))
+
+    def on_road(self, message):
+        self.roads.add(stamp_ns(message.header.stamp) // PERIOD_NS)
+        self.advance()
+
+    def advance(self):
+        while not self.done:
+            k = self.step
+            if not self.connected and (self.sensed or SENSOR_STEPS > 0):
+                if 0 not in self.commands:
+                    return
+                self.connected = True
+                for index in range(1, SENSOR_STEPS):
+                    self.publish_sensors(index)
+            if not self.sensed:
+                if k not in self.roads:
+                    return
+                self.roads.discard(k)
+                self.publish_sensors(k + SENSOR_STEPS)
+                self.sensed = True
+                continue
+            needed = k - ACTUATOR_STEPS
+            if needed >= 0 and needed not in self.commands:
+                return
+            self.commands.discard(needed)
+            stamp = k * PERIOD_NS
+            self.state.publish(joint_state(('front', 'center', 'rear'), stamp))
+            self.actuator.publish(joint_state(NAMES, stamp))
+            self.step += 1
+            self.sensed = False
+            self.progress = time.monotonic()
+            if self.step >= self.steps:
+                print(self.step, time.monotonic() - self.start, flush=True)
+                self.done = True
+                return
+            self.clock.publish(clock_message(self.step * PERIOD_NS))
 
     def on_set(self, topic, message, count):
         stamp = stamp_ns(message.header.stamp)
@@ -93,15 +154,8 @@ class Relay(Node):
             self.out.publish(joint_state(NAMES, stamp))
 
     def on_command(self, message):
-        stamp = stamp_ns(message.header.stamp)
-        self.state.publish(joint_state(('front', 'center', 'rear'), stamp))
-        self.actuator.publish(joint_state(NAMES, stamp))
-        self.step += 1
-        if self.step >= self.steps:
-            print(self.step, time.monotonic() - self.start, flush=True)
-            self.done = True
-            return
-        self.clock.publish(clock_message(self.step * 1_000_000))
+        self.commands.add(stamp_ns(message.header.stamp) // PERIOD_NS)
+        self.advance()
 
 
 def main():

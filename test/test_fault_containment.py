@@ -35,8 +35,10 @@ PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
 NODES = ('road_profile', 'estimator', 'plant', 'controller')
 #: Ports rmw_fastrtps binds on 0.0.0.0 whatever the domain, one per participant on the
-#: machine from 7010 up (measured: 7010 for a lone node, 7011, 7014-7016 beside others).
-FIXED_PORTS = range(7010, 7010 + 120)
+#: machine, the shared-memory transport's (fastrtps_port7xxx in /dev/shm), taken from 7000
+#: up as they are free (measured: 7000 in a clean CI run, 7010 for a lone node, 7011,
+#: 7014-7016 beside others), below the RTPS ports of domain 0 (7400).
+FIXED_PORTS = range(7000, 7400)
 #: Listening TCP state in /proc/net/tcp.
 TCP_LISTEN = '0A'
 

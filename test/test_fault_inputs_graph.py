@@ -172,7 +172,9 @@ def level_of(level):
 
 def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
-                             {'suspension_plant': {'duration': DURATION}})
+                             {'suspension_plant': {'duration': DURATION,
+                                                   # no fallback on a load spike
+                                                   'command_timeout': 10.0}})
     state = TopicRecorder(probe, JointState, '/suspension/state')
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

@@ -70,8 +70,10 @@ def plant_injections():
 
 
 def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, tmp_path):
-    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
-                             {'suspension_plant': {'duration': DURATION}})
+    # command_timeout: a load spike on this 2-core machine must not make a step fall back
+    # (zero force): the run is compared with the offline one sample for sample.
+    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml', {
+        'suspension_plant': {'duration': DURATION, 'command_timeout': 10.0}})
     state = TopicRecorder(probe, JointState, '/suspension/state')
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

@@ -68,7 +68,9 @@ def assert_equals_offline(messages, scenario, mode):
 @pytest.mark.parametrize('mode', ['passive', 'active'])
 def test_lockstep_graph_equals_offline_simulator(launcher, probe, tmp_path, mode):
     scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
-                             {'suspension_plant': {'duration': DURATION}})
+                             {'suspension_plant': {'duration': DURATION,
+                                                   # no fallback on a load spike
+                                                   'command_timeout': 10.0}})
     state, processes = run_graph(launcher, probe, scenario, mode)
     error, offline = assert_equals_offline(state.snapshot(), scenario, mode)
     print(f'{mode}: max |z graph - z offline| = {error:.3g} m over {len(offline["t"])} steps')

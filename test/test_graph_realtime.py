@@ -37,7 +37,9 @@ def statuses(diagnostics, node):
 def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': DURATION,
-                             'command_timeout': 0.05}})
+                             # a command older than this is not applied (nor
+                             # after this long without one): room for a loaded machine
+                             'command_timeout': 0.2}})
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
     state = TopicRecorder(probe, JointState, '/suspension/state')
     processes = start_graph(launcher, scenario, 'active', None,

@@ -16,6 +16,7 @@ import threading
 import time
 
 from active_suspension.report.document import write_report
+from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.sim.offline import simulate
 from builtin_interfaces.msg import Time as TimeMessage
 import numpy as np
@@ -153,9 +154,11 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
         assert by_topic[f'{NAMESPACE}/late/notes'].msgcount == 5
         assert by_topic[f'{NAMESPACE}/suspension/state'].msgcount == 10001 == len(ticks)
         # one road/profile sample per tick (the node samples a time once, however often
-        # the tick is sent): all 10,001 of them
-        assert by_topic[f'{NAMESPACE}/road/profile'].msgcount == len(set(profile.stamps)) \
-            == len(ticks)
+        # the tick is sent): all 10,001 of them, and the lockstep_lookahead ones past the
+        # last tick
+        lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
+        assert by_topic[f'{NAMESPACE}/road/profile'].msgcount == len(set(profile.stamps))
+        assert len(ticks) <= len(set(profile.stamps)) <= len(ticks) + lookahead
         assert by_topic['/clock'].msgcount == clock_published
         assert by_topic['/diagnostics'].msgcount >= 1
         decoded = {topic: [] for topic in by_topic}
@@ -172,7 +175,8 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
     assert all(list(m.name) == ['front', 'center', 'rear', 'pitch'] for m in states)
     profiles = decoded[f'{NAMESPACE}/road/profile']
     profile_stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in profiles]
-    assert profile_stamps == ticks.tolist()
+    assert profile_stamps[:len(ticks)] == ticks.tolist()     # then the look-ahead ones
+    profiles = profiles[:len(ticks)]
     heights = np.array([m.position for m in profiles])
     np.testing.assert_allclose(heights, np.column_stack(
         [columns['z_road_front'], columns['z_road_rear']]), atol=1e-12)
@@ -275,7 +279,9 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
                 store.deserialize_cdr(data, 'sensor_msgs/msg/JointState').header.stamp)
             for _, _, data in reader.messages(connections=road)})
     first = road_stamps[0] // 10 ** 6
-    assert road_stamps == [k * 10 ** 6 for k in range(first, 10001)]   # a start race only
+    # a start race only; the road's lockstep_lookahead samples run past the last step
+    lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
+    assert road_stamps == [k * 10 ** 6 for k in range(first, 10001 + lookahead)]
 
     report = write_report([bag], tmp_path / 'report')
     (run,) = report.runs

@@ -61,6 +61,7 @@ Run: ``ros2 run active_suspension plant --ros-args --params-file config/X.yaml``
 
 """
 
+import dataclasses
 import sys
 import threading
 import time
@@ -101,6 +102,9 @@ STALL_AFTER = 1.0
 WAITING_LOG_PERIOD = 5.0
 #: How far ahead of the plant's clock a stamp may be (realtime: of the wall clock) [s].
 MAX_AHEAD = 0.1
+#: In lockstep, how many steps ahead of the plant's step a stamp may be (if more than
+#: MAX_AHEAD): the road's look-ahead and the pipelined sensor sets.
+LOCKSTEP_AHEAD_STEPS = 100
 #: In realtime, how old a stamp may be [s]: older is from a stalled or replaying sender (a
 #: merely late message is taken; staleness is command_timeout's, by receive time).
 MAX_AGE = 1.0
@@ -127,12 +131,20 @@ class PlantNode(Node):
                 _without_processing(CONTROLLER_PARAMS), source=self.get_fully_qualified_name())
         except ValueError as error:     # DelayError, NetworkError: the scenario is wrong
             raise ParameterError(str(error)) from None
+        self.lockstep = p['clock_mode'] == 'lockstep'
+        # In lockstep the node keeps the sensor and actuator delays itself, as step indices:
+        # the sample of step k goes out stamped t[k + sensor_steps] at once, and step k
+        # needs only the command stamped t[k - actuator_steps]; so up to their sum of steps
+        # run while commands are on their way (the same values: a delay line of zeros in
+        # front of the rest). Realtime keeps them in the core's delay lines.
+        self.sensor_steps, self.actuator_steps = loop.sensor_steps, loop.actuator_steps
+        if self.lockstep:
+            loop = dataclasses.replace(loop, sensor_steps=0, actuator_steps=0)
         self.core = PlantCore(self.plant, loop)
         self.points = BodyPoints(self.plant)
         self.noise = np.asarray(loop.noise, dtype=float)
         self.rate_hz = p['rate_hz']
         self.steps = int(round(p['duration'] / self.plant.dt)) + 1
-        self.lockstep = p['clock_mode'] == 'lockstep'
         self.command_timeout = p['command_timeout']
         self.finished = Future()
 
@@ -153,9 +165,14 @@ class PlantNode(Node):
 
         self.step = 0
         self.step_stamp = 0
+        self.sensed = False          # lockstep: step k's sample taken and sent
+        self.connected = False       # lockstep: the first command came back (no pipelining before)
+        self.roads = {}              # lockstep: road samples by stamp [ns]
+        self.commands = {}           # lockstep: commands by step index
+        self.sensor_sets = {}        # lockstep: the sensor messages sent, by step index
+        self.waiting_for = None      # lockstep: the command index a step waits for
         self.phase = 'starting'
         self.phase_since = self.last_resend = time.monotonic()
-        self.sensor_set = ()
         self.fallback = False
         self.latest_road = (np.zeros(2), np.zeros(2))
         self.latest_command = None
@@ -237,22 +254,82 @@ class PlantNode(Node):
             if now - self.phase_since > self.command_timeout:
                 if not self.fallback:
                     self.get_logger().warning(
-                        f'no actuator/command for step {self.step} within '
+                        f'no actuator/command for step {self.waiting_for} within '
                         f'{self.command_timeout:g} s: zero force until commands return')
                     self.fallback = True
                     self.fallbacks += 1
-                self._finish_step(np.zeros(2), stale=True)
+                self.commands[self.waiting_for] = None      # stale: zero force
+                self._advance()
             elif now - self.last_resend > RESEND_PERIOD:
-                for publisher, message in zip(self._sensor_publishers(), self.sensor_set):
+                # the sensor set the missing command answers, sent again
+                for publisher, message in zip(self._sensor_publishers(),
+                                              self.sensor_sets.get(self.waiting_for, ())):
                     publisher.publish(message)
                 self.resends += 1
                 self.last_resend = now
 
     def _await_road(self):
+        # Start the run: /clock = t[0]. With a sensor delay the first sensor sets are the
+        # delay line's zeros: the first goes out now, the others once its command is back.
         self.step_stamp = step_time_ns(self.step, self.rate_hz)
-        self.phase = 'road'
-        self.phase_since = self.last_resend = time.monotonic()
         self.clock_publisher.publish(clock_message(self.step_stamp))
+        if self.sensor_steps > 0:
+            self._publish_sensors(0, np.zeros(len(self.core.truth)))
+        self._advance()
+
+    def _advance(self):
+        # Lockstep: run every step whose inputs are in. Step k needs its road sample (to
+        # sense, then to integrate) and the command of step k - actuator_steps. Until the
+        # command of step 0 has come back, nothing else is sent (no message of the start
+        # is lost to discovery while later ones pass it).
+        while self.phase != 'finished':
+            k = self.step
+            if not self.connected and (self.sensed or self.sensor_steps > 0):
+                if 0 not in self.commands:
+                    self._wait('command', 0)
+                    return
+                self.connected = True
+                for index in range(1, min(self.sensor_steps, self.steps)):
+                    self._publish_sensors(index, np.zeros(len(self.core.truth)))
+            if not self.sensed:
+                road = self.roads.pop(self.step_stamp, None)
+                if road is None:
+                    self._wait('road')
+                    return
+                sample = self.core.sense(*road)
+                if k + self.sensor_steps < self.steps:
+                    self._publish_sensors(k + self.sensor_steps, sample)
+                self.sensed = True
+                continue        # (not connected yet: wait for the command of step 0)
+            needed = k - self.actuator_steps
+            if needed < 0:
+                command = np.zeros(2)
+            elif needed in self.commands:
+                command = self.commands.pop(needed)
+            elif self.fallback:
+                command = None
+            else:
+                self._wait('command', needed)
+                return
+            self.sensor_sets.pop(needed, None)
+            stale = command is None
+            self._finish_step(np.zeros(2) if stale else command, stale=stale)
+            self.sensed = False
+            if self.phase != 'finished':
+                self.phase = 'stepping'
+                self.step_stamp = step_time_ns(self.step, self.rate_hz)
+                self.clock_publisher.publish(clock_message(self.step_stamp))
+
+    def _wait(self, phase, command=None):
+        if self.phase != phase or self.waiting_for != command:
+            self.phase, self.waiting_for = phase, command
+            self.phase_since = self.last_resend = time.monotonic()
+
+    def _publish_sensors(self, index, sample):
+        messages = sensor_messages(step_time_ns(index, self.rate_hz), sample, self.noise)
+        for publisher, message in zip(self._sensor_publishers(), messages):
+            publisher.publish(message)
+        self.sensor_sets[index] = messages
 
     def on_road(self, message):
         """Take a road sample: in lockstep, the one of this step starts the step."""
@@ -265,12 +342,13 @@ class PlantNode(Node):
             return
         if self.lockstep:
             self.road_input.add()
-            if self.phase == 'road' and stamp == self.step_stamp:
-                self._sense(heights, rates)
-                if self.fallback:
-                    self._finish_step(np.zeros(2), stale=True)
-            else:
-                self.other_steps['road/profile'] += 1
+            if stamp < self.step_stamp or (stamp == self.step_stamp and self.sensed) \
+                    or self.phase in ('starting', 'finished'):
+                self.other_steps['road/profile'] += 1     # a resent or early answer
+                return
+            self.roads[stamp] = (heights, rates)
+            if self.phase == 'road':
+                self._advance()
         else:
             self.road_input.add(self._latency(stamp))
             self.latest_road = (heights, rates)
@@ -288,10 +366,14 @@ class PlantNode(Node):
             # Any valid command shows the controller is back: the next step waits for its
             # command again (in fallback a step goes on with zero force at its road sample).
             self._commands_back()
-            if self.phase == 'command' and stamp == self.step_stamp:
-                self._finish_step(force)
-            else:
-                self.other_steps['actuator/command'] += 1
+            index = int(round(stamp * self.rate_hz / 1e9))
+            if step_time_ns(index, self.rate_hz) != stamp or index in self.commands \
+                    or index < self.step - self.actuator_steps or self.phase == 'finished':
+                self.other_steps['actuator/command'] += 1  # resent, late or not a step
+                return
+            self.commands[index] = force
+            if self.phase == 'command' and index == self.waiting_for:
+                self._advance()
         else:
             latency = self._latency(stamp)
             self.command_input.add(latency)
@@ -317,7 +399,10 @@ class PlantNode(Node):
         if message.header.stamp.nanosec >= 1_000_000_000 or message.header.stamp.sec < 0:
             raise MessageError('stamp: not a valid time', reason='stamp')
         now = self.step_stamp if self.lockstep else self.get_clock().now().nanoseconds
-        if stamp > now + MAX_AHEAD * 1e9:
+        ahead = MAX_AHEAD * 1e9
+        if self.lockstep:   # the road's look-ahead and the sensor delay's pipelining
+            ahead = max(ahead, LOCKSTEP_AHEAD_STEPS * 1e9 / self.rate_hz)
+        if stamp > now + ahead:
             raise MessageError(f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
                                f'({now * 1e-9:.6f} s)', reason='stamp')
         if not self.lockstep and stamp < now - MAX_AGE * 1e9:
@@ -399,12 +484,11 @@ class PlantNode(Node):
         return (self.imu_publisher, self.suspension_publisher, self.road_force_publisher)
 
     def _sense(self, heights, rates):
+        # realtime: the core's delay line releases the sample of sensor_steps ago
         sample = self.core.sense(heights, rates)
-        self.sensor_set = sensor_messages(self.step_stamp, sample, self.noise)
-        for publisher, message in zip(self._sensor_publishers(), self.sensor_set):
+        for publisher, message in zip(self._sensor_publishers(),
+                                      sensor_messages(self.step_stamp, sample, self.noise)):
             publisher.publish(message)
-        self.phase = 'command' if self.lockstep else self.phase
-        self.phase_since = self.last_resend = time.monotonic()
 
     def _finish_step(self, command, stale=False):
         state = self.core.state
@@ -421,8 +505,6 @@ class PlantNode(Node):
         self.step += 1
         if self.step >= self.steps:
             self._finish()
-        elif self.lockstep:
-            self._await_road()
 
     def _finish(self):
         self.phase = 'finished'

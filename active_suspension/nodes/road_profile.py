@@ -8,7 +8,10 @@ height under each axle [m]; velocity: its rate dz/dt [m/s]; effort: zeros) at ``
 stamped with the sample time: on a wall-clock timer, or with ``use_sim_time`` whenever
 ``/clock`` reaches the next multiple of the period (one sample per period of simulated time,
 the first at the first ``/clock`` message, so a lockstep run starting at zero gets its
-``t = 0`` sample; a clock jumping several periods gives one sample, at the clock's time).
+``t = 0`` sample; a clock jumping several periods gives one sample, at the clock's time;
+with ``speed_source: parameter`` also the samples of the next ``lockstep_lookahead``
+periods, which the speed already determines, so that a lockstep plant does not wait for
+them; a run-time change of ``speed`` then acts from the first sample not yet sent).
 Health on ``/diagnostics`` about once a second (wall time).
 
 Distance: the front axle is at ``x(t)``, the rear one at ``x(t) - wheelbase``. With
@@ -78,7 +81,7 @@ class RoadProfileNode(Node):
             self.odometry_subscription = self.create_subscription(
                 Odometry, 'odom', self.on_odometry, 50)
 
-        self.profile_publisher = self.create_publisher(JointState, 'road/profile', 10)
+        self.profile_publisher = self.create_publisher(JointState, 'road/profile', 100)
         self.diagnostics_publisher = self.create_publisher(
             DiagnosticArray, '/diagnostics', 10)
         self.samples_published = 0
@@ -86,6 +89,9 @@ class RoadProfileNode(Node):
         self._window_start = (self.get_clock().now().nanoseconds, 0)
         self._period_ns = int(round(1e9 / self.params['rate_hz']))
         self._next_sample_ns = None
+        self._last_clock_ns = None
+        self._lookahead = (self.params['lockstep_lookahead']
+                           if self.params['speed_source'] == 'parameter' else 0)
         if use_sim_time:
             # One sample per period of simulated time, taken when /clock reaches it, the
             # first one at the first /clock message (time zero in a lockstep run). Best
@@ -123,17 +129,24 @@ class RoadProfileNode(Node):
         self.publish_sample(self.get_clock().now().nanoseconds)
 
     def on_clock(self, message):
-        """Sample the road when simulated time reaches the next sample time."""
+        """Sample the road when simulated time reaches the next sample time (and ahead)."""
         nanoseconds = Time.from_msg(message.clock).nanoseconds
-        if self._next_sample_ns is not None and nanoseconds < self._next_sample_ns:
-            if nanoseconds < self._next_sample_ns - self._period_ns:
-                self.get_logger().warning(
-                    'simulated time went back: no samples until it passes '
-                    f'{self._next_sample_ns / 1e9:.9f} s again (restart the node to restart '
-                    'the drive)', throttle_duration_sec=5.0)
+        if self._last_clock_ns is not None and nanoseconds < self._last_clock_ns:
+            self.get_logger().warning(
+                'simulated time went back: no samples until it passes '
+                f'{self._next_sample_ns / 1e9:.9f} s again (restart the node to restart '
+                'the drive)', throttle_duration_sec=5.0)
             return
-        self.publish_sample(nanoseconds)
-        self._next_sample_ns = (nanoseconds // self._period_ns + 1) * self._period_ns
+        self._last_clock_ns = nanoseconds
+        if self._next_sample_ns is None or nanoseconds >= self._next_sample_ns:
+            self.publish_sample(nanoseconds)
+            self._next_sample_ns = (nanoseconds // self._period_ns + 1) * self._period_ns
+        # The road ahead (speed from the parameter: known in advance), so a lockstep plant
+        # finds the next step's sample waiting instead of asking for it.
+        horizon = nanoseconds + self._lookahead * self._period_ns
+        while self._next_sample_ns <= horizon:
+            self.publish_sample(self._next_sample_ns)
+            self._next_sample_ns += self._period_ns
 
     def publish_sample(self, nanoseconds):
         """Publish the road under both axles at a time of the node's clock [ns]."""

@@ -50,6 +50,10 @@ ROAD_PROFILE_PARAMS = ParamTable('road_profile', [
           'distance - wheelbase [m]', min=0.1, max=50.0, read_only=True),
     Param('rate_hz', float, 1000.0, 'Rate of the road/profile samples [Hz]',
           min=1.0, max=10000.0, read_only=True),
+    Param('lockstep_lookahead', int, 10,
+          'With use_sim_time and speed_source parameter: samples published ahead of /clock '
+          '(the speed determines them), so a lockstep plant finds them waiting; 0: one per '
+          'tick', min=0, max=50, read_only=True),
 
     Param('pulse.amplitude', float, 0.05,
           'Height of the rectangular bump; negative for a dip [m]',
