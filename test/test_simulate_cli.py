@@ -142,3 +142,15 @@ def test_demo_prints_the_paper_numbers_and_draws_the_figure(tmp_path):
     assert figure.stat().st_size > 20000          # three panels of curves, not an empty canvas
     summary = json.loads((tmp_path / 'passive' / 'summary.json').read_text())
     assert f'{summary["peak_abs"]["z_front"] * 1e3:7.3f} mm' in result.stdout
+
+
+def test_simulate_prints_the_limits_a_run_reached(tmp_path):
+    result = _suspension('simulate', str(REPO / 'config' / 'sedan_lift_off.yaml'),
+                         '--out', str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    contact = summary['limits']['tire_contact']['front']
+    assert contact['lift_offs'] >= 1
+    assert (f'passive: front tire in the air {contact["air_time"] * 1e3:.1f} ms '
+            f'({contact["lift_offs"]} lift-offs)') in result.stdout
+    assert 'on its stops' in result.stdout

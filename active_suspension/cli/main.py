@@ -48,6 +48,34 @@ def _package_config(name):
         return here
 
 
+def limits_line(summary):
+    """
+    Return the physical limits a run reached, as one line ('' when it reached none).
+
+    From the ``limits`` block of :func:`~active_suspension.sim.offline.summarize`: per axle
+    the time a tire spent off the road and its lift-offs, the time on a bump stop and how far
+    beyond its travel, the fraction of steps an actuator limit acted.
+
+    """
+    limits = summary.get('limits') or {}
+    parts = []
+    for axle, contact in (limits.get('tire_contact') or {}).items():
+        if contact['lift_offs']:
+            parts.append(f'{axle} tire in the air {contact["air_time"] * 1e3:.1f} ms '
+                         f'({contact["lift_offs"]} lift-offs)')
+    for axle, stop in (limits.get('bump_stops') or {}).items():
+        on = stop['compression_time'] + stop['extension_time']
+        if on > 0.0:
+            parts.append(f'{axle} on its stops {on * 1e3:.1f} ms, up to '
+                         f'{stop["max_excess"] * 1e3:.1f} mm beyond the travel')
+    for axle, actuator in (limits.get('actuator') or {}).items():
+        if actuator['saturated_steps'] or actuator['rate_limited_steps']:
+            parts.append(f'{axle} actuator saturated {100 * actuator["saturated_fraction"]:.1f}'
+                         f' %, rate-limited {100 * actuator["rate_limited_fraction"]:.1f} % '
+                         'of the steps')
+    return '; '.join(parts)
+
+
 def cmd_simulate(args):
     """Run a scenario offline and write its time series and summary."""
     import json
@@ -63,6 +91,9 @@ def cmd_simulate(args):
         print(f'{mode}: peak |z| front {peaks["z_front"] * 1e3:.3f} mm, center '
               f'{peaks["z_center"] * 1e3:.3f} mm, rear {peaks["z_rear"] * 1e3:.3f} mm '
               f'-> {directory / "timeseries.csv"}, {directory / "summary.json"}')
+        limits = limits_line(runs[mode].summary)
+        if limits:
+            print(f'{mode}: {limits}')
     if args.mode == 'both':
         ratios = compare(runs['passive'], runs['active'])
         summary = {'passive': runs['passive'].summary, 'active': runs['active'].summary,
