@@ -239,7 +239,7 @@ class PlantNode(Node):
         self._check_publishers()
         if self.phase == 'starting':
             if self._start():
-                self._await_road()
+                self._begin_lockstep()
             else:
                 self._log_waiting(now, 'waiting for ' + ', '.join(self._missing_peers()))
             return
@@ -268,7 +268,7 @@ class PlantNode(Node):
                 self.resends += 1
                 self.last_resend = now
 
-    def _await_road(self):
+    def _begin_lockstep(self):
         # Start the run: /clock = t[0]. With a sensor delay the first sensor sets are the
         # delay line's zeros: the first goes out now, the others once its command is back.
         self.step_stamp = step_time_ns(self.step, self.rate_hz)
