@@ -13,6 +13,7 @@ import math
 import re
 import threading
 
+from active_suspension.road import ROAD_PROFILE_PARAMS
 from builtin_interfaces.msg import Time as TimeMessage
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
@@ -120,7 +121,16 @@ def test_pulse_under_both_axles_in_lockstep(launcher, graph, tmp_path):
     run_lockstep(clock, recorder, ticks)
 
     stamps, position, velocity, effort, names = recorder.arrays()
-    np.testing.assert_array_equal(stamps, ticks)  # one sample per tick, stamped with it
+    # one sample per tick, stamped with it; past the last tick the lockstep_lookahead ones
+    # (the node runs ahead of the clock: the speed is a parameter) as far as they came in
+    lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
+    np.testing.assert_array_equal(stamps[:ticks.size], ticks)
+    extra = stamps[ticks.size:]
+    assert extra.size <= lookahead
+    np.testing.assert_array_equal(extra, ticks[-1] + 1_000_000 * np.arange(1, extra.size + 1))
+    stamps, position, velocity, effort, names = (
+        stamps[:ticks.size], position[:ticks.size], velocity[:ticks.size],
+        effort[:ticks.size], names[:ticks.size])
     assert all(name == ['front', 'rear'] for name in names)
     assert position.shape == velocity.shape == effort.shape == (ticks.size, 2)
     np.testing.assert_array_equal(effort, 0.0)
@@ -289,11 +299,20 @@ def parameter(name, value):
     return ParameterMessage(name=name, value=parameter_value)
 
 
-def set_parameter(client, name, value):
-    """Call set_parameters for one parameter; return its SetParametersResult."""
-    future = client.call_async(SetParameters.Request(parameters=[parameter(name, value)]))
-    assert wait_for(future.done, 5.0), f'set_parameters {name} got no answer'
-    return future.result().results[0]
+def set_parameter(client, name, value, attempts=3):
+    """
+    Call set_parameters for one parameter; return its SetParametersResult.
+
+    A first request may go unanswered while the client's response reader is still being
+    matched (wait_for_service sees only the request side): it is sent again, as setting a
+    parameter twice is the same as once.
+
+    """
+    for _ in range(attempts):
+        future = client.call_async(SetParameters.Request(parameters=[parameter(name, value)]))
+        if wait_for(future.done, 5.0):
+            return future.result().results[0]
+    pytest.fail(f'set_parameters {name} got no answer in {attempts} attempts')
 
 
 def test_set_parameters_refuses_bad_values_with_the_reason(launcher, graph):
