@@ -19,7 +19,8 @@ import sys
 import time
 
 from active_suspension.nodes.common import lean_publisher, lean_subscription
-from active_suspension.nodes.messages import clock_message, joint_state, QUEUE_DEPTH, stamp_ns
+from active_suspension.nodes.messages import clock_message, joint_state, stamp_ns
+from active_suspension.nodes.messages import LOCKSTEP_QUEUE_DEPTH as QUEUE_DEPTH
 import rclpy
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock

@@ -426,7 +426,9 @@ def test_lockstep_controller_reports_the_step_it_waits_for(launcher, probe, tmp_
         'suspension_plant': {'duration': 600.0},
         'bump_estimator': STALE_PARAMETERS, 'suspension_controller': STALE_PARAMETERS})
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    state = TopicRecorder(probe, JointState, '/suspension/state')
+    # Only the newest states (a shallow reader history): the lockstep plant runs faster
+    # than this probe takes them, and a backlog of states would delay the diagnostics.
+    state = TopicRecorder(probe, JointState, '/suspension/state', depth=10)
     processes = start_graph(launcher, scenario, 'active', None,
                             lambda _: wait_for(lambda: state.connected, 20.0))
     assert wait_for(lambda: len(state.snapshot()) > 100, RUN_TIMEOUT), describe_all(processes)

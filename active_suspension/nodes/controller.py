@@ -52,7 +52,7 @@ from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, fetch_parameters, lean_publisher,
     lean_subscription, parameter_values, run_node)
 from active_suspension.nodes.messages import (
-    command_message, estimate_from_values, estimate_parsers, QUEUE_DEPTH, StepInput,
+    command_message, estimate_from_values, estimate_parsers, queue_depth, StepInput,
     take_step_input)
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.sim.closed_loop import ControllerCore, LoopConfig
@@ -102,6 +102,7 @@ class ControllerNode(Node):
         self.speed = speed
         self.state_names = list(self.plant.model.states)
         self.lockstep = plant_params['clock_mode'] == 'lockstep'
+        self.depth = queue_depth(self.lockstep)
         parsers = estimate_parsers(self.state_names)
         self.step_input = StepInput(
             {topic: parsers[topic] for topic in ESTIMATE_TOPICS}, self.lockstep,
@@ -119,15 +120,15 @@ class ControllerNode(Node):
         self.add_post_set_parameters_callback(self.on_parameters_set)
 
         self.command_publisher = lean_publisher(
-            self, JointState, 'actuator/command', QUEUE_DEPTH)
+            self, JointState, 'actuator/command', self.depth)
         self.diagnostics_publisher = lean_publisher(
-            self, DiagnosticArray, '/diagnostics', QUEUE_DEPTH)
+            self, DiagnosticArray, '/diagnostics', self.depth)
         self.set_active_service = self.create_service(
             SetBool, 'controller/set_active', self.on_set_active)
         self.estimate_subscriptions = [
             lean_subscription(self, JointState, 'estimate/road_force', self.on_road_force,
-                              QUEUE_DEPTH),
-            lean_subscription(self, JointState, 'estimate/state', self.on_state, QUEUE_DEPTH)]
+                              self.depth),
+            lean_subscription(self, JointState, 'estimate/state', self.on_state, self.depth)]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics_timer = self.create_timer(
             DIAGNOSTICS_PERIOD, self.on_diagnostics, clock=steady)

@@ -41,7 +41,7 @@ from active_suspension.nodes.common import (
     declare_parameters, diagnostic_array, fetch_parameters, lean_publisher, lean_subscription,
     run_node)
 from active_suspension.nodes.messages import (
-    estimate_messages, measurement_from_values, QUEUE_DEPTH, SENSOR_PARSERS, StepInput,
+    estimate_messages, measurement_from_values, queue_depth, SENSOR_PARSERS, StepInput,
     take_step_input)
 from active_suspension.params import ParameterError
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
@@ -79,6 +79,7 @@ class EstimatorNode(Node):
         self.core = EstimatorCore(plant, loop)
         self.state_names = list(plant.model.states)
         self.lockstep = self.plant_params['clock_mode'] == 'lockstep'
+        self.depth = queue_depth(self.lockstep)
         self.step_input = StepInput(
             {topic: SENSOR_PARSERS[topic] for topic in SENSOR_TOPICS}, self.lockstep,
             plant.dt, self.params['input_max_ahead'], self.params['input_max_age'])
@@ -92,13 +93,13 @@ class EstimatorNode(Node):
         self.level = None
 
         self.road_force_publisher = lean_publisher(
-            self, JointState, 'estimate/road_force', QUEUE_DEPTH)
-        self.state_publisher = lean_publisher(self, JointState, 'estimate/state', QUEUE_DEPTH)
+            self, JointState, 'estimate/road_force', self.depth)
+        self.state_publisher = lean_publisher(self, JointState, 'estimate/state', self.depth)
         self.diagnostics_publisher = lean_publisher(
-            self, DiagnosticArray, '/diagnostics', QUEUE_DEPTH)
+            self, DiagnosticArray, '/diagnostics', self.depth)
         # Subscribed last: a matched subscription tells the plant this node is ready.
         self.sensor_subscriptions = [
-            lean_subscription(self, message_type, topic, callback, QUEUE_DEPTH)
+            lean_subscription(self, message_type, topic, callback, self.depth)
             for message_type, topic, callback in (
                 (Imu, 'sensors/imu', self.on_imu),
                 (JointState, 'sensors/suspension', self.on_suspension),

@@ -38,8 +38,21 @@ import numpy as np
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-#: History depth of every topic of the graph (reliable QoS).
+#: History depth of the graph's topics in realtime mode (reliable QoS, keep last): a
+#: reader that falls behind loses the oldest messages rather than working through a backlog
+#: (latency).
 QUEUE_DEPTH = 100
+#: The same in lockstep mode: 5 s of steps at 1 kHz, so a subscriber slower than a plant
+#: running faster than real time (a recorder, ``ros2 topic echo``, a test's probe) can lag
+#: that far behind without losing a message (a keep-last writer overwrites what its
+#: readers have not acknowledged).
+LOCKSTEP_QUEUE_DEPTH = 5000
+
+
+def queue_depth(lockstep):
+    """Return the history depth of the graph's topics in lockstep or realtime mode."""
+    return LOCKSTEP_QUEUE_DEPTH if lockstep else QUEUE_DEPTH
+
 
 #: Frame of the body IMU (the mass centre).
 IMU_FRAME = 'base_link'

@@ -71,7 +71,7 @@ from active_suspension.nodes.common import (
     declare_parameters, diagnostic_array, lean_publisher, lean_subscription, run_node)
 from active_suspension.nodes.messages import (
     clock_message, command_values, InputStatistics, joint_state, joint_values, MessageError,
-    QUEUE_DEPTH, sensor_messages, stamp_ns, step_time_ns, truth_road_force)
+    queue_depth, sensor_messages, stamp_ns, step_time_ns, truth_road_force)
 from active_suspension.params import ParameterError
 from active_suspension.sim.closed_loop import BodyPoints, LoopConfig, PlantCore
 from active_suspension.sim.parameters import PLANT_PARAMS
@@ -132,6 +132,7 @@ class PlantNode(Node):
         except ValueError as error:     # DelayError, NetworkError: the scenario is wrong
             raise ParameterError(str(error)) from None
         self.lockstep = p['clock_mode'] == 'lockstep'
+        self.depth = queue_depth(self.lockstep)
         # In lockstep the node keeps the sensor and actuator delays itself, as step indices:
         # the sample of step k goes out stamped t[k + sensor_steps] at once, and step k
         # needs only the command stamped t[k - actuator_steps]; so up to their sum of steps
@@ -149,7 +150,7 @@ class PlantNode(Node):
         self.finished = Future()
 
         def publisher(message_type, topic):
-            return lean_publisher(self, message_type, topic, QUEUE_DEPTH)
+            return lean_publisher(self, message_type, topic, self.depth)
 
         self.state_publisher = publisher(JointState, 'suspension/state')
         self.imu_publisher = publisher(Imu, 'sensors/imu')
@@ -159,9 +160,9 @@ class PlantNode(Node):
         self.diagnostics_publisher = publisher(DiagnosticArray, '/diagnostics')
         self.clock_publisher = publisher(ClockMessage, '/clock') if self.lockstep else None
         self.road_subscription = lean_subscription(
-            self, JointState, 'road/profile', self.on_road, QUEUE_DEPTH)
+            self, JointState, 'road/profile', self.on_road, self.depth)
         self.command_subscription = lean_subscription(
-            self, JointState, 'actuator/command', self.on_command, QUEUE_DEPTH)
+            self, JointState, 'actuator/command', self.on_command, self.depth)
 
         self.step = 0
         self.step_stamp = 0
