@@ -359,16 +359,20 @@ class TopicRecorder:
         Absolute topic name.
     depth : int
         Subscription history (reliable): large enough for the whole run.
+    raw : bool
+        Take the serialized bytes (a fast callback, for a 1 kHz topic that must be complete
+        while a lockstep plant runs faster than real time); :meth:`snapshot` deserializes.
 
     """
 
-    def __init__(self, probe, message_type, topic, depth=20000):
+    def __init__(self, probe, message_type, topic, depth=20000, raw=False):
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         self.messages = []
         self.condition = threading.Condition()
+        self.message_type, self.raw = message_type, raw
         self.subscription = probe.node.create_subscription(
             message_type, topic, self.on_message,
-            QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE))
+            QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE), raw=raw)
 
     def on_message(self, message):
         with self.condition:
@@ -386,9 +390,18 @@ class TopicRecorder:
             return self.condition.wait_for(lambda: len(self.messages) >= count, timeout)
 
     def snapshot(self):
-        """Return a copy of the messages received so far."""
+        """Return a copy of the messages received so far (deserialized when ``raw``)."""
         with self.condition:
-            return list(self.messages)
+            messages = list(self.messages)
+        if self.raw:
+            from rclpy.serialization import deserialize_message
+            messages = [deserialize_message(data, self.message_type) for data in messages]
+        return messages
+
+    def count(self):
+        """Return how many messages came in so far."""
+        with self.condition:
+            return len(self.messages)
 
 
 def stamp_of(message):

@@ -175,7 +175,7 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
                              {'suspension_plant': {'duration': DURATION,
                                                    # no fallback on a load spike
                                                    'command_timeout': 10.0}})
-    state = TopicRecorder(probe, JointState, '/suspension/state')
+    state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     publishers = {topic: probe.node.create_publisher(
@@ -190,11 +190,11 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
     plant = processes['plant']
     # Inject once the graph is stepping (a stamp-0 message is then before the last step),
     # into subscriptions already matched (none of it lost to discovery).
-    assert wait_for(lambda: len(state.snapshot()) > 100 or not plant.running, RUN_TIMEOUT), \
+    assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
         describe_all(processes)
     assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in publishers.values()),
                     20.0), describe_all(processes)
-    injected_at = len(state.snapshot())
+    injected_at = state.count()
     for rounds in range(2):
         for topic, messages in bad.items():
             for _, message in messages:
@@ -202,7 +202,7 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
         time.sleep(0.05)
     for publisher in publishers.values():
         assert publisher.wait_for_all_acked(Duration(seconds=10.0)), publisher.topic_name
-    injected_by = len(state.snapshot())
+    injected_by = state.count()
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
 

@@ -74,7 +74,7 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
     # (zero force): the run is compared with the offline one sample for sample.
     scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml', {
         'suspension_plant': {'duration': DURATION, 'command_timeout': 10.0}})
-    state = TopicRecorder(probe, JointState, '/suspension/state')
+    state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     bad = plant_injections()
@@ -83,7 +83,7 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
     processes = start_graph(launcher, scenario, 'active', None,
                             lambda p: wait_for(lambda: state.connected, 20.0))
     plant = processes['plant']
-    assert wait_for(lambda: len(state.snapshot()) > 100 or not plant.running, RUN_TIMEOUT), \
+    assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
         describe_all(processes)
     for rounds in range(2):
         for topic, messages in bad.items():

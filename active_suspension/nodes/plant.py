@@ -94,8 +94,9 @@ WATCHDOG_PERIOD = 0.02
 DIAGNOSTICS_PERIOD = 1.0
 #: Start of the plant's last log line: the peak |displacement| of every point [m].
 PEAK_LOG = 'peak |z| [m]:'
-#: How long the plant waits at the end for its last messages to be acknowledged [s].
-FINAL_ACK_TIMEOUT = 2.0
+#: How long the plant waits at the end for its last messages to be acknowledged [s]: a
+#: lockstep plant may run ahead of a slow subscriber (a recorder), which gets the rest then.
+FINAL_ACK_TIMEOUT = 10.0
 #: Wall time a lockstep step may wait for its road sample before the plant reports a stall [s].
 STALL_AFTER = 1.0
 #: Wall-time period of the log line while the plant waits (start-up, stalls) [s].
