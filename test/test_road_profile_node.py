@@ -162,7 +162,8 @@ def test_wall_clock_samples_at_rate_with_the_right_heights(launcher, graph, ramp
     seconds = (stamps - stamps[0]) / 1e9
     assert np.all(np.diff(stamps) > 0)
     measured_rate = (stamps.size - 1) / seconds[-1]
-    assert measured_rate == pytest.approx(rate_hz, rel=0.05)
+    # a wall-clock timer on a loaded 2-core machine: seen 164 Hz of 200 in a CI run
+    assert measured_rate == pytest.approx(rate_hz, rel=0.25)
     distance = position[:, 0] / RAMP_SLOPE
     # the front axle moves speed * (stamp difference): the stamp is the sample time
     np.testing.assert_allclose(distance - distance[0], speed * seconds, rtol=0.0, atol=1e-9)

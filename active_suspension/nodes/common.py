@@ -349,6 +349,11 @@ def run_node(node_class, args=None, node_name=None):
         return EXIT_PARAMETER_ERROR
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # rclpy taking a message while Ctrl-C shuts the context down ("Unable to convert
+        # call argument"): a shutdown, not a failure; anything else is re-raised
+        if node is None or node.context.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
