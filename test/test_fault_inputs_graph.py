@@ -52,6 +52,7 @@ RUN_TIMEOUT = 90.0  # [s] wall
 INPUT_TIMEOUT = 0.5  # [s]
 STALE_PARAMETERS = {'input_timeout': INPUT_TIMEOUT, 'input_max_age': 2.0}
 DIAGNOSTICS_PERIOD = 1.0  # [s]
+PAUSE = 5.0  # [s] wall, the lockstep estimator's pause: five times the command_timeout
 SENSOR_TOPICS = ('sensors/imu', 'sensors/suspension', 'sensors/road_force')
 ESTIMATE_TOPICS = ('estimate/road_force', 'estimate/state')
 
@@ -442,15 +443,25 @@ def test_lockstep_controller_reports_the_step_it_waits_for(launcher, probe, tmp_
             lambda s: level_of(s[0]) == 2 and 'waiting for estimates of step' in s[1],
             INPUT_TIMEOUT + 3 * DIAGNOSTICS_PERIOD + 20.0, after)
         assert seen, (status, describe_all(processes))
+        # Paused well past the plant's command_timeout: the plant goes on without commands
+        # (passive), thousands of sensor messages queue for the paused estimator, and when
+        # it resumes one topic lags the others while its reader repairs what was lost. The
+        # graph must come back from that (a CI run once hung here for good).
+        time.sleep(max(0.0, start + PAUSE - time.monotonic()))
     finally:
         estimator.process.send_signal(signal.SIGCONT)
     waited = seen - start
+    resumed = time.monotonic()
     steps = len(state.snapshot())
     after = len(diagnostics.snapshot())
     back, status_back = wait_status(
-        diagnostics, 'suspension_controller', lambda s: s[2]['stale'] == 'no', 30.0, after)
-    assert back, (status_back, describe_all(processes))
+        diagnostics, 'suspension_controller', lambda s: s[2]['stale'] == 'no', 60.0, after)
+    assert back, (status_back, latest_status(diagnostics, 'bump_estimator'),
+                  describe_all(processes))
     assert wait_for(lambda: len(state.snapshot()) > steps + 100, 30.0), describe_all(processes)
+    plant = latest_status(diagnostics, 'suspension_plant', after)
     print(f'\nlockstep, estimator paused: controller ERROR after {waited:.3f} s: '
-          f'{status[1]!r}')
+          f'{status[1]!r}; paused {resumed - start:.1f} s, estimates back '
+          f'{back - resumed:.1f} s after SIGCONT; plant steps without a command: '
+          f'{plant[2]["steps without a command"] if plant else "?"}')
     assert all(p.running for p in processes.values()), describe_all(processes)

@@ -81,8 +81,8 @@ DROP_REASONS = ('non-finite', 'size', 'names', 'range', 'stamp')
 #: dropped as 'range', so that what passes keeps every filter and law finite.
 VALUE_LIMIT = 1e9
 
-#: Most incomplete steps a :class:`StampSynchronizer` holds (a flood of distinct stamps is
-#: evicted, and counted, beyond it).
+#: Most incomplete steps a :class:`StampSynchronizer` holds (beyond it the oldest are
+#: evicted, and counted).
 MAX_PENDING = 64
 
 
@@ -463,8 +463,12 @@ class StampSynchronizer:
     topics : sequence of str
         The inputs of one step.
     max_pending : int
-        Most incomplete steps held; beyond it the newest stamp is evicted (the one furthest
-        from the steps in use) and counted in :attr:`evicted`.
+        Most incomplete steps held; beyond it the oldest stamp is evicted and counted in
+        :attr:`evicted`. The oldest: a topic that lags the others by more than
+        ``max_pending`` steps (a reliable reader waiting for a repair after its process was
+        paused, while a lockstep plant went on without commands) catches up to the steps
+        kept and completes them. Evicting the newest instead would keep the pending set
+        full of steps that never complete, and refuse every step after them.
 
     Notes
     -----
@@ -503,7 +507,7 @@ class StampSynchronizer:
         if entry is None:
             entry = self._pending[stamp] = {}
             if len(self._pending) > self.max_pending:
-                del self._pending[max(self._pending)]
+                del self._pending[min(self._pending)]
                 self.evicted += 1
                 if stamp not in self._pending:
                     return None
