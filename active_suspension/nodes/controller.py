@@ -107,7 +107,6 @@ class ControllerNode(Node):
         self.step_input = StepInput(
             {topic: parsers[topic] for topic in ESTIMATE_TOPICS}, self.lockstep,
             self.plant.dt, self.params['input_max_ahead'], self.params['input_max_age'])
-        self.inputs = self.step_input.statistics
         self.synchronizer = self.step_input.synchronizer
         self.input_timeout = self.params['input_timeout']
         self.fallback = False
@@ -236,19 +235,9 @@ class ControllerNode(Node):
         now = time.monotonic()
         values = {'law': self.params['law'], 'active': self.core.active, 'steps': self.steps,
                   'step rate [Hz]': (self.steps - steps) / max(now - start, 1e-9)}
-        misses = 0
-        for topic, statistics in self.inputs.items():
-            if window:
-                latency = statistics.window()
-                if not self.lockstep:
-                    values[f'{topic} latency mean [ms]'] = latency['latency mean [ms]']
-                    values[f'{topic} latency max [ms]'] = latency['latency max [ms]']
-            misses += statistics.deadline_misses
+        values.update(self.step_input.report_values(window))
         if window:
             self._window = (now, self.steps)
-        values['deadline misses'] = misses
-        values.update(self.step_input.diagnostic_values())
-        values['rejected'] = self.step_input.rejected
         values['fallbacks to passive'] = self.fallbacks
         values['zero commands in fallback'] = self.fallback_commands
         stale = self._stale_report()

@@ -83,7 +83,6 @@ class EstimatorNode(Node):
         self.step_input = StepInput(
             {topic: SENSOR_PARSERS[topic] for topic in SENSOR_TOPICS}, self.lockstep,
             plant.dt, self.params['input_max_ahead'], self.params['input_max_age'])
-        self.inputs = self.step_input.statistics
         self.synchronizer = self.step_input.synchronizer
         self.input_timeout = self.params['input_timeout']
         self.steps = 0
@@ -180,19 +179,9 @@ class EstimatorNode(Node):
         now = time.monotonic()
         values = {'method': self.params['method'], 'steps': self.steps,
                   'step rate [Hz]': (self.steps - steps) / max(now - start, 1e-9)}
-        misses = 0
-        for topic, statistics in self.inputs.items():
-            if window:
-                latency = statistics.window()
-                if not self.lockstep:
-                    values[f'{topic} latency mean [ms]'] = latency['latency mean [ms]']
-                    values[f'{topic} latency max [ms]'] = latency['latency max [ms]']
-            misses += statistics.deadline_misses
+        values.update(self.step_input.report_values(window))
         if window:
             self._window = (now, self.steps)
-        values['deadline misses'] = misses
-        values.update(self.step_input.diagnostic_values())
-        values['rejected'] = self.step_input.rejected
         values['restarts after stale sensors'] = self.restarts
         stale = self._stale_report()
         values['stale'] = stale or 'no'

@@ -745,6 +745,29 @@ class StepInput:
             parts.append(f'{self.synchronizer.evicted} pending steps evicted')
         return '; '.join(parts)
 
+    def report_values(self, window=True):
+        """
+        Return the input part of a step-driven node's /diagnostics values.
+
+        Realtime mode: each topic's latency mean and max since the last window (``window``
+        rolls it; False for an out-of-period report, which leaves it). Then the deadline
+        misses, the drops (:meth:`diagnostic_values`) and their total.
+
+        """
+        values = {}
+        misses = 0
+        for topic, statistics in self.statistics.items():
+            if window:
+                latency = statistics.window()
+                if not self.lockstep:
+                    values[f'{topic} latency mean [ms]'] = latency['latency mean [ms]']
+                    values[f'{topic} latency max [ms]'] = latency['latency max [ms]']
+            misses += statistics.deadline_misses
+        values['deadline misses'] = misses
+        values.update(self.diagnostic_values())
+        values['rejected'] = self.rejected
+        return values
+
     def diagnostic_values(self):
         """Return the drop counts for /diagnostics: per topic, total and per reason."""
         values = {}
