@@ -29,6 +29,7 @@ import time
 
 from active_suspension.cli import bringup
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 import yaml
 
@@ -402,6 +403,45 @@ class TopicRecorder:
         """Return how many messages came in so far."""
         with self.condition:
             return len(self.messages)
+
+
+def statuses(diagnostics, node):
+    """
+    Return the key -> value dicts of every /diagnostics status of ``node``, oldest first.
+
+    ``diagnostics`` is a :class:`TopicRecorder` of ``/diagnostics``; ``node`` the node's
+    name without the leading slash (its statuses are named ``/node: ...``).
+
+    """
+    found = []
+    for array in diagnostics.snapshot():
+        for status in array.status:
+            if status.name.startswith(f'/{node}:'):
+                found.append({kv.key: kv.value for kv in status.values})
+    return found
+
+
+def inject(publishers, messages, rounds=2, pause=0.05, timeout=20.0):
+    """
+    Publish injected messages into a running graph; return once every reader has them.
+
+    ``messages`` maps a topic to ``[(reason, message)]``, ``publishers`` a topic to its
+    (reliable) publisher. Waits until each publisher is matched (nothing is lost to
+    discovery), publishes every message ``rounds`` times ``pause`` [s] apart, then waits
+    until every matched reader acknowledged them all; an assertion names the topic that
+    failed.
+
+    """
+    assert wait_for(lambda: all(publishers[t].get_subscription_count() >= 1
+                                for t in messages), timeout), \
+        [t for t in messages if publishers[t].get_subscription_count() < 1]
+    for _ in range(rounds):
+        for topic, bad in messages.items():
+            for _, message in bad:
+                publishers[topic].publish(message)
+        time.sleep(pause)
+    for topic in messages:
+        assert publishers[topic].wait_for_all_acked(Duration(seconds=timeout)), topic
 
 
 def stamp_of(message):

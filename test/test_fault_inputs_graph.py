@@ -35,9 +35,9 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_process import describe_all, scenario_copy, start_graph, TopicRecorder, wait_for
+from ros_process import (
+    describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import Imu, JointState
 from test_graph_lockstep import assert_equals_offline
 
@@ -193,16 +193,8 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
     # into subscriptions already matched (none of it lost to discovery).
     assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
         describe_all(processes)
-    assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in publishers.values()),
-                    20.0), describe_all(processes)
     injected_at = state.count()
-    for rounds in range(2):
-        for topic, messages in bad.items():
-            for _, message in messages:
-                publishers[topic].publish(message)
-        time.sleep(0.05)
-    for publisher in publishers.values():
-        assert publisher.wait_for_all_acked(Duration(seconds=10.0)), publisher.topic_name
+    inject(publishers, bad)
     injected_by = state.count()
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()

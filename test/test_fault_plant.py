@@ -27,9 +27,9 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_process import describe_all, scenario_copy, start_graph, TopicRecorder, wait_for
+from ros_process import (
+    describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import JointState
 from test_fault_inputs_graph import bad_joint_states, latest_status, level_of, wait_status
 from test_graph_lockstep import assert_equals_offline
@@ -85,13 +85,7 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
     plant = processes['plant']
     assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
         describe_all(processes)
-    for rounds in range(2):
-        for topic, messages in bad.items():
-            for _, message in messages:
-                publishers[topic].publish(message)
-        time.sleep(0.05)
-    for publisher in publishers.values():
-        assert publisher.wait_for_all_acked(Duration(seconds=10.0)), publisher.topic_name
+    inject(publishers, bad)
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
 

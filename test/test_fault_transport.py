@@ -24,7 +24,7 @@ from active_suspension.cli.bringup import PEAK_LOG
 from active_suspension.sim.offline import simulate
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
-from ros_process import scenario_copy, TopicRecorder, wait_for
+from ros_process import scenario_copy, statuses, TopicRecorder, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -69,15 +69,6 @@ def run_graph(launcher, scenario, relay):
         plant.describe()
     assert plant.wait(5.0) == 0, plant.describe()
     return plant, relay_process
-
-
-def statuses(diagnostics, node):
-    found = []
-    for array in diagnostics.snapshot():
-        for status in array.status:
-            if status.name.startswith(f'/{node}:'):
-                found.append({kv.key: kv.value for kv in status.values})
-    return found
 
 
 def test_loss_and_jitter_degrade_the_realtime_loop_gracefully(launcher, probe, tmp_path):

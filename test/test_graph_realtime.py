@@ -14,7 +14,8 @@ import re
 
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
-from ros_process import describe_all, scenario_copy, start_graph, TopicRecorder, wait_for
+from ros_process import (
+    describe_all, scenario_copy, start_graph, statuses, TopicRecorder, wait_for)
 from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.slow
@@ -22,16 +23,6 @@ pytestmark = pytest.mark.slow
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 DURATION = 10.0  # [s]
 RATE = 1000.0  # [Hz]
-
-
-def statuses(diagnostics, node):
-    """Return the key -> value dicts of every status of ``node``, oldest first."""
-    found = []
-    for array in diagnostics.snapshot():
-        for status in array.status:
-            if status.name.startswith(f'/{node}:'):
-                found.append({kv.key: kv.value for kv in status.values})
-    return found
 
 
 def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_path):
