@@ -10,6 +10,9 @@ Benchmark of the node graph (issue 5): lockstep real-time factor and realtime CP
 3. Realtime: the graph on the wall clock at 1 kHz; CPU time of every node process
    (``/proc/<pid>/stat``) over the run, in percent of one core.
 
+Each with the nodes in rclpy's ``SingleThreadedExecutor`` and in the package's
+``LeanExecutor`` (``ACTIVE_SUSPENSION_EXECUTOR``), the baseline chain in the same one.
+
 ``python bench/bench_graph.py [--duration S]`` prints the tables.
 
 """
@@ -25,6 +28,7 @@ import time
 
 from active_suspension.cli.bringup import (
     find_executable, Graph, graph_environment, node_commands)
+from active_suspension.nodes.executor import EXECUTOR_VARIABLE, EXECUTORS
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / 'config' / 'paper_bump.yaml'
@@ -48,10 +52,17 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / TICKS
 
 
-def run_graph(file, log_dir, lockstep):
+def environment_with(executor):
+    """Return the graph's environment with the nodes spinning in ``executor``."""
+    environment = graph_environment()
+    environment[EXECUTOR_VARIABLE] = executor
+    return environment
+
+
+def run_graph(file, log_dir, lockstep, executor='lean'):
     """Run the graph to its end; return the plant's log and the CPU time of each node."""
     log_dir.mkdir(parents=True, exist_ok=True)
-    graph = Graph(node_commands(file, lockstep), graph_environment(), log_dir)
+    graph = Graph(node_commands(file, lockstep), environment_with(executor), log_dir)
     graph.start()
     cpu, start = {}, None
     try:
@@ -76,9 +87,9 @@ def lockstep_factor(plant_log):
     return int(found.group(1)), float(found.group(2))
 
 
-def relay_chain(steps):
+def relay_chain(steps, executor='lean'):
     """Run the bare relay chain; return (steps, wall seconds)."""
-    environment = graph_environment()
+    environment = environment_with(executor)
     others = [subprocess.Popen([sys.executable, str(RELAY), role, '0'], env=environment,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
               for role in ('road', 'estimator', 'controller')]
@@ -103,29 +114,47 @@ def main(argv=None):
     parser.add_argument('--duration', type=float, default=3.0, help='simulated time [s]')
     args = parser.parse_args(argv)
     assert find_executable('plant'), 'install the package first (make venv)'
+    rows, cpu = [], {}
     with tempfile.TemporaryDirectory() as directory:
         directory = Path(directory)
-        steps, wall = lockstep_factor(run_graph(
-            scenario(directory, args.duration, 'lockstep'), directory / 'lockstep', True)[0])
-        relay_steps, relay_wall = relay_chain(steps)
-        realtime_log, cpu = run_graph(scenario(directory, args.duration, 'realtime'),
-                                      directory / 'realtime', False)
-    rate, relay_rate = steps / wall, relay_steps / relay_wall
+        for executor in EXECUTORS:
+            steps, wall = lockstep_factor(run_graph(
+                scenario(directory, args.duration, 'lockstep'), directory / f'ls_{executor}',
+                True, executor)[0])
+            relay_steps, relay_wall = relay_chain(steps, executor)
+            rows.append((executor, steps / wall, relay_steps / relay_wall))
+        for executor in EXECUTORS:
+            realtime_log, cpu[executor] = run_graph(
+                scenario(directory, args.duration, 'realtime'), directory / f'rt_{executor}',
+                False, executor)
+            late = re.search(r'(\d+) late', realtime_log)
+            cpu[executor]['late steps'] = late.group(1) if late else '?'
+    steps = int(args.duration * 1000) + 1
     print(f'\nLockstep, 1 kHz, paper scenario ({args.duration:g} s, {steps} steps), '
-          f'{os.cpu_count()} cores:\n')
-    print('| chain | steps/s | real-time factor | of the relay chain |')
-    print('|---|---|---|---|')
-    print(f'| node graph (4 processes) | {rate:.0f} | {rate / 1000:.3f} | '
-          f'{100 * rate / relay_rate:.0f} % |')
-    print(f'| bare relay chain (same processes, hops, types) | {relay_rate:.0f} | '
-          f'{relay_rate / 1000:.3f} | 100 % |')
-    late = re.search(r'(\d+) late', realtime_log)
-    print(f'\nRealtime, 1 kHz for {args.duration:g} s: {late.group(1) if late else "?"} late '
-          'steps (caught up)\n')
-    print('| node | CPU [% of one core] |')
-    print('|---|---|')
-    for name, seconds in cpu.items():
-        print(f'| {name} | {100 * seconds / args.duration:.0f} |')
+          f'{os.cpu_count()} cores; baseline: the bare relay chain (same processes, hops, '
+          'types, executor):\n')
+    print('| executor | graph steps/s | graph real-time factor | relay chain steps/s | '
+          'graph of the relay chain |')
+    print('|---|---|---|---|---|')
+    rates = {executor: rate for executor, rate, _ in rows}
+    for executor, rate, relay_rate in rows:
+        print(f'| {executor} | {rate:.0f} | {rate / 1000:.3f} | {relay_rate:.0f} | '
+              f'{100 * rate / relay_rate:.0f} % |')
+    print(f'\nlean executor against rclpy\'s: {rates["lean"] / rates["rclpy"]:.2f}x '
+          'the lockstep rate')
+    print(f'\nRealtime, 1 kHz for {args.duration:g} s: CPU per node [% of one core], and '
+          'late steps (caught up):\n')
+    print('| node | ' + ' | '.join(EXECUTORS) + ' |')
+    print('|---|' + '---|' * len(EXECUTORS))
+    for name in cpu[EXECUTORS[0]]:
+        if name == 'late steps':
+            continue
+        print(f'| {name} | ' + ' | '.join(
+            f'{100 * cpu[e].get(name, 0.0) / args.duration:.0f}' for e in EXECUTORS) + ' |')
+    print('| all four | ' + ' | '.join(
+        f'{100 * sum(v for k, v in cpu[e].items() if k != "late steps") / args.duration:.0f}'
+        for e in EXECUTORS) + ' |')
+    print('| late steps | ' + ' | '.join(str(cpu[e]['late steps']) for e in EXECUTORS) + ' |')
     return 0
 
 

@@ -10,7 +10,10 @@ samples up to ``LOOKAHEAD`` steps ahead; the plant sends step k's three sensor m
 stamped t[k + SENSOR_STEPS] -> two estimates -> ``actuator/command``, and finishes step k
 (``suspension/state``, ``actuator/state``, the next ``/clock``) once the command stamped
 t[k - ACTUATOR_STEPS] is in (the paper's 1 and 2 steps), after the first command has come
-back. So its rate is the rclpy and DDS limit of the graph on this machine. The plant role
+back. The road, estimator and controller relays run with ``use_sim_time`` (rclpy's own
+``/clock`` subscription in each, as in the graph), and every relay spins in the executor
+the graph's nodes use (:func:`~active_suspension.nodes.executor.make_executor`). So its rate
+is the rclpy and DDS limit of the graph on this machine. The plant role
 prints ``steps seconds`` at the end; an unanswered step is sent again after 0.1 s.
 
 """
@@ -19,10 +22,12 @@ import sys
 import time
 
 from active_suspension.nodes.common import lean_publisher, lean_subscription
+from active_suspension.nodes.executor import make_executor
 from active_suspension.nodes.messages import clock_message, joint_state, stamp_ns
 from active_suspension.nodes.messages import LOCKSTEP_QUEUE_DEPTH as QUEUE_DEPTH
 import rclpy
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -37,7 +42,10 @@ class Relay(Node):
     """One process of the relay chain."""
 
     def __init__(self, role, steps):
-        super().__init__(f'relay_{role}')
+        # The graph's estimator, controller and road run with use_sim_time: rclpy's own
+        # /clock subscription in each, as there.
+        super().__init__(f'relay_{role}', parameter_overrides=[
+            Parameter('use_sim_time', value=role != 'plant')])
         self.role, self.steps, self.step = role, steps, 0
         self.done = False
         self.pending = {}
@@ -164,9 +172,11 @@ def main():
     role, steps = sys.argv[1], int(sys.argv[2])
     rclpy.init()
     node = Relay(role, steps)
+    executor = make_executor()      # the graph's (ACTIVE_SUSPENSION_EXECUTOR chooses)
+    executor.add_node(node)
     try:
         while rclpy.ok() and not node.done:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
     except KeyboardInterrupt:
         pass
     finally:

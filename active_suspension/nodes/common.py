@@ -14,7 +14,8 @@ The rclpy glue every node of the package shares.
   a wait-set entry on every spin; at 1 kHz they cost more than the messages);
 * :func:`fetch_parameters` reads another node's parameters through its standard
   ``get_parameters`` service (how the estimator and controller get the plant's vehicle);
-* :func:`run_node` is the standard ``main``: init, spin, clean shutdown, and a start-up
+* :func:`run_node` is the standard ``main``: init, spin (in the
+  :class:`~active_suspension.nodes.executor.LeanExecutor`), clean shutdown, and a start-up
   :class:`~active_suspension.params.ParameterError` logged as one line with exit code 1.
 
 """
@@ -23,6 +24,7 @@ import array
 import math
 import re
 
+from active_suspension.nodes.executor import make_executor
 from active_suspension.params import Param, ParameterError, ParamTable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
@@ -331,11 +333,17 @@ def run_node(node_class, args=None, node_name=None):
         rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
             f'invalid arguments, not starting: {rcl_reason(error)}')
         return EXIT_PARAMETER_ERROR
+    try:
+        executor = make_executor()
+    except ValueError as error:     # a bad ACTIVE_SUSPENSION_EXECUTOR
+        rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
+            f'invalid environment, not starting: {error}')
+        rclpy.try_shutdown()
+        return EXIT_PARAMETER_ERROR
     node = None
     code = 0
     try:
         node = node_class()
-        executor = None
         finished = getattr(node, 'finished', None)
         if finished is None:
             rclpy.spin(node, executor=executor)

@@ -38,11 +38,12 @@ import threading
 import time
 
 from active_suspension.nodes.common import declare_parameters, EXIT_PARAMETER_ERROR
+from active_suspension.nodes.executor import make_executor
 from active_suspension.params import ParameterError
 from active_suspension.report.recording import PACKAGE_TOPICS, RECORDER_PARAMS, split_topics
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -315,8 +316,13 @@ def main(args=None):
                 for number in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
+        try:
+            executor = make_executor()
+        except ValueError as error:     # a bad ACTIVE_SUSPENSION_EXECUTOR
+            rclpy.logging.get_logger('recorder').error(
+                f'invalid environment, not starting: {error}')
+            return EXIT_PARAMETER_ERROR
         node = RecorderNode()
-        executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.05)

@@ -1,0 +1,143 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The executor the package's nodes spin in: rclpy's single-threaded one, with a fast path.
+
+rclpy's ``SingleThreadedExecutor`` builds a new wait set from every entity of the node,
+and runs every callback through a task and a coroutine, on each wake-up. A node of this
+package wakes up several times per 1 ms step, one message at a time, so that overhead was
+most of the graph's CPU: about 300 us per message taken, against about 100 us on this fast
+path (measured with one reliable JointState a millisecond from another process; ``python
+bench/bench_graph.py`` compares the two in the node graph).
+
+:class:`LeanExecutor` is a ``SingleThreadedExecutor`` whose ``spin_once`` waits on one wait
+set kept across wake-ups (rebuilt when the node's subscriptions, timers, services or
+clients change) and calls ready subscriptions' and timers' callbacks directly. Everything
+else goes through rclpy's own path, unchanged: services and clients (parameter requests,
+``controller/set_active``) as soon as one is ready, and guard conditions and QoS event
+handlers at least every :data:`POLL` seconds, which also bounds how long a wait lasts (how
+soon Ctrl-C ends the spin).
+
+Callbacks must be plain functions (every callback of the package is); a coroutine callback
+would not be awaited on the fast path.
+
+``ACTIVE_SUSPENSION_EXECUTOR=rclpy`` in the environment makes :func:`make_executor` return
+rclpy's own executor instead (``lean``, the default, this one); any other value is refused.
+
+"""
+
+import os
+import time
+
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.subscription import Subscription
+
+#: Longest wait, and longest time between two passes of rclpy's own path [s].
+POLL = 0.1
+#: The environment variable that chooses the executor, and its values.
+EXECUTOR_VARIABLE = 'ACTIVE_SUSPENSION_EXECUTOR'
+EXECUTORS = ('lean', 'rclpy')
+
+
+class LeanExecutor(SingleThreadedExecutor):
+    """A ``SingleThreadedExecutor`` with a fast path for subscriptions and timers."""
+
+    def __init__(self, *, context=None):
+        super().__init__(context=context)
+        self._key = None
+        self._wait_set = None
+        self._subscriptions = self._timers = ()
+        self._services = self._clients = ()
+        self._last_full = 0.0
+
+    def _current_wait_set(self):
+        # One wait set for as long as the nodes' entities stay the same.
+        nodes = self.get_nodes()
+        subscriptions = [s for node in nodes for s in node.subscriptions]
+        timers = [t for node in nodes for t in node.timers]
+        services = [s for node in nodes for s in node.services]
+        clients = [c for node in nodes for c in node.clients]
+        key = tuple(map(id, subscriptions + timers + services + clients))
+        if key != self._key:
+            with self._context.handle:
+                self._wait_set = _rclpy.WaitSet(
+                    len(subscriptions), 0, len(timers), len(clients), len(services), 0,
+                    self._context.handle)
+            self._subscriptions = [
+                (s, s.handle, s.msg_type, s.raw,
+                 s._callback_type is Subscription.CallbackType.MessageOnly)
+                for s in subscriptions]
+            self._timers = [(t, t.handle) for t in timers]
+            self._services = [s.handle for s in services]
+            self._clients = [c.handle for c in clients]
+            self._key = key
+        return self._wait_set
+
+    def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
+        now = time.monotonic()
+        if now - self._last_full >= POLL:
+            # rclpy's own path: guard conditions, QoS events, whatever else is ready
+            self._last_full = now
+            super()._spin_once_impl(0.0, wait_condition)
+            return
+        if wait_condition() or self._is_shutdown:
+            return
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        timeout = getattr(timeout_sec, 'timeout', timeout_sec)
+        timeout = POLL if timeout is None or timeout < 0 else min(timeout, POLL)
+        wait_set = self._current_wait_set()
+        wait_set.clear_entities()
+        for entry in self._subscriptions:
+            wait_set.add_subscription(entry[1])
+        for entry in self._timers:
+            wait_set.add_timer(entry[1])
+        for handle in self._services:
+            wait_set.add_service(handle)
+        for handle in self._clients:
+            wait_set.add_client(handle)
+        wait_set.wait(int(timeout * 1e9))
+        if self._is_shutdown:
+            return
+        if not self._context.ok():
+            raise ExternalShutdownException()
+        ready = wait_set.get_ready_entities('subscription')
+        if ready:
+            for subscription, handle, message_type, raw, message_only in self._subscriptions:
+                if handle.pointer in ready:
+                    taken = handle.take_message(message_type, raw)
+                    if taken is not None:
+                        if message_only:
+                            subscription.callback(taken[0])
+                        else:
+                            subscription.callback(*taken)
+        ready = wait_set.get_ready_entities('timer')
+        if ready:
+            for timer, handle in self._timers:
+                if handle.pointer in ready:
+                    handle.call_timer()
+                    timer.callback()
+        if wait_set.get_ready_entities('service') or wait_set.get_ready_entities('client'):
+            self._last_full = time.monotonic()
+            super()._spin_once_impl(0.0, wait_condition)
+
+
+def make_executor(environment=None, context=None):
+    """
+    Return the executor a node spins in, as ``ACTIVE_SUSPENSION_EXECUTOR`` chooses.
+
+    ``environment`` defaults to ``os.environ``, ``context`` to rclpy's default context.
+
+    Raises
+    ------
+    ValueError
+        The variable names no executor of :data:`EXECUTORS`.
+
+    """
+    environment = os.environ if environment is None else environment
+    choice = environment.get(EXECUTOR_VARIABLE, 'lean').strip() or 'lean'
+    if choice not in EXECUTORS:
+        raise ValueError(f'{EXECUTOR_VARIABLE}={choice!r}: not one of {", ".join(EXECUTORS)}')
+    kind = LeanExecutor if choice == 'lean' else SingleThreadedExecutor
+    return kind(context=context)
