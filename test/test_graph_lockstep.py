@@ -40,13 +40,24 @@ def run_graph(launcher, probe, scenario, mode, namespace=''):
     return state, processes
 
 
-def assert_equals_offline(messages, scenario, mode):
+def assert_equals_offline(messages, scenario, mode, road_force=True):
+    """
+    Assert the graph's ``suspension/state`` equals the offline run; return (error, columns).
+
+    ``road_force``: compare the efforts (true road forces) with the offline ``F_road_*``
+    columns too: the same quantity when the road enters as a force (with the road as a
+    displacement the plant publishes Eq. 2's equivalent force, the offline column is the
+    tire force).
+
+    """
     offline = simulate(scenario, mode=mode).columns
     steps = len(offline['t'])
     assert len(messages) == steps
     stamps = np.array([stamp_of(m) for m in messages])
     np.testing.assert_array_equal(stamps, np.round(offline['t'] * 1e9).astype(np.int64))
-    assert all(list(m.name) == list(POINTS) + ['pitch'] for m in messages)
+    names = list(messages[0].name)
+    wheels = ['wheel_front', 'wheel_rear'] if 'wheel_front' in names else []
+    assert all(list(m.name) == list(POINTS) + wheels + ['pitch'] for m in messages)
     position = np.array([m.position for m in messages])
     velocity = np.array([m.velocity for m in messages])
     effort = np.array([m.effort for m in messages])
@@ -58,9 +69,11 @@ def assert_equals_offline(messages, scenario, mode):
     np.testing.assert_allclose(position[:, -1], offline['pitch'], rtol=0, atol=1e-12)
     np.testing.assert_allclose(velocity[:, -1], offline['pitch_rate'], rtol=0, atol=1e-12)
     road = np.column_stack([offline['F_road_front'], offline['F_road_front']
-                            + offline['F_road_rear'], offline['F_road_rear'],
-                            np.zeros(steps)])
-    np.testing.assert_allclose(effort, road, rtol=0, atol=1e-9)
+                            + offline['F_road_rear'], offline['F_road_rear']]
+                           + [offline['F_road_front'], offline['F_road_rear']][:len(wheels)]
+                           + [np.zeros(steps)])
+    if road_force:
+        np.testing.assert_allclose(effort, road, rtol=0, atol=1e-9)
     return float(np.max(np.abs(position[:, :len(POINTS)] - np.column_stack(
         [offline[f'z_{p}'] for p in POINTS])))), offline
 
@@ -80,3 +93,21 @@ def test_lockstep_graph_equals_offline_simulator(launcher, probe, tmp_path, mode
         assert np.max(np.abs(offline['F_act_front'])) > 50.0
     for name, process in processes.items():
         assert process.running or name == 'plant', process.describe()
+
+
+SEDAN_ISO = Path(__file__).resolve().parents[1] / 'config' / 'sedan_iso_c.yaml'
+
+
+def test_lockstep_preview_on_a_rough_road_equals_offline(launcher, probe, tmp_path):
+    # The sedan on its ISO class C road (the road enters as a displacement) with the preview
+    # law: its feed-forward is the estimator's road-rate estimate at the front, which the
+    # estimate topics must carry to the controller (estimate/road_force, road_front).
+    scenario = scenario_copy(SEDAN_ISO, tmp_path / 'sedan_preview.yaml', {
+        'suspension_plant': {'duration': 1.0, 'command_timeout': 10.0},
+        'suspension_controller': {'law': 'preview'}})
+    state, processes = run_graph(launcher, probe, scenario, 'active')
+    error, offline = assert_equals_offline(state.snapshot(), scenario, 'active',
+                                           road_force=False)
+    print(f'sedan, preview: max |z graph - z offline| = {error:.3g} m over '
+          f'{len(offline["t"])} steps')
+    assert np.max(np.abs(offline['F_act_rear'])) > 50.0

@@ -9,7 +9,8 @@ of one step (one stamp) are in, it runs one estimator step and publishes, with t
 
 * ``estimate/road_force`` (JointState ``front``, ``rear``: position the body displacement
   estimate [m], velocity the body velocity estimate [m/s], effort the road-force estimate
-  [N]; with wheels also ``wheel_front``, ``wheel_rear``: wheel displacement and velocity);
+  [N]; with wheels also ``wheel_front``, ``wheel_rear``: wheel displacement and velocity,
+  and ``road_front``, ``road_rear``: velocity the road-rate estimate [m/s]);
 * ``estimate/state`` (JointState, names: the plant model's states, position: the estimated
   state), for laws that feed back the whole state (lqr).
 

@@ -373,7 +373,11 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
     ``estimate/road_force``: names ``front``, ``rear`` (position: body displacement,
     velocity: body velocity, effort: road force) and, when the model has wheels,
     ``wheel_front``, ``wheel_rear`` (position: wheel displacement, velocity: wheel velocity,
-    effort: zero). ``estimate/state``: names ``state_names``, position the state.
+    effort: zero) and ``road_front``, ``road_rear`` (velocity: the estimated rate of the
+    road height under the axle [m/s], the filter's random-walk input when the road enters
+    as a displacement, zero in force mode; position and effort: zero). The preview law
+    feeds the front's road rate forward to the rear. ``estimate/state``: names
+    ``state_names``, position the state.
 
     """
     wheels = [k for k in _wheel_states(state_names) if k is not None]
@@ -382,26 +386,31 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
     velocity = list(estimate.body_velocity)
     effort = list(estimate.road_force)
     if wheels:
-        names += [f'wheel_{axle}' for axle in AXLES]
-        position += [estimate.state[k] for k in wheels]
-        velocity += list(estimate.wheel_velocity)
-        effort += [0.0, 0.0]
+        names += [f'wheel_{axle}' for axle in AXLES] + [f'road_{axle}' for axle in AXLES]
+        position += [estimate.state[k] for k in wheels] + [0.0, 0.0]
+        velocity += list(estimate.wheel_velocity) + list(estimate.road_velocity)
+        effort += [0.0, 0.0, 0.0, 0.0]
     return (joint_state(names, stamp, position, velocity, effort),
             joint_state(state_names, stamp, estimate.state))
 
 
 def estimate_road_force_values(message, state_names, limit=VALUE_LIMIT):
     """
-    Return (displacement, velocity, force, wheel velocity) of ``estimate/road_force``.
+    Return the five arrays of an ``estimate/road_force`` message.
+
+    Displacement, velocity and force of the body at the axles, wheel velocity, road
+    velocity (zeros without wheels).
 
     The names must be exactly those :func:`estimate_messages` writes for ``state_names``.
 
     """
     wheels = any(k is not None for k in _wheel_states(state_names))
-    names = list(AXLES) + ([f'wheel_{a}' for a in AXLES] if wheels else [])
+    names = list(AXLES) + ([f'{part}_{a}' for part in ('wheel', 'road') for a in AXLES]
+                           if wheels else [])
     position, velocity, effort = joint_values(message, names, exact=True, limit=limit)
-    wheel_velocity = velocity[2:] if wheels else np.zeros(2)
-    return position[:2], velocity[:2], effort[:2], wheel_velocity
+    wheel_velocity = velocity[2:4] if wheels else np.zeros(2)
+    road_velocity = velocity[4:6] if wheels else np.zeros(2)
+    return position[:2], velocity[:2], effort[:2], wheel_velocity, road_velocity
 
 
 def estimate_state_values(message, state_names, limit=VALUE_LIMIT):
@@ -420,8 +429,8 @@ def estimate_parsers(state_names, limit=VALUE_LIMIT):
 
 def estimate_from_values(road_force, state):
     """Return the :class:`Estimate` of the two checked estimator values (see below)."""
-    displacement, velocity, force, wheel_velocity = road_force
-    return Estimate(force, state, displacement, velocity, wheel_velocity)
+    displacement, velocity, force, wheel_velocity, road_velocity = road_force
+    return Estimate(force, state, displacement, velocity, wheel_velocity, road_velocity)
 
 
 def estimate_from_messages(road_force, state, state_names, limit=VALUE_LIMIT):

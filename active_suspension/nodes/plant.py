@@ -13,8 +13,11 @@ time ``t[k]``:
 * ``suspension/state`` (JointState, ground truth): names ``front``, ``center`` (the mass
   centre), ``rear`` (and ``wheel_front``, ``wheel_rear`` with wheels); position:
   displacement from static equilibrium [m], velocity [m/s], effort: the true road force
-  under that point's axle [N] (Eq. 2, noise-free and undelayed, the offline ``F_road_*``
-  columns; ``center``: front + rear, the resultant that heaves the body); last ``pitch``:
+  under that point's axle [N] (Eq. 2, noise-free and undelayed; ``center``: front + rear,
+  the resultant that heaves the body). With ``road_input: force`` that is the offline
+  ``F_road_*`` columns; with the road as a displacement it is Eq. 2's equivalent force
+  ``k_tire z_road + b_tire dz_road/dt`` (what the road-force sensor measures), while
+  ``F_road_*`` is the force through the road source (the tire force). Last ``pitch``:
   position the pitch [rad], velocity the pitch rate [rad/s], effort 0. Published once
   the step's command is applied, so it holds ``x[k]`` and the outputs with ``u[k]``;
 * ``sensors/imu``, ``sensors/suspension``, ``sensors/road_force``: the sensor sample leaving
