@@ -28,9 +28,9 @@ import threading
 import time
 
 from active_suspension.cli import bringup
+from active_suspension.nodes.executor import LeanExecutor
 import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
 import yaml
 
 PACKAGE = 'active_suspension'
@@ -307,7 +307,9 @@ class GraphProbe:
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        # The nodes' executor: it takes a message for about a third of rclpy's CPU, so
+        # the probe keeps up with a lockstep plant running faster than real time.
+        self.executor = LeanExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
@@ -398,6 +400,26 @@ class TopicRecorder:
             from rclpy.serialization import deserialize_message
             messages = [deserialize_message(data, self.message_type) for data in messages]
         return messages
+
+    def settled(self, quiet=1.0, timeout=60.0):
+        """
+        Return :meth:`snapshot` once no message came in for ``quiet`` [s] (at most ``timeout``).
+
+        For after the publisher finished: a reliable publisher's last messages are
+        acknowledged once they are in this reader's history, which the probe's executor
+        may still be working through (a probe read at once got 1097 of 2001 states).
+
+        """
+        deadline = time.monotonic() + timeout
+        count, since = self.count(), time.monotonic()
+        while time.monotonic() < deadline:
+            time.sleep(0.05)
+            now_count = self.count()
+            if now_count != count:
+                count, since = now_count, time.monotonic()
+            elif time.monotonic() - since >= quiet:
+                break
+        return self.snapshot()
 
     def count(self):
         """Return how many messages came in so far."""

@@ -200,7 +200,7 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
     assert plant.wait(5.0) == 0, plant.describe()
 
     # The run is the clean one: equal to the offline simulator sample for sample.
-    error, _ = assert_equals_offline(state.snapshot(), scenario, 'active')
+    error, _ = assert_equals_offline(state.settled(), scenario, 'active')
 
     expected = {topic: {} for topic in bad}
     for topic, messages in bad.items():

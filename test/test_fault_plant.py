@@ -89,7 +89,7 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
 
-    error, _ = assert_equals_offline(state.snapshot(), scenario, 'active')
+    error, _ = assert_equals_offline(state.settled(), scenario, 'active')
     status = wait_for(lambda: latest_status(diagnostics, PLANT), 5.0)
     assert status, describe_all(processes)
     level, message, values = status
@@ -138,7 +138,7 @@ def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(
         road.process.send_signal(signal.SIGCONT)
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
-    assert_equals_offline(state.snapshot(), scenario, 'passive')
+    assert_equals_offline(state.settled(), scenario, 'passive')
     assert 'waiting for road/profile of step' in plant.output
     print(f'\nstall reported {seen - paused:.2f} s after SIGSTOP ({status[1]}); the waiting '
           f'plant used {cpu:.2f} s CPU in 2 s')

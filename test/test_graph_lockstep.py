@@ -85,7 +85,7 @@ def test_lockstep_graph_equals_offline_simulator(launcher, probe, tmp_path, mode
                                                    # no fallback on a load spike
                                                    'command_timeout': 10.0}})
     state, processes = run_graph(launcher, probe, scenario, mode)
-    error, offline = assert_equals_offline(state.snapshot(), scenario, mode)
+    error, offline = assert_equals_offline(state.settled(), scenario, mode)
     print(f'{mode}: max |z graph - z offline| = {error:.3g} m over {len(offline["t"])} steps')
     # The run is a real bump response, not zeros equal to zeros.
     assert np.max(np.abs(offline['z_front'])) > (1e-3 if mode == 'passive' else 1e-5)
@@ -106,7 +106,7 @@ def test_lockstep_preview_on_a_rough_road_equals_offline(launcher, probe, tmp_pa
         'suspension_plant': {'duration': 1.0, 'command_timeout': 10.0},
         'suspension_controller': {'law': 'preview'}})
     state, processes = run_graph(launcher, probe, scenario, 'active')
-    error, offline = assert_equals_offline(state.snapshot(), scenario, 'active',
+    error, offline = assert_equals_offline(state.settled(), scenario, 'active',
                                            road_force=False)
     print(f'sedan, preview: max |z graph - z offline| = {error:.3g} m over '
           f'{len(offline["t"])} steps')

@@ -29,6 +29,7 @@ rclpy's own executor instead (``lean``, the default, this one); any other value 
 import os
 import time
 
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.subscription import Subscription
@@ -48,7 +49,7 @@ class LeanExecutor(SingleThreadedExecutor):
         self._key = None
         self._wait_set = None
         self._subscriptions = self._timers = ()
-        self._services = self._clients = ()
+        self._services = self._clients = self._handles = ()
         self._last_full = 0.0
 
     def _current_wait_set(self):
@@ -71,6 +72,9 @@ class LeanExecutor(SingleThreadedExecutor):
             self._timers = [(t, t.handle) for t in timers]
             self._services = [s.handle for s in services]
             self._clients = [c.handle for c in clients]
+            self._handles = [self._context.handle] + [entry[1] for entry in
+                                                      self._subscriptions + self._timers] \
+                + self._services + self._clients
             self._key = key
         return self._wait_set
 
@@ -88,6 +92,29 @@ class LeanExecutor(SingleThreadedExecutor):
         timeout = getattr(timeout_sec, 'timeout', timeout_sec)
         timeout = POLL if timeout is None or timeout < 0 else min(timeout, POLL)
         wait_set = self._current_wait_set()
+        # Every handle is held while it is waited on and taken from, as rclpy's own path
+        # holds them: another thread destroying a node or shutting the context down then
+        # waits for this wake-up to end instead of freeing what the wait set points to.
+        held = []
+        try:
+            for handle in self._handles:
+                handle.__enter__()
+                held.append(handle)
+        except InvalidHandle:       # destroyed meanwhile: rebuild on the next wake-up
+            self._key = None
+            self._release(held)
+            return
+        try:
+            self._wait_and_take(wait_set, timeout, wait_condition)
+        finally:
+            self._release(held)
+
+    @staticmethod
+    def _release(held):
+        for handle in reversed(held):
+            handle.__exit__(None, None, None)
+
+    def _wait_and_take(self, wait_set, timeout, wait_condition):
         wait_set.clear_entities()
         for entry in self._subscriptions:
             wait_set.add_subscription(entry[1])
