@@ -28,6 +28,7 @@ counter it goes to.
 """
 
 import math
+import sys
 import time
 
 from active_suspension.control.estimators import Estimate
@@ -80,6 +81,8 @@ DROP_REASONS = ('non-finite', 'size', 'names', 'range', 'stamp')
 #: sensor or estimate of a car comes near 1e9 m, m/s, N or rad/s); beyond it a message is
 #: dropped as 'range', so that what passes keeps every filter and law finite.
 VALUE_LIMIT = 1e9
+
+_LARGEST = sys.float_info.max
 
 #: Most incomplete steps a :class:`StampSynchronizer` holds (beyond it the oldest are
 #: evicted, and counted).
@@ -195,19 +198,23 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort'), exac
         raise MessageError(f'expected joints {list(names)}, got {given}', 'names')
     columns = [given.index(name) for name in names]
     checked = ('position', 'velocity', 'effort') if exact else fields
+    # Plain Python on these few values: numpy's per-call overhead cost about 50 us a message.
+    high = _LARGEST if limit is None else float(limit)
+    low = -high
     arrays = {}
     for field in checked:
-        array = getattr(message, field)
-        if len(array) != len(given) and (field in fields or len(array) != 0):
-            raise MessageError(f'{field} has {len(array)} values for {len(given)} names',
+        values = getattr(message, field)
+        if len(values) != len(given) and (field in fields or len(values) != 0):
+            raise MessageError(f'{field} has {len(values)} values for {len(given)} names',
                                'size')
-        array = np.array(array if exact else [array[k] for k in columns], dtype=float)
-        if not np.all(np.isfinite(array)):
-            raise MessageError(f'{field} is not finite: {array.tolist()}', 'non-finite')
-        if limit is not None and np.any(np.abs(array) > limit):
-            raise MessageError(f'{field} beyond +-{limit:g}: {array.tolist()}', 'range')
+        values = [float(v) for v in values] if exact else [float(values[k]) for k in columns]
+        for value in values:
+            if not low <= value <= high:     # also False for NaN
+                if not all(map(math.isfinite, values)):
+                    raise MessageError(f'{field} is not finite: {values}', 'non-finite')
+                raise MessageError(f'{field} beyond +-{limit:g}: {values}', 'range')
         if field in fields:
-            arrays[field] = array[columns] if exact else array
+            arrays[field] = np.array([values[k] for k in columns] if exact else values)
     return tuple(arrays[field] for field in fields)
 
 
@@ -257,21 +264,23 @@ def imu_values(message, limit=None):
 
     """
     q = message.orientation
-    quaternion = np.array([q.x, q.y, q.z, q.w], dtype=float)
-    rates = np.array([message.angular_velocity.y, message.linear_acceleration.z], dtype=float)
-    if not (np.all(np.isfinite(quaternion)) and np.all(np.isfinite(rates))):
-        raise MessageError(f'imu is not finite: orientation {quaternion.tolist()}, pitch '
-                           f'rate and acceleration {rates.tolist()}', 'non-finite')
+    quaternion = [float(q.x), float(q.y), float(q.z), float(q.w)]
+    rates = [float(message.angular_velocity.y), float(message.linear_acceleration.z)]
+    if not all(map(math.isfinite, quaternion + rates)):
+        raise MessageError(f'imu is not finite: orientation {quaternion}, pitch '
+                           f'rate and acceleration {rates}', 'non-finite')
     if limit is not None:
-        with np.errstate(over='ignore'):
-            norm = float(np.sqrt(np.sum(quaternion ** 2)))
+        try:
+            norm = math.sqrt(math.fsum(value * value for value in quaternion))
+        except OverflowError:
+            norm = math.inf
         if not abs(norm - 1.0) <= 1e-6:
             raise MessageError(f'imu orientation is not a unit quaternion (norm {norm:g})',
                                'range')
-        if np.any(np.abs(rates) > limit):
+        if any(abs(value) > limit for value in rates):
             raise MessageError(f'imu pitch rate or acceleration beyond +-{limit:g}: '
-                               f'{rates.tolist()}', 'range')
-    return np.array([2.0 * math.atan2(q.y, q.w), rates[0], rates[1]])
+                               f'{rates}', 'range')
+    return np.array([2.0 * math.atan2(quaternion[1], quaternion[3]), rates[0], rates[1]])
 
 
 def sensor_messages(stamp, sample, noise):
