@@ -36,6 +36,7 @@ import sys
 
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, parameter_values, run_node)
+from active_suspension.nodes.messages import queue_depth
 from active_suspension.params import ParameterError
 from active_suspension.road import (
     AxleSampler, DistanceIntegrator, profile_from_params, ROAD_PROFILE_PARAMS)
@@ -81,7 +82,11 @@ class RoadProfileNode(Node):
             self.odometry_subscription = self.create_subscription(
                 Odometry, 'odom', self.on_odometry, 50)
 
-        self.profile_publisher = self.create_publisher(JointState, 'road/profile', 100)
+        # History as deep as the graph's other publishers in that mode (5000 with
+        # use_sim_time, lockstep): a recorder falling a few hundred samples behind a
+        # faster-than-real-time graph lost road samples with 100 (8311 of 10001 in a bag).
+        self.profile_publisher = self.create_publisher(
+            JointState, 'road/profile', queue_depth(bool(use_sim_time)))
         self.diagnostics_publisher = self.create_publisher(
             DiagnosticArray, '/diagnostics', 10)
         self.samples_published = 0

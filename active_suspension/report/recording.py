@@ -55,9 +55,10 @@ RECORDER_PARAMS = ParamTable('recorder', [
           'recording_YYYY_MM_DD-HH_MM_SS in the working directory', read_only=True),
     Param('storage', str, 'mcap', 'Storage plugin of the bag', choices=STORAGE_IDS,
           read_only=True),
-    Param('queue_depth', int, 1000,
+    Param('queue_depth', int, 5000,
           'History depth of each subscription: messages the middleware keeps while the '
-          'recorder is busy', 1, 100000, read_only=True),
+          'recorder is busy (as deep as the publishers of a lockstep graph)', 1, 100000,
+          read_only=True),
     Param('discovery_period', float, 0.1,
           'Period of the graph poll that finds the topics to record (wall time) [s]',
           0.01, 60.0, read_only=True),
