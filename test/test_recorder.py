@@ -260,18 +260,12 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
                     '/estimate/state', '/actuator/command', '/clock')
     assert counts['/suspension/state'] == 10001, counts
     # The plant sends a tick or a sensor set again when its answer is late: what was
-    # published, resends included, is in the bag. road/profile races with the plant's
-    # start (its first samples may go out before the recorder's subscription is matched).
-    racing = ('/road/profile', '/sensors/imu', '/sensors/suspension', '/sensors/road_force')
-    assert {t: counts.get(t, 0) for t in graph_topics
-            if counts.get(t, 0) < 10001 and t not in racing} == {}, counts
-    # road/profile and the sensor topics (the plant's first step goes out with them) race
-    # with the recorder's subscriptions: their first messages may be missed (9999 seen).
-    # road/profile, started last, appears to the recorder's graph poll only once it runs:
-    # with the graph faster than real time, 1300-1700 samples of the start went by first
-    # (only a start race: its stamps are checked to run on without a gap below).
-    for topic in racing:
-        assert counts[topic] > (5000 if topic == '/road/profile' else 9000), (topic, counts)
+    # published, resends included, is in the bag. Nothing is lost to the start (the plant
+    # waits for the recorder's first recorder/progress, sent once it has matched every
+    # topic) nor to a recorder slower than the graph (the plant holds a step while the
+    # recorder is more than RECORDER_LAG_STEPS behind; without it a bag held 6662 of 10001).
+    assert {t: counts.get(t, 0) for t in graph_topics if counts.get(t, 0) < 10001} == {}, \
+        counts
     assert counts['/diagnostics'] >= 1
     assert types['/sensors/imu'] == 'sensor_msgs/msg/Imu'
     assert stamps == np.round(passive_run.columns['t'] * 1e9).astype(np.int64).tolist()
@@ -281,10 +275,9 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
             (lambda h: h.sec * 10 ** 9 + h.nanosec)(
                 store.deserialize_cdr(data, 'sensor_msgs/msg/JointState').header.stamp)
             for _, _, data in reader.messages(connections=road)})
-    first = road_stamps[0] // 10 ** 6
-    # a start race only; the road's lockstep_lookahead samples run past the last step
+    # every sample, and the road's lockstep_lookahead samples past the last step
     lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
-    assert road_stamps == [k * 10 ** 6 for k in range(first, 10001 + lookahead)]
+    assert road_stamps == [k * 10 ** 6 for k in range(0, 10001 + lookahead)]
 
     report = write_report([bag], tmp_path / 'report')
     (run,) = report.runs

@@ -34,7 +34,12 @@ makes it advance and publish ``/clock`` = ``t[k+1]``. A tick or a sensor set lef
 for :data:`RESEND_PERIOD` is sent again (the estimator and controller answer a repeated
 stamp with their previous answer). Without the step's command for ``command_timeout`` (wall
 time) it steps with zero force and goes on so, reporting stale commands, until commands
-come back. ``clock_mode: realtime``: steps on the wall clock at ``rate_hz`` with the newest
+come back. With a recorder (its ``recorder/progress``), a lockstep plant also waits before
+its first step until the recorder has matched every topic it records, and holds a step
+while the newest ``suspension/state`` in the bag is more than :data:`RECORDER_LAG_STEPS`
+behind, so the bag misses nothing of a run faster than the recorder (it goes on without it
+after :data:`RECORDER_TIMEOUT` without a report). ``clock_mode: realtime``: steps on the
+wall clock at ``rate_hz`` with the newest
 road sample and command, in a thread of its own that sleeps to each step's absolute deadline
 (the executor thread only takes the messages in); a step started more than one period after
 its deadline is a deadline miss, and late steps are caught up at once. Zero force when the
@@ -100,6 +105,17 @@ PEAK_LOG = 'peak |z| [m]:'
 #: How long the plant waits at the end for its last messages to be acknowledged [s]: a
 #: lockstep plant may run ahead of a slow subscriber (a recorder), which gets the rest then.
 FINAL_ACK_TIMEOUT = 10.0
+#: Lockstep back-pressure from a recorder: the plant holds its next step while the newest
+#: suspension/state the recorder reports written (``recorder/progress``) is more than this
+#: many steps behind, so a recorder slower than the graph loses nothing (its history is
+#: 5000 deep per topic).
+RECORDER_LAG_STEPS = 1000
+#: Wall time without a progress report after which a held plant goes on without the
+#: recorder (a recorder that records no suspension/state, or has stopped) [s].
+RECORDER_TIMEOUT = 5.0
+#: At the start, how long a lockstep plant that sees a recorder waits for its first
+#: ``recorder/progress`` (sent once it has matched every topic it records) [s].
+RECORDER_START_TIMEOUT = 30.0
 #: Wall time a lockstep step may wait for its road sample before the plant reports a stall [s].
 STALL_AFTER = 1.0
 #: Wall-time period of the log line while the plant waits (start-up, stalls) [s].
@@ -167,6 +183,14 @@ class PlantNode(Node):
             self, JointState, 'road/profile', self.on_road, self.depth)
         self.command_subscription = lean_subscription(
             self, JointState, 'actuator/command', self.on_command, self.depth)
+        self.progress_subscription = lean_subscription(
+            self, ClockMessage, 'recorder/progress', self.on_recorder_progress,
+            10) if self.lockstep else None
+        self.recorder_written = -1      # stamp of the newest state a recorder wrote [ns]
+        self.recorder_heard = None      # wall time of its last progress report
+        self.recorder_holds = 0         # steps held for it
+        self.recorder_gave_up = False
+        self._created = time.monotonic()
 
         self.step = 0
         self.step_stamp = 0
@@ -223,6 +247,10 @@ class PlantNode(Node):
             missing.append('an actuator/command publisher')
         if self.lockstep and self.clock_publisher.get_subscription_count() == 0:
             missing.append('a /clock subscriber')
+        if self.lockstep and self.recorder_heard is None and \
+                time.monotonic() - self._created < RECORDER_START_TIMEOUT and \
+                self.progress_subscription.get_publisher_count() > 0:
+            missing.append('the recorder to match the topics it records (recorder/progress)')
         for publisher in self._sensor_publishers():
             if publisher.get_subscription_count() == 0:
                 missing.append(f'a {publisher.topic_name} subscriber')
@@ -251,6 +279,15 @@ class PlantNode(Node):
         stall = self.stall(now)
         if stall:
             self._log_waiting(now, stall)
+        if self.phase == 'recorder':
+            heard = max(self.recorder_heard or 0.0, self.phase_since)
+            if now - heard > RECORDER_TIMEOUT:
+                self.get_logger().warning(
+                    f'no recorder/progress for {RECORDER_TIMEOUT:g} s: going on without '
+                    'waiting for the recorder (it may lose messages)')
+                self.recorder_gave_up = True
+                self._advance()
+            return
         if self.phase == 'road' and now - self.last_resend > RESEND_PERIOD:
             self.clock_publisher.publish(clock_message(self.step_stamp))
             self.resends += 1
@@ -296,6 +333,10 @@ class PlantNode(Node):
                 self.connected = True
                 for index in range(1, min(self.sensor_steps, self.steps)):
                     self._publish_sensors(index, np.zeros(len(self.core.truth)))
+            if not self.sensed and self._recorder_behind():
+                self.recorder_holds += self.phase != 'recorder'
+                self._wait('recorder')
+                return
             if not self.sensed:
                 road = self.roads.pop(self.step_stamp, None)
                 if road is None:
@@ -390,6 +431,21 @@ class PlantNode(Node):
                 return
             self.latest_command = (force, time.monotonic())
             self._commands_back()
+
+    def _recorder_behind(self):
+        # Only with a recorder reporting its progress (bringup --record): hold while it is
+        # more than RECORDER_LAG_STEPS behind this step.
+        if self.recorder_gave_up or self.recorder_written >= \
+                self.step_stamp - RECORDER_LAG_STEPS * 1e9 / self.rate_hz:
+            return False
+        return self.progress_subscription.get_publisher_count() > 0
+
+    def on_recorder_progress(self, message):
+        """Lockstep: a recorder's newest suspension/state written; a held step goes on."""
+        self.recorder_written = max(self.recorder_written, stamp_ns(message.clock))
+        self.recorder_heard = time.monotonic()
+        if self.phase == 'recorder':
+            self._advance()
 
     def _commands_back(self):
         self.last_command_at = time.monotonic()
@@ -584,6 +640,9 @@ class PlantNode(Node):
             'commands older than command_timeout': self.late_commands,
             'resends': self.resends,
         }
+        if self.lockstep:
+            values['steps held for the recorder'] = self.recorder_holds
+            values['recorder written up to [s]'] = max(self.recorder_written, 0) * 1e-9
         for name, statistics in (('road/profile', self.road_input),
                                  ('actuator/command', self.command_input)):
             window = statistics.window()

@@ -18,6 +18,13 @@ Every topic named by the ``topics`` parameter is recorded as ``ros2 bag record``
   match are not received), and messages received before that wait in memory; other topics
   are found by polling the graph every ``discovery_period`` and picked up when their first
   publisher appears;
+* lockstep back-pressure: every :data:`PROGRESS_EVERY` ``suspension/state`` messages
+  written, every ``discovery_period`` and at the end it publishes ``recorder/progress``
+  (rosgraph_msgs/Clock: the stamp of the newest state in the bag; zero before the first,
+  once every topic it records is matched). A lockstep plant that sees it waits for the
+  first report before its first step, and holds a step while the newest state written is
+  more than ``RECORDER_LAG_STEPS`` behind: so a recorder slower than the graph loses
+  nothing (a bag of the paper's 10 s held 6662 of 10001 states without it);
 * on SIGINT or SIGTERM the recorder takes what the middleware has already received on every
   subscription (up to ``drain_timeout``), writes it, then closes the bag: the storage file is
   finalized and ``metadata.yaml`` written, so no message received before the stop is lost.
@@ -33,6 +40,7 @@ Run: ``ros2 run active_suspension recorder --ros-args -p bag:=out/run1``.
 from functools import partial
 import importlib
 import signal
+import struct
 import sys
 import threading
 import time
@@ -41,6 +49,7 @@ from active_suspension.nodes.common import declare_parameters, EXIT_PARAMETER_ER
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import ParameterError
 from active_suspension.report.recording import PACKAGE_TOPICS, RECORDER_PARAMS, split_topics
+from builtin_interfaces.msg import Time
 import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
@@ -51,8 +60,11 @@ from rosbags.interfaces import (
     Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock as ClockMessage
 
 _STORAGE_PLUGINS = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+#: ``recorder/progress`` goes out every this many ``suspension/state`` messages written.
+PROGRESS_EVERY = 50
 
 
 def offered_qos(profile):
@@ -148,6 +160,12 @@ class RecorderNode(Node):
         self.writer.open()
         self.recordings = {}  # resolved topic -> _Recording
         self.ignored = set()
+        self.state_topic = self.resolve_topic_name('suspension/state')
+        self.states_written = 0
+        self._last_state = None
+        self.progress_publisher = self.create_publisher(
+            ClockMessage, 'recorder/progress',
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self.message_count = 0
         self._stop_ns = None  # system time of the stop request, while draining
         self._lock = threading.Lock()
@@ -168,6 +186,15 @@ class RecorderNode(Node):
 
     def on_discovery(self):
         """Subscribe to the wanted topics that have publishers; record their offered QoS."""
+        # The progress again on this timer too: a report sent before the plant's
+        # subscription matched is lost, and a held plant sends no new states to report.
+        # Before the first state: stamp 0 once every topic recorded is matched (a lockstep
+        # plant waits for that before its first step, so the bag misses no start).
+        if self._last_state is not None:
+            self.report_progress(self._last_state)
+        elif all(topic in self.recordings and self.recordings[topic].connection is not None
+                 for topic in self.wanted):
+            self.progress_publisher.publish(ClockMessage())
         for topic, types in self.get_topic_names_and_types():
             if topic not in self.wanted or topic in self.ignored:
                 continue
@@ -269,7 +296,21 @@ class RecorderNode(Node):
             else:
                 self.writer.write(recording.connection, stamp_ns, bytes(data))
             self.message_count += 1
+        if recording.topic == self.state_topic:
+            self.states_written += 1
+            self._last_state = data
+            if self.states_written % PROGRESS_EVERY == 0:
+                self.report_progress(data)
         return True
+
+    def report_progress(self, data):
+        """Publish ``recorder/progress``: the header stamp of a state just written (CDR)."""
+        data = bytes(data)
+        if len(data) < 12:
+            return
+        order = '<' if data[1] == 1 else '>'     # the CDR encapsulation's byte order
+        sec, nanosec = struct.unpack(order + 'iI', data[4:12])
+        self.progress_publisher.publish(ClockMessage(clock=Time(sec=sec, nanosec=nanosec)))
 
     def drain(self):
         """
@@ -289,6 +330,8 @@ class RecorderNode(Node):
                     taken = subscription.handle.take_message(subscription.msg_type, True)
                 if taken is None or not self.on_message(recording, *taken):
                     break
+        if self._last_state is not None:
+            self.report_progress(self._last_state)
 
     def close(self):
         """Close the bag: finalize the storage file and write ``metadata.yaml``."""
