@@ -163,44 +163,53 @@ def test_stamp_synchronizer_pairs_and_bounds_its_pending_steps():
     for stamp in range(11, 1011):      # a flood of distinct stamps
         sync.add('a', stamp, 0)
     assert sync.pending == 4 and sync.evicted == 996
-    # The newest pending steps are the ones kept: 'b', lagging by 1000 steps (a reliable
-    # reader repairing a gap), has its old steps evicted as they come and completes the
-    # steps kept once it reaches them. Evicting the newest instead would hold 11-14 for
-    # ever and refuse every later step: the lockstep graph would never resume.
-    assert sync.add('b', 11, 0) is None
-    assert sync.pending == 4 and sync.evicted == 997
-    for stamp in range(12, 1007):
-        assert sync.add('b', stamp, 0) is None
-    assert sync.add('b', 1007, 0)[0] == 'new'
+    # The earliest pending steps are the ones kept ('b' has delivered nothing later, so
+    # they can still complete): the next genuine step completes.
+    assert sync.add('b', 11, 0)[0] == 'new'
     assert sync.pending == 3 and sync.dropped == 0
-    assert [sync.add('b', stamp, 0)[0] for stamp in (1008, 1009, 1010)] == ['new'] * 3
-    assert sync.pending == 0
 
 
 def test_stamp_synchronizer_recovers_from_a_topic_lagging_past_its_bound():
     # The lockstep failure seen in CI: the estimator paused for seconds while the plant
     # went on (no commands: passive), then one sensor topic lagging the others by more
-    # steps than the bound. Every step later than the lag must still complete.
+    # steps than the bound while its reader repaired losses. Evicting only the newest, the
+    # steps whose leading messages had gone filled the set as the lagging topic passed
+    # them, and no step completed again.
     sync = StampSynchronizer(('imu', 'suspension', 'road_force'), max_pending=64)
     lag = 500
     completed = []
+
+    def add(topic, stamp):
+        result = sync.add(topic, stamp, stamp)
+        if result is not None:
+            completed.append((result[0], stamp))
+
     for step in range(2000):
         for topic in ('imu', 'suspension'):
-            sync.add(topic, step, step)
+            add(topic, step)
         if step >= lag:
-            result = sync.add('road_force', step - lag, step - lag)
-            if result is not None:
-                completed.append(result[0])
-    assert completed == [] and sync.pending == 64      # the lagging steps: evicted
+            add('road_force', step - lag)
     for step in range(2000 - lag, 2000):       # the lagging topic catches up
-        result = sync.add('road_force', step, step)
-        if result is not None:
-            completed.append(result[0])
-    # The 64 steps kept complete, and so does every step after them.
-    assert completed == ['new'] * 64 and sync.pending == 0
+        add('road_force', step)
+    assert sync.pending <= 64
+    # Afterwards every step completes again, one for one.
+    completed.clear()
     for step in range(2000, 2100):
-        assert [sync.add(t, step, step) for t in ('imu', 'suspension')] == [None, None]
-        assert sync.add('road_force', step, step)[0] == 'new'
+        for topic in ('imu', 'suspension', 'road_force'):
+            add(topic, step)
+    assert completed == [('new', step) for step in range(2000, 2100)]
+    assert sync.pending == 0
+
+
+def test_stamp_synchronizer_keeps_the_steps_in_use_against_a_flood_ahead():
+    # 64 stamps ahead on one topic (a rogue publisher, within input_max_ahead) do not push
+    # out the genuine steps: each genuine step still completes.
+    sync = StampSynchronizer(('a', 'b'), max_pending=64)
+    for stamp in range(1000, 1064):
+        sync.add('a', stamp, 0)
+    for step in range(1, 50):
+        assert sync.add('a', step, 0) is None
+        assert sync.add('b', step, 0) == ('new', {'a': 0, 'b': 0})
 
 
 class FakeNode:

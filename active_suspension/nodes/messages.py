@@ -84,8 +84,8 @@ VALUE_LIMIT = 1e9
 
 _LARGEST = sys.float_info.max
 
-#: Most incomplete steps a :class:`StampSynchronizer` holds (beyond it the oldest are
-#: evicted, and counted).
+#: Most incomplete steps a :class:`StampSynchronizer` holds (beyond it those that can
+#: never complete, else the newest, are evicted and counted).
 MAX_PENDING = 64
 
 
@@ -481,12 +481,15 @@ class StampSynchronizer:
     topics : sequence of str
         The inputs of one step.
     max_pending : int
-        Most incomplete steps held; beyond it the oldest stamp is evicted and counted in
-        :attr:`evicted`. The oldest: a topic that lags the others by more than
+        Most incomplete steps held; beyond it :attr:`evicted` counts what goes: first every
+        step that can never complete (each topic it misses has already delivered a later
+        stamp), else the newest. So a topic that lags the others by more than
         ``max_pending`` steps (a reliable reader waiting for a repair after its process was
-        paused, while a lockstep plant went on without commands) catches up to the steps
-        kept and completes them. Evicting the newest instead would keep the pending set
-        full of steps that never complete, and refuse every step after them.
+        paused, while a lockstep plant went on without commands) completes the steps kept
+        as it catches up, the steps whose other messages went are dropped as it passes
+        them, and a flood of stamps ahead cannot push out the steps in use. (Evicting only
+        the newest kept the set full of steps that never complete, and refused every step
+        after them: a CI run hung so.)
 
     Notes
     -----
@@ -505,6 +508,18 @@ class StampSynchronizer:
         self.dropped = 0
         self.evicted = 0
         self._pending = {}
+        self._newest = {}       # topic -> newest stamp seen
+
+    def _evict(self):
+        # Over the bound: first the steps that can never complete (every topic they miss
+        # has delivered a later stamp already: its messages come in stamp order), else the
+        # newest step (a flood of stamps ahead, e.g. from a rogue publisher, cannot push
+        # out the steps in use).
+        dead = [s for s, entry in self._pending.items()
+                if all(self._newest.get(t, -1) > s for t in self.topics if t not in entry)]
+        for s in dead or [max(self._pending)]:
+            del self._pending[s]
+        self.evicted += len(dead) or 1
 
     @property
     def pending(self):
@@ -522,11 +537,11 @@ class StampSynchronizer:
         if self.last_stamp is not None and stamp < self.last_stamp:
             return 'old', None
         entry = self._pending.get(stamp)
+        self._newest[topic] = max(self._newest.get(topic, stamp), stamp)
         if entry is None:
             entry = self._pending[stamp] = {}
             if len(self._pending) > self.max_pending:
-                del self._pending[min(self._pending)]
-                self.evicted += 1
+                self._evict()
                 if stamp not in self._pending:
                     return None
         entry[topic] = message
