@@ -295,3 +295,28 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
     np.testing.assert_allclose(metrics['peak_abs']['pitch'], expected['pitch'][0], rtol=1e-9)
     np.testing.assert_allclose(metrics['rms']['pitch'], expected['pitch'][1], rtol=1e-9)
     assert run.latency['sensor_to_command']['count'] == counts['/actuator/command']
+
+
+def test_a_recorder_that_writes_no_states_does_not_hold_the_plant(launcher, graph, tmp_path):
+    # A recorder of /clock and /diagnostics only: ready (every topic it records matched),
+    # so the lockstep plant starts, but its bag never gets a suspension/state. The plant
+    # holds at step RECORDER_LAG_STEPS, then goes on RECORDER_TIMEOUT later and says so.
+    from active_suspension.nodes.plant import RECORDER_LAG_STEPS, RECORDER_TIMEOUT
+    from ros_process import describe_all, scenario_copy, start_graph
+    scenario = scenario_copy(REPO / 'config' / 'paper_bump.yaml', tmp_path / 'short.yaml',
+                             {'suspension_plant': {'duration': 2.0}})
+    recorder = launcher.start('recorder', parameters={
+        'bag': str(tmp_path / 'clock_only'), 'topics': 'clock, /diagnostics',
+        'use_sim_time': True})
+    processes = start_graph(launcher, scenario, 'passive')
+    plant = processes['plant']
+    assert wait_for(lambda: not plant.running, 120.0), describe_all(processes)
+    assert plant.wait(timeout=1.0) == 0, plant.describe()
+    assert 'scenario finished: 2001 steps' in plant.output, plant.describe()
+    assert f'the recorder wrote no suspension/state for {RECORDER_TIMEOUT:g} s' in \
+        plant.output, plant.describe()
+    assert 'waiting for the recorder' in plant.output, plant.describe()
+    assert recorder.stop(timeout=15.0) == 0, recorder.describe()
+    with Reader(tmp_path / 'clock_only') as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts['/clock'] >= 2001 > RECORDER_LAG_STEPS, counts

@@ -142,7 +142,9 @@ class LeanExecutor(SingleThreadedExecutor):
         ready = wait_set.get_ready_entities('timer')
         if ready:
             for timer, handle in self._timers:
-                if handle.pointer in ready:
+                # is_timer_ready: a timer cancelled since the wait (by a callback above) is
+                # reported ready by rcl but must not be called (rclpy's path checks too)
+                if handle.pointer in ready and handle.is_timer_ready():
                     handle.call_timer()
                     timer.callback()
         if wait_set.get_ready_entities('service') or wait_set.get_ready_entities('client'):

@@ -187,7 +187,8 @@ class PlantNode(Node):
             self, ClockMessage, 'recorder/progress', self.on_recorder_progress,
             10) if self.lockstep else None
         self.recorder_written = -1      # stamp of the newest state a recorder wrote [ns]
-        self.recorder_heard = None      # wall time of its last progress report
+        self.recorder_heard = None      # wall time of its first report (start gate)
+        self.recorder_progressed = None  # wall time its written stamp last went up
         self.recorder_holds = 0         # steps held for it
         self.recorder_gave_up = False
         self._created = time.monotonic()
@@ -280,11 +281,16 @@ class PlantNode(Node):
         if stall:
             self._log_waiting(now, stall)
         if self.phase == 'recorder':
-            heard = max(self.recorder_heard or 0.0, self.phase_since)
-            if now - heard > RECORDER_TIMEOUT:
+            # Held: go on once the recorder is gone, or when its bag has not grown for
+            # RECORDER_TIMEOUT (a recorder without suspension/state, or stopped); a report
+            # that the bag grew again makes the plant wait for it again.
+            progressed = max(self.recorder_progressed or 0.0, self.phase_since)
+            if self.progress_subscription.get_publisher_count() == 0:
+                self._advance()
+            elif now - progressed > RECORDER_TIMEOUT:
                 self.get_logger().warning(
-                    f'no recorder/progress for {RECORDER_TIMEOUT:g} s: going on without '
-                    'waiting for the recorder (it may lose messages)')
+                    f'the recorder wrote no suspension/state for {RECORDER_TIMEOUT:g} s: '
+                    'going on without waiting for it (its bag may miss messages)')
                 self.recorder_gave_up = True
                 self._advance()
             return
@@ -442,8 +448,15 @@ class PlantNode(Node):
 
     def on_recorder_progress(self, message):
         """Lockstep: a recorder's newest suspension/state written; a held step goes on."""
-        self.recorder_written = max(self.recorder_written, stamp_ns(message.clock))
-        self.recorder_heard = time.monotonic()
+        stamp = stamp_ns(message.clock)
+        now = time.monotonic()
+        self.recorder_heard = self.recorder_heard or now
+        if stamp > self.recorder_written:
+            self.recorder_written = stamp
+            self.recorder_progressed = now
+            if self.recorder_gave_up:
+                self.get_logger().info('the recorder writes again: waiting for it again')
+                self.recorder_gave_up = False
         if self.phase == 'recorder':
             self._advance()
 
@@ -486,8 +499,13 @@ class PlantNode(Node):
     def stall(self, now=None):
         """Return what a stalled lockstep step waits for, or '' (not stalled)."""
         now = time.monotonic() if now is None else now
-        if not self.lockstep or self.phase != 'road' or now - self.phase_since < STALL_AFTER:
+        if not self.lockstep or self.phase not in ('road', 'recorder') or \
+                now - self.phase_since < STALL_AFTER:
             return ''
+        if self.phase == 'recorder':
+            return (f'waiting for the recorder (its bag at '
+                    f'{max(self.recorder_written, 0) * 1e-9:.3f} s) before step {self.step} '
+                    f'({self.step_stamp * 1e-9:.3f} s) for {now - self.phase_since:.1f} s')
         return (f'waiting for road/profile of step {self.step} '
                 f'({self.step_stamp * 1e-9:.3f} s) for {now - self.phase_since:.1f} s')
 
@@ -618,8 +636,10 @@ class PlantNode(Node):
             level, message = DiagnosticStatus.ERROR, (
                 f'actuator/command stale for {now - self.last_command_at:.2f} s: zero '
                 'actuator force (passive)')
-        elif stall:
-            level, message = DiagnosticStatus.ERROR, stall
+        elif stall:     # held for a slow recorder: a warning; a missing road: an error
+            level = DiagnosticStatus.WARN if self.phase == 'recorder' else \
+                DiagnosticStatus.ERROR
+            message = stall
         elif conflicts:
             level, message = DiagnosticStatus.WARN, ', '.join(conflicts) + ': conflict'
         elif any(self.rejected.values()):

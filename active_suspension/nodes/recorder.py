@@ -308,7 +308,7 @@ class RecorderNode(Node):
         data = bytes(data)
         if len(data) < 12:
             return
-        order = '<' if data[1] == 1 else '>'     # the CDR encapsulation's byte order
+        order = '<' if data[1] & 1 else '>'      # the encapsulation's byte order bit
         sec, nanosec = struct.unpack(order + 'iI', data[4:12])
         self.progress_publisher.publish(ClockMessage(clock=Time(sec=sec, nanosec=nanosec)))
 
