@@ -308,6 +308,10 @@ def test_a_recorder_that_writes_no_states_does_not_hold_the_plant(launcher, grap
     recorder = launcher.start('recorder', parameters={
         'bag': str(tmp_path / 'clock_only'), 'topics': 'clock, /diagnostics',
         'use_sim_time': True})
+    # up before the plant (as bringup starts it): a plant that never sees its progress
+    # publisher does not wait for it
+    assert wait_for(lambda: graph.node.count_publishers('/recorder/progress') > 0,
+                    DISCOVERY_TIMEOUT), recorder.describe()
     processes = start_graph(launcher, scenario, 'passive')
     plant = processes['plant']
     assert wait_for(lambda: not plant.running, 120.0), describe_all(processes)

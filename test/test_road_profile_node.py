@@ -46,6 +46,8 @@ class ProfileRecorder:
 
     def __init__(self, graph, topic):
         self.samples = []
+        self.by_stamp = {}
+        self.different = []     # a stamp answered twice with different samples
         self.condition = threading.Condition()
         self.subscription = graph.node.create_subscription(
             JointState, topic, self.on_profile, 1000)
@@ -55,6 +57,11 @@ class ProfileRecorder:
                   list(message.name), list(message.position), list(message.velocity),
                   list(message.effort))
         with self.condition:
+            first = self.by_stamp.setdefault(sample[0], sample)
+            if first is not sample:     # a repeated tick's answer: kept once
+                if first != sample:
+                    self.different.append((first, sample))
+                return
             self.samples.append(sample)
             self.condition.notify_all()
 
@@ -66,6 +73,7 @@ class ProfileRecorder:
     def arrays(self):
         with self.condition:
             samples = list(self.samples)
+            assert not self.different, self.different[:3]
         stamps = np.array([s[0] for s in samples], dtype=np.int64)
         return (stamps, np.array([s[2] for s in samples]), np.array([s[3] for s in samples]),
                 np.array([s[4] for s in samples]), [s[1] for s in samples])
@@ -92,8 +100,9 @@ def run_lockstep(clock_publisher, recorder, tick_ns, before_tick=None):
     Publish each /clock tick, waiting for its sample before the next one.
 
     /clock is best effort and the node's subscription may match a little after rclpy's own
-    one: a tick without an answer within 50 ms is sent again (the node samples a time
-    once, so a repeated tick never gives a second sample).
+    one, and its publisher may match this reader a little after this side sees it: a tick
+    without an answer within 50 ms is sent again (the node answers a repeated tick with the
+    sample it sent for it; the recorder keeps one sample per stamp).
 
     """
     for tick in tick_ns:

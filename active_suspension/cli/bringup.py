@@ -193,6 +193,10 @@ def die_with_parent(sig=signal.SIGTERM):
         pass
 
 
+#: Longest wait for the recorder to come up before the nodes start [s] (wall time).
+RECORDER_START_TIMEOUT = 30.0
+
+
 class Graph:
     """The node processes of one run; their output goes to files in ``log_dir``."""
 
@@ -202,7 +206,15 @@ class Graph:
         self.processes = {}
 
     def start(self):
-        """Start every process, the recorder first and the controller last."""
+        """
+        Start every process, the recorder first and the controller last.
+
+        The nodes start once the recorder is up (its first line, ``recording ... to BAG``,
+        at most :data:`RECORDER_START_TIMEOUT`): a lockstep plant that sees its
+        ``recorder/progress`` waits for it before the first step, so the bag misses nothing
+        of the start; a recorder still importing when the plant connects would not be seen.
+
+        """
         order = [n for n in ('recorder',) if n in self.commands] + list(NODES)
         for name in order:
             with open(self.log_dir / f'{name}.log', 'wb') as output:
@@ -210,6 +222,11 @@ class Graph:
                     self.commands[name], env=self.environment, stdout=output,
                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                     start_new_session=True, preexec_fn=die_with_parent)
+            if name == 'recorder':
+                deadline = time.monotonic() + RECORDER_START_TIMEOUT
+                while time.monotonic() < deadline and ' to ' not in self.output(name) and \
+                        self.processes[name].poll() is None:
+                    time.sleep(POLL_PERIOD)
 
     def output(self, name):
         """Return what a node printed."""

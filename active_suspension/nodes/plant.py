@@ -113,6 +113,9 @@ RECORDER_LAG_STEPS = 1000
 #: Wall time without a progress report after which a held plant goes on without the
 #: recorder (a recorder that records no suspension/state, or has stopped) [s].
 RECORDER_TIMEOUT = 5.0
+#: Wall time a lockstep plant waits after its peers are matched before its first step, for
+#: the rest of the graph (a recorder) to be discovered [s].
+DISCOVERY_SETTLE = 0.5
 #: At the start, how long a lockstep plant that sees a recorder waits for its first
 #: ``recorder/progress`` (sent once it has matched every topic it records) [s].
 RECORDER_START_TIMEOUT = 30.0
@@ -192,6 +195,7 @@ class PlantNode(Node):
         self.recorder_holds = 0         # steps held for it
         self.recorder_gave_up = False
         self._created = time.monotonic()
+        self._peers_since = None
 
         self.step = 0
         self.step_stamp = 0
@@ -259,7 +263,15 @@ class PlantNode(Node):
 
     def _start(self):
         if self._missing_peers():
+            self._peers_since = None
             return False
+        if self.lockstep:
+            # Peers matched: a moment more for the rest of the graph to be discovered (a
+            # recorder, whose recorder/progress makes the first step wait for it).
+            now = time.monotonic()
+            self._peers_since = self._peers_since or now
+            if now - self._peers_since < DISCOVERY_SETTLE:
+                return False
         self._started_at = time.monotonic()
         self._window = (self._started_at, 0)
         self.get_logger().info('graph connected: running')
@@ -275,7 +287,8 @@ class PlantNode(Node):
             if self._start():
                 self._begin_lockstep()
             else:
-                self._log_waiting(now, 'waiting for ' + ', '.join(self._missing_peers()))
+                self._log_waiting(now, 'waiting for ' + (
+                    ', '.join(self._missing_peers()) or 'discovery to settle'))
             return
         stall = self.stall(now)
         if stall:

@@ -11,8 +11,10 @@ the first at the first ``/clock`` message, so a lockstep run starting at zero ge
 ``t = 0`` sample; a clock jumping several periods gives one sample, at the clock's time;
 with ``speed_source: parameter`` also the samples of the next ``lockstep_lookahead``
 periods, which the speed already determines, so that a lockstep plant does not wait for
-them; a run-time change of ``speed`` then acts from the first sample not yet sent).
-Health on ``/diagnostics`` about once a second (wall time).
+them; a run-time change of ``speed`` then acts from the first sample not yet sent). The
+same tick again (a lockstep plant resending a step whose sample it did not get) is answered
+with the sample of that time again, as it was sent. Health on ``/diagnostics`` about once
+a second (wall time).
 
 Distance: the front axle is at ``x(t)``, the rear one at ``x(t) - wheelbase``. With
 ``speed_source: parameter``, ``x(t) = initial_distance + speed * t``, ``t`` counted from
@@ -32,6 +34,7 @@ Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X
 
 """
 
+import collections
 import sys
 
 from active_suspension.nodes.common import (
@@ -52,6 +55,8 @@ from sensor_msgs.msg import JointState
 
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
+#: Samples kept to answer a repeated /clock tick with (more than the look-ahead).
+RESEND_MEMORY = 64
 
 
 class RoadProfileNode(Node):
@@ -90,6 +95,8 @@ class RoadProfileNode(Node):
         self.diagnostics_publisher = self.create_publisher(
             DiagnosticArray, '/diagnostics', 10)
         self.samples_published = 0
+        self.resent = 0
+        self._sent = collections.OrderedDict()     # stamp [ns] -> the sample sent
         self._last_sample = None
         self._window_start = (self.get_clock().now().nanoseconds, 0)
         self._period_ns = int(round(1e9 / self.params['rate_hz']))
@@ -142,6 +149,14 @@ class RoadProfileNode(Node):
                 f'{self._next_sample_ns / 1e9:.9f} s again (restart the node to restart '
                 'the drive)', throttle_duration_sec=5.0)
             return
+        if nanoseconds == self._last_clock_ns:
+            # The same tick again: a lockstep plant resending a step whose sample it did not
+            # get (or a probe doing so). Answer with the sample of that time, as sent.
+            sent = self._sent.get(nanoseconds)
+            if sent is not None:
+                self.profile_publisher.publish(sent)
+                self.resent += 1
+            return
         self._last_clock_ns = nanoseconds
         if self._next_sample_ns is None or nanoseconds >= self._next_sample_ns:
             self.publish_sample(nanoseconds)
@@ -166,6 +181,9 @@ class RoadProfileNode(Node):
         message.velocity = rates.tolist()
         message.effort = [0.0] * len(message.name)
         self.profile_publisher.publish(message)
+        self._sent[nanoseconds] = message
+        while len(self._sent) > RESEND_MEMORY:
+            self._sent.popitem(last=False)
         self.integrator.forget_before(t)
         self.samples_published += 1
         self._last_sample = (t, distance, speed)
@@ -226,6 +244,7 @@ class RoadProfileNode(Node):
             'rate_hz [Hz]': self.params['rate_hz'],
             'publish rate [Hz]': rate,
             'samples published': self.samples_published,
+            'samples sent again (repeated ticks)': self.resent,
             'distance [m]': distance,
             'speed [m/s]': speed,
         }
