@@ -312,7 +312,15 @@ def test_a_recorder_that_writes_no_states_does_not_hold_the_plant(launcher, grap
     # publisher does not wait for it
     assert wait_for(lambda: graph.node.count_publishers('/recorder/progress') > 0,
                     DISCOVERY_TIMEOUT), recorder.describe()
-    processes = start_graph(launcher, scenario, 'passive')
+
+    def before_controller(processes):
+        # Nothing steps before the controller is up: give the plant's subscription time to
+        # match the recorder (in a loaded CI run it had not 0.9 s after the plant started).
+        assert wait_for(lambda: graph.node.count_subscribers('/recorder/progress') > 0,
+                        DISCOVERY_TIMEOUT), describe_all(processes)
+        time.sleep(3.0)
+
+    processes = start_graph(launcher, scenario, 'passive', None, before_controller)
     plant = processes['plant']
     assert wait_for(lambda: not plant.running, 120.0), describe_all(processes)
     assert plant.wait(timeout=1.0) == 0, plant.describe()
