@@ -275,6 +275,7 @@ class PlantNode(Node):
         self._started_at = time.monotonic()
         self._window = (self._started_at, 0)
         self.get_logger().info('graph connected: running')
+        self.last_waiting_log = 0.0     # the first stall is logged at once, not throttled
         return True
 
     # Lockstep -------------------------------------------------------------------------
