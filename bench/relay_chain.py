@@ -7,14 +7,16 @@ A bare relay chain with the node graph's processes, hops and message types (no p
 ``controller``: each process only forwards messages as the graph's node of that name does in
 lockstep mode, with the same QoS and the same protocol: ``/clock`` t[k] -> ``road/profile``
 samples up to ``LOOKAHEAD`` steps ahead; the plant sends step k's three sensor messages
-stamped t[k + SENSOR_STEPS] -> two estimates -> ``actuator/command``, and finishes step k
+stamped t[k + SENSOR_STEPS] -> two estimates (the controller reads ``estimate/road_force``
+only, as the graph's does for the paper's law) -> ``actuator/command``, and finishes step k
 (``suspension/state``, ``actuator/state``, the next ``/clock``) once the command stamped
 t[k - ACTUATOR_STEPS] is in (the paper's 1 and 2 steps), after the first command has come
 back. The road, estimator and controller relays run with ``use_sim_time`` (rclpy's own
-``/clock`` subscription in each, as in the graph), and every relay spins in the executor
-the graph's nodes use (:func:`~active_suspension.nodes.executor.make_executor`). So its rate
-is the rclpy and DDS limit of the graph on this machine. The plant role
-prints ``steps seconds`` at the end; an unanswered step is sent again after 0.1 s.
+``/clock`` subscription in each, as in the graph), every relay spins in the executor the
+graph's nodes use (:func:`~active_suspension.nodes.executor.make_executor`), and the plant
+sends a finished step's other messages after the next step's sensors, as the graph's. So
+its rate is the rclpy and DDS limit of the graph on this machine. The plant role prints
+``steps seconds`` at the end; an unanswered step is sent again after 0.1 s.
 
 """
 
@@ -49,6 +51,7 @@ class Relay(Node):
         self.role, self.steps, self.step = role, steps, 0
         self.done = False
         self.pending = {}
+        self.deferred = []
         self.roads, self.commands = set(), set()
         self.sensed = self.connected = False
         self.next_road = 0
@@ -78,9 +81,11 @@ class Relay(Node):
                                       (JointState, 'sensors/road_force'))]
         else:
             self.out = lean_publisher(self, JointState, 'actuator/command', QUEUE_DEPTH)
-            self.subs = [lean_subscription(self, JointState, n,
-                                           lambda m, n=n: self.on_set(n, m, 2), QUEUE_DEPTH)
-                         for n in ('estimate/road_force', 'estimate/state')]
+            # The paper's law (counter_force) reads estimate/road_force only, so the graph's
+            # controller subscribes only that (estimate/state has no reader in either).
+            self.subs = [lean_subscription(self, JointState, 'estimate/road_force',
+                                           lambda m: self.on_set('estimate/road_force', m, 1),
+                                           QUEUE_DEPTH)]
 
     def on_start(self):
         if (self.road.get_publisher_count() and self.command.get_publisher_count()
@@ -118,6 +123,16 @@ class Relay(Node):
         self.advance()
 
     def advance(self):
+        # As the graph's plant: a finished step's suspension/state, actuator/state and next
+        # /clock go out after the next step's sensors (or when the plant waits).
+        try:
+            self.advance_steps()
+        finally:
+            deferred, self.deferred = self.deferred, []
+            for publisher, message in deferred:
+                publisher.publish(message)
+
+    def advance_steps(self):
         while not self.done:
             k = self.step
             if not self.connected and (self.sensed or SENSOR_STEPS > 0):
@@ -138,8 +153,8 @@ class Relay(Node):
                 return
             self.commands.discard(needed)
             stamp = k * PERIOD_NS
-            self.state.publish(joint_state(('front', 'center', 'rear'), stamp))
-            self.actuator.publish(joint_state(NAMES, stamp))
+            self.deferred += [(self.state, joint_state(('front', 'center', 'rear'), stamp)),
+                              (self.actuator, joint_state(NAMES, stamp))]
             self.step += 1
             self.sensed = False
             self.progress = time.monotonic()
@@ -147,7 +162,7 @@ class Relay(Node):
                 print(self.step, time.monotonic() - self.start, flush=True)
                 self.done = True
                 return
-            self.clock.publish(clock_message(self.step * PERIOD_NS))
+            self.deferred.append((self.clock, clock_message(self.step * PERIOD_NS)))
 
     def on_set(self, topic, message, count):
         stamp = stamp_ns(message.header.stamp)

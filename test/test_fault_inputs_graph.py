@@ -172,10 +172,13 @@ def level_of(level):
 
 
 def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tmp_path):
+    # lqr: the law that reads estimate/state too, so the controller subscribes both estimate
+    # topics (and the run, equal to offline, covers lqr in the graph)
     scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
                              {'suspension_plant': {'duration': DURATION,
                                                    # no fallback on a load spike
-                                                   'command_timeout': 10.0}})
+                                                   'command_timeout': 10.0},
+                              'suspension_controller': {'law': 'lqr'}})
     state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -318,8 +321,10 @@ def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, t
                             lockstep=False)
     controller = 'suspension_controller'
     ok = (lambda s: level_of(s[0]) < 2 and s[2]['stale'] == 'no' and int(s[2]['steps']) > 0)
+    # counter_force reads estimate/road_force only: the controller does not subscribe
+    # estimate/state, so only the one topic is stale
     error = (lambda s: level_of(s[0]) == 2 and 'estimate/road_force stale' in s[1]
-             and 'estimate/state stale' in s[1])
+             and 'estimate/state' not in s[1])
     assert wait_for(lambda: commands.first(0.0, is_law), 40.0), describe_all(processes)
     assert wait_status(diagnostics, controller, ok, 20.0)[0], describe_all(processes)
     estimator = processes['estimator']

@@ -32,6 +32,9 @@ import numpy as np
 from scipy.linalg import solve_continuous_are
 
 LAWS = ('counter_force', 'skyhook', 'groundhook', 'lqr', 'preview', 'passive')
+#: The laws that read the full state estimate (``Estimate.state``, the estimator's
+#: ``estimate/state``); the others read only the per-axle values (``estimate/road_force``).
+STATE_LAWS = frozenset({'lqr'})
 
 
 class ControlLaw:

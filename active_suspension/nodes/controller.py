@@ -4,11 +4,14 @@
 The suspension_controller node: estimates in, actuator force commands out.
 
 A thin adapter over :class:`~active_suspension.sim.closed_loop.ControllerCore`. Subscribes
-``estimate/road_force`` and ``estimate/state``; when both messages of one step (one stamp)
-are in, it runs the control law once and publishes ``actuator/command`` (JointState
-``front``, ``rear``, effort: commanded force [N]) with that stamp, the stamp of the
-measurement the command was computed from. What it publishes at a step is what its
-``processing_delay`` line releases then. A repeated stamp is answered with the same command.
+``estimate/road_force``, and ``estimate/state`` too when its law reads the full state
+(``lqr``, :data:`~active_suspension.control.laws.STATE_LAWS`; the others read only the
+per-axle values, so one message a step fewer crosses between processes); when the messages
+of one step (one stamp) are in, it runs the control law once and publishes
+``actuator/command`` (JointState ``front``, ``rear``, effort: commanded force [N]) with that
+stamp, the stamp of the measurement the command was computed from. What it publishes at a
+step is what its ``processing_delay`` line releases then. A repeated stamp is answered with
+the same command.
 
 The paper's switch: the service ``controller/set_active`` (std_srvs/SetBool) and the
 parameter ``active`` (the service sets the parameter) switch the law ON or OFF (zero force)
@@ -47,6 +50,7 @@ import dataclasses
 import sys
 import time
 
+from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, fetch_parameters, lean_publisher,
@@ -59,6 +63,7 @@ from active_suspension.sim.closed_loop import ControllerCore, LoopConfig
 from active_suspension.sim.parameters import PLANT_PARAMS
 from active_suspension.sim.plant import PlantConfig, VehiclePlant
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -71,8 +76,16 @@ DIAGNOSTICS_PERIOD = 1.0
 #: Wall-time period of the realtime stale-input watchdog, and of the zero commands in
 #: fall-back [s].
 WATCHDOG_PERIOD = 0.01
-#: The estimate topics of one step.
+#: The estimate topics of one step: the per-axle values, and the full state (read by the
+#: laws of :data:`~active_suspension.control.laws.STATE_LAWS` only).
 ESTIMATE_TOPICS = ('estimate/road_force', 'estimate/state')
+
+
+def estimate_topics(law):
+    """Return the estimate topics the controller subscribes for ``law``."""
+    return ESTIMATE_TOPICS if law in STATE_LAWS else ESTIMATE_TOPICS[:1]
+
+
 #: What the preview law reads from the road_profile node.
 _ROAD_SPEED = ParamTable('road_profile', [
     Param('speed_source', str, 'parameter', 'Where the speed comes from'),
@@ -104,8 +117,11 @@ class ControllerNode(Node):
         self.lockstep = plant_params['clock_mode'] == 'lockstep'
         self.depth = queue_depth(self.lockstep)
         parsers = estimate_parsers(self.state_names)
+        self.topics = estimate_topics(self.params['law'])
+        # Without estimate/state the laws get a zero state, which they do not read.
+        self.no_state = np.zeros(len(self.state_names))
         self.step_input = StepInput(
-            {topic: parsers[topic] for topic in ESTIMATE_TOPICS}, self.lockstep,
+            {topic: parsers[topic] for topic in self.topics}, self.lockstep,
             self.plant.dt, self.params['input_max_ahead'], self.params['input_max_age'])
         self.synchronizer = self.step_input.synchronizer
         self.input_timeout = self.params['input_timeout']
@@ -126,8 +142,10 @@ class ControllerNode(Node):
             SetBool, 'controller/set_active', self.on_set_active)
         self.estimate_subscriptions = [
             lean_subscription(self, JointState, 'estimate/road_force', self.on_road_force,
-                              self.depth),
-            lean_subscription(self, JointState, 'estimate/state', self.on_state, self.depth)]
+                              self.depth)]
+        if 'estimate/state' in self.topics:
+            self.estimate_subscriptions.append(lean_subscription(
+                self, JointState, 'estimate/state', self.on_state, self.depth))
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics_timer = self.create_timer(
             DIAGNOSTICS_PERIOD, self.on_diagnostics, clock=steady)
@@ -159,7 +177,8 @@ class ControllerNode(Node):
         stamp, values = step
         if self.fallback:
             self._resume()
-        estimate = estimate_from_values(*(values[t] for t in ESTIMATE_TOPICS))
+        estimate = estimate_from_values(values['estimate/road_force'],
+                                        values.get('estimate/state', self.no_state))
         self.answer = command_message(stamp, self.core.step(estimate))
         self.last_stamp = stamp
         self.steps += 1

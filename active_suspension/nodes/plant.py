@@ -204,6 +204,10 @@ class PlantNode(Node):
         self.roads = {}              # lockstep: road samples by stamp [ns]
         self.commands = {}           # lockstep: commands by step index
         self.sensor_sets = {}        # lockstep: the sensor messages sent, by step index
+        # lockstep: what a finished step sends that no other step waits for (its
+        # suspension/state, actuator/state and the next /clock), sent once the next
+        # step's sensors are out or the plant waits
+        self.deferred = []
         self.waiting_for = None      # lockstep: the command index a step waits for
         self.phase = 'starting'
         self.phase_since = self.last_resend = time.monotonic()
@@ -343,7 +347,20 @@ class PlantNode(Node):
         # Lockstep: run every step whose inputs are in. Step k needs its road sample (to
         # sense, then to integrate) and the command of step k - actuator_steps. Until the
         # command of step 0 has come back, nothing else is sent (no message of the start
-        # is lost to discovery while later ones pass it).
+        # is lost to discovery while later ones pass it). The sensors of the next step go
+        # out before the finished step's other messages: they are what the loop (the
+        # estimator, then the controller, then this plant) waits for.
+        try:
+            self._advance_steps()
+        finally:
+            self._send_deferred()
+
+    def _send_deferred(self):
+        deferred, self.deferred = self.deferred, []
+        for publisher, message in deferred:
+            publisher.publish(message)
+
+    def _advance_steps(self):
         while self.phase != 'finished':
             k = self.step
             if not self.connected and (self.sensed or self.sensor_steps > 0):
@@ -384,7 +401,7 @@ class PlantNode(Node):
             if self.phase != 'finished':
                 self.phase = 'stepping'
                 self.step_stamp = step_time_ns(self.step, self.rate_hz)
-                self.clock_publisher.publish(clock_message(self.step_stamp))
+                self.deferred.append((self.clock_publisher, clock_message(self.step_stamp)))
 
     def _wait(self, phase, command=None):
         if self.phase != phase or self.waiting_for != command:
@@ -590,9 +607,14 @@ class PlantNode(Node):
         road_force = truth_road_force(self.core.truth)
         point_force = [road_force[0], road_force[0] + road_force[1], road_force[1]]
         point_force += [road_force[AXLES.index(a)] for a in self.points.wheel_axles] + [0.0]
-        self.state_publisher.publish(joint_state(
-            self.points.names, self.step_stamp, displacement, velocity, point_force))
-        self.actuator_publisher.publish(joint_state(AXLES, self.step_stamp, effort=applied))
+        messages = ((self.state_publisher, joint_state(
+            self.points.names, self.step_stamp, displacement, velocity, point_force)),
+            (self.actuator_publisher, joint_state(AXLES, self.step_stamp, effort=applied)))
+        if self.lockstep:
+            self.deferred.extend(messages)      # sent by _advance (see there)
+        else:
+            for publisher, message in messages:
+                publisher.publish(message)
         self.peak_displacement = np.maximum(self.peak_displacement, np.abs(displacement))
         self.stale_steps += stale
         self.step += 1
@@ -601,6 +623,7 @@ class PlantNode(Node):
 
     def _finish(self):
         self.phase = 'finished'
+        self._send_deferred()
         elapsed = time.monotonic() - (self._started_at or time.monotonic())
         for publisher in (self.state_publisher, self.actuator_publisher,
                           self.imu_publisher, self.suspension_publisher,
