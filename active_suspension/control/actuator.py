@@ -68,15 +68,19 @@ class Actuator:
         arrived = self.delay.push(command)
         target = self.lag * self.force + (1.0 - self.lag) * arrived
         wanted = target - self.force
-        change = np.clip(wanted, -self.max_step, self.max_step)
-        unlimited = self.force + change
-        self.force = np.clip(unlimited, -self.max_force, self.max_force)
         self.steps += 1
-        if self._limited:       # a limit acted where it changed the value
-            self.rate_limited = change != wanted
-            self.saturated = self.force != unlimited
-            self.rate_limited_steps += self.rate_limited
-            self.saturated_steps += self.saturated
+        if not self._limited:   # (clipping to +-inf changes no finite value)
+            self.force = self.force + wanted
+            return self.force.copy()
+        # np.clip's definition, without its per-call overhead (a step is a few us)
+        change = np.minimum(np.maximum(wanted, -self.max_step), self.max_step)
+        unlimited = self.force + change
+        self.force = np.minimum(np.maximum(unlimited, -self.max_force), self.max_force)
+        # a limit acted where it changed the value
+        self.rate_limited = change != wanted
+        self.saturated = self.force != unlimited
+        self.rate_limited_steps += self.rate_limited
+        self.saturated_steps += self.saturated
         return self.force.copy()
 
     def counts(self):

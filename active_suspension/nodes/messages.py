@@ -27,6 +27,7 @@ counter it goes to.
 
 """
 
+import functools
 import math
 import sys
 import time
@@ -191,12 +192,15 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort'), exac
 
     """
     given = list(message.name)
-    if len(set(given)) != len(given):
-        raise MessageError(f'repeated joint names: {given}', 'names')
-    unknown = set(given) - set(names) if exact else ()
-    if unknown or not set(names) <= set(given):
-        raise MessageError(f'expected joints {list(names)}, got {given}', 'names')
-    columns = [given.index(name) for name in names]
+    if given == list(names) and len(set(given)) == len(given):
+        columns = None      # the names wanted, in that order: no reordering
+    else:
+        if len(set(given)) != len(given):
+            raise MessageError(f'repeated joint names: {given}', 'names')
+        unknown = set(given) - set(names) if exact else ()
+        if unknown or not set(names) <= set(given):
+            raise MessageError(f'expected joints {list(names)}, got {given}', 'names')
+        columns = [given.index(name) for name in names]
     checked = ('position', 'velocity', 'effort') if exact else fields
     # Plain Python on these few values: numpy's per-call overhead cost about 50 us a message.
     high = _LARGEST if limit is None else float(limit)
@@ -207,14 +211,16 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort'), exac
         if len(values) != len(given) and (field in fields or len(values) != 0):
             raise MessageError(f'{field} has {len(values)} values for {len(given)} names',
                                'size')
-        values = [float(v) for v in values] if exact else [float(values[k]) for k in columns]
+        values = [float(v) for v in values] if exact or columns is None else \
+            [float(values[k]) for k in columns]
         for value in values:
             if not low <= value <= high:     # also False for NaN
                 if not all(map(math.isfinite, values)):
                     raise MessageError(f'{field} is not finite: {values}', 'non-finite')
                 raise MessageError(f'{field} beyond +-{limit:g}: {values}', 'range')
         if field in fields:
-            arrays[field] = np.array([values[k] for k in columns] if exact else values)
+            arrays[field] = np.array([values[k] for k in columns] if exact and columns
+                                     is not None else values)
     return tuple(arrays[field] for field in fields)
 
 
@@ -304,13 +310,17 @@ def sensor_messages(stamp, sample, noise):
         sensor) and ``sensors/road_force`` (effort: the measured road force per axle).
 
     """
-    imu = imu_message(stamp, *sample[_IMU], variances=np.asarray(noise)[_IMU] ** 2)
-    deflection, rate = sample[_DEFLECTION], sample[_DEFLECTION_RATE]
+    # Python floats: numpy's per-call overhead on these few values cost more than the rest
+    values = [float(v) for v in sample]
+    noise = [float(v) for v in noise]
+    imu = imu_message(stamp, *(values[k] for k in _IMU),
+                      variances=[noise[k] * noise[k] for k in _IMU])
+    deflection = [values[k] for k in _DEFLECTION]
+    rate = [values[k] for k in _DEFLECTION_RATE]
     suspension = joint_state(
-        SUSPENSION_NAMES, stamp, np.concatenate([deflection, deflection]),
-        np.concatenate([rate, rate]),
-        np.concatenate([sample[_STRUT_FORCE], sample[_ACTUATOR_FORCE]]))
-    road_force = joint_state(AXLES, stamp, effort=sample[_ROAD_FORCE])
+        SUSPENSION_NAMES, stamp, deflection + deflection, rate + rate,
+        [values[k] for k in _STRUT_FORCE] + [values[k] for k in _ACTUATOR_FORCE])
+    road_force = joint_state(AXLES, stamp, effort=[values[k] for k in _ROAD_FORCE])
     return imu, suspension, road_force
 
 
@@ -391,16 +401,25 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
     """
     wheels = [k for k in _wheel_states(state_names) if k is not None]
     names = list(AXLES)
-    position = list(estimate.body_displacement)
-    velocity = list(estimate.body_velocity)
-    effort = list(estimate.road_force)
+    position = estimate.body_displacement.tolist()
+    velocity = estimate.body_velocity.tolist()
+    effort = estimate.road_force.tolist()
     if wheels:
         names += [f'wheel_{axle}' for axle in AXLES] + [f'road_{axle}' for axle in AXLES]
-        position += [estimate.state[k] for k in wheels] + [0.0, 0.0]
-        velocity += list(estimate.wheel_velocity) + list(estimate.road_velocity)
+        position += [float(estimate.state[k]) for k in wheels] + [0.0, 0.0]
+        velocity += estimate.wheel_velocity.tolist() + estimate.road_velocity.tolist()
         effort += [0.0, 0.0, 0.0, 0.0]
     return (joint_state(names, stamp, position, velocity, effort),
             joint_state(state_names, stamp, estimate.state))
+
+
+@functools.lru_cache(maxsize=16)
+def _estimate_names(state_names):
+    # (with wheels, the joint names of estimate/road_force) for a model's state names
+    wheels = any(k is not None for k in _wheel_states(state_names))
+    names = list(AXLES) + ([f'{part}_{a}' for part in ('wheel', 'road') for a in AXLES]
+                           if wheels else [])
+    return wheels, names
 
 
 def estimate_road_force_values(message, state_names, limit=VALUE_LIMIT):
@@ -413,9 +432,7 @@ def estimate_road_force_values(message, state_names, limit=VALUE_LIMIT):
     The names must be exactly those :func:`estimate_messages` writes for ``state_names``.
 
     """
-    wheels = any(k is not None for k in _wheel_states(state_names))
-    names = list(AXLES) + ([f'{part}_{a}' for part in ('wheel', 'road') for a in AXLES]
-                           if wheels else [])
+    wheels, names = _estimate_names(tuple(state_names))
     position, velocity, effort = joint_values(message, names, exact=True, limit=limit)
     wheel_velocity = velocity[2:4] if wheels else np.zeros(2)
     road_velocity = velocity[4:6] if wheels else np.zeros(2)
@@ -650,6 +667,7 @@ class StepInput:
         self.steps = 0
         self.repeats = 0
         self.last_error = None
+        self._rejected = 0
 
     @property
     def dropped(self):
@@ -659,7 +677,7 @@ class StepInput:
     @property
     def rejected(self):
         """Return the number of messages dropped so far, every topic and reason."""
-        return sum(s.rejected for s in self.statistics.values())
+        return self._rejected
 
     def take(self, topic, message, now_ns, wall=None):
         """
@@ -682,6 +700,7 @@ class StepInput:
             self._check_window(stamp, now_ns)
         except MessageError as error:
             statistics.reject(error.reason)
+            self._rejected += 1
             self.last_error = (topic, error)
             return None
         statistics.add(None if self.lockstep else (now_ns - stamp) * 1e-9)
@@ -692,6 +711,7 @@ class StepInput:
         kind, values = complete
         if kind == 'old':   # not reached: the window refuses it first
             statistics.reject('stamp')
+            self._rejected += 1
             return None
         if kind == 'repeat':
             self.repeats += 1
