@@ -11,9 +11,12 @@ Benchmark of the node graph (issue 5): lockstep real-time factor and realtime CP
    (``/proc/<pid>/stat``) over the run, in percent of one core.
 
 Each with the nodes in rclpy's ``SingleThreadedExecutor`` and in the package's
-``LeanExecutor`` (``ACTIVE_SUSPENSION_EXECUTOR``), the baseline chain in the same one.
+``LeanExecutor`` (``ACTIVE_SUSPENSION_EXECUTOR``), the baseline chain in the same one. The
+lockstep graph and its baseline run ``--repeat`` times, in turn (graph, chain, graph, ...),
+so a load that comes and goes on the machine falls on both; the table gives the median and
+the range, and the share of the chain is each graph run over the chain run after it.
 
-``python bench/bench_graph.py [--duration S]`` prints the tables.
+``python bench/bench_graph.py [--duration S] [--repeat N]`` prints the tables.
 
 """
 
@@ -21,6 +24,7 @@ import argparse
 import os
 from pathlib import Path
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -108,21 +112,30 @@ def relay_chain(steps, executor='lean'):
     return int(done), float(seconds)
 
 
+def median_range(values, form):
+    """Return ``'median (min-max)'`` of ``values``, each written with ``form``."""
+    return (f'{form.format(statistics.median(values))} '
+            f'({form.format(min(values))}-{form.format(max(values))})')
+
+
 def main(argv=None):
     """Run the benchmark and print its tables."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--duration', type=float, default=3.0, help='simulated time [s]')
+    parser.add_argument('--repeat', type=int, default=5,
+                        help='lockstep runs of the graph and of its baseline, per executor')
     args = parser.parse_args(argv)
     assert find_executable('plant'), 'install the package first (make venv)'
-    rows, cpu = [], {}
+    runs, cpu = {executor: [] for executor in EXECUTORS}, {}
     with tempfile.TemporaryDirectory() as directory:
         directory = Path(directory)
-        for executor in EXECUTORS:
-            steps, wall = lockstep_factor(run_graph(
-                scenario(directory, args.duration, 'lockstep'), directory / f'ls_{executor}',
-                True, executor)[0])
-            relay_steps, relay_wall = relay_chain(steps, executor)
-            rows.append((executor, steps / wall, relay_steps / relay_wall))
+        for repeat in range(args.repeat):
+            for executor in EXECUTORS:
+                steps, wall = lockstep_factor(run_graph(
+                    scenario(directory, args.duration, 'lockstep'),
+                    directory / f'ls_{executor}_{repeat}', True, executor)[0])
+                relay_steps, relay_wall = relay_chain(steps, executor)
+                runs[executor].append((steps / wall, relay_steps / relay_wall))
         for executor in EXECUTORS:
             realtime_log, cpu[executor] = run_graph(
                 scenario(directory, args.duration, 'realtime'), directory / f'rt_{executor}',
@@ -131,17 +144,21 @@ def main(argv=None):
             cpu[executor]['late steps'] = late.group(1) if late else '?'
     steps = int(args.duration * 1000) + 1
     print(f'\nLockstep, 1 kHz, paper scenario ({args.duration:g} s, {steps} steps), '
-          f'{os.cpu_count()} cores; baseline: the bare relay chain (same processes, hops, '
-          'types, executor):\n')
-    print('| executor | graph steps/s | graph real-time factor | relay chain steps/s | '
+          f'{os.cpu_count()} cores, {args.repeat} runs each, median (range); baseline: the '
+          'bare relay chain (same processes, hops, types, executor):\n')
+    print('| executor | graph real-time factor | relay chain steps/s | '
           'graph of the relay chain |')
-    print('|---|---|---|---|---|')
-    rates = {executor: rate for executor, rate, _ in rows}
-    for executor, rate, relay_rate in rows:
-        print(f'| {executor} | {rate:.0f} | {rate / 1000:.3f} | {relay_rate:.0f} | '
-              f'{100 * rate / relay_rate:.0f} % |')
+    print('|---|---|---|---|')
+    rates = {}
+    for executor, pairs in runs.items():
+        graph = [rate / 1000 for rate, _ in pairs]
+        relay = [relay_rate for _, relay_rate in pairs]
+        share = [100 * rate / relay_rate for rate, relay_rate in pairs]
+        rates[executor] = statistics.median(graph)
+        print(f'| {executor} | {median_range(graph, "{:.2f}")} | '
+              f'{median_range(relay, "{:.0f}")} | {median_range(share, "{:.0f}")} % |')
     print(f'\nlean executor against rclpy\'s: {rates["lean"] / rates["rclpy"]:.2f}x '
-          'the lockstep rate')
+          'the median lockstep rate')
     print(f'\nRealtime, 1 kHz for {args.duration:g} s: CPU per node [% of one core], and '
           'late steps (caught up):\n')
     print('| node | ' + ' | '.join(EXECUTORS) + ' |')

@@ -42,8 +42,8 @@ from active_suspension.nodes.common import (
     declare_parameters, diagnostic_array, fetch_parameters, lean_publisher, lean_subscription,
     run_node)
 from active_suspension.nodes.messages import (
-    estimate_messages, measurement_from_values, queue_depth, SENSOR_PARSERS, StepInput,
-    take_step_input)
+    estimate_road_force_message, estimate_state_message, measurement_from_values, queue_depth,
+    SENSOR_PARSERS, StepInput, take_step_input)
 from active_suspension.params import ParameterError
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
 from active_suspension.sim.parameters import PLANT_PARAMS
@@ -141,9 +141,14 @@ class EstimatorNode(Node):
             self._resume()
         sample = measurement_from_values(*(values[t] for t in SENSOR_TOPICS))
         estimate = self.core.step(sample)
-        self.answer = estimate_messages(stamp, estimate, self.state_names)
+        # estimate/road_force first: the controller waits for it (estimate/state only with
+        # the lqr law)
+        road_force = estimate_road_force_message(stamp, estimate, self.state_names)
+        self.road_force_publisher.publish(road_force)
+        state = estimate_state_message(stamp, estimate, self.state_names)
+        self.state_publisher.publish(state)
+        self.answer = (road_force, state)
         self.steps += 1
-        self._publish(self.answer)
 
     def _publish(self, answer):
         for publisher, message in zip((self.road_force_publisher, self.state_publisher),

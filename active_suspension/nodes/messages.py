@@ -399,6 +399,12 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
     ``state_names``, position the state.
 
     """
+    return (estimate_road_force_message(stamp, estimate, state_names),
+            estimate_state_message(stamp, estimate, state_names))
+
+
+def estimate_road_force_message(stamp, estimate: Estimate, state_names):
+    """Return ``estimate/road_force`` (see :func:`estimate_messages`)."""
     wheels = [k for k in _wheel_states(state_names) if k is not None]
     names = list(AXLES)
     position = estimate.body_displacement.tolist()
@@ -409,8 +415,12 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
         position += [float(estimate.state[k]) for k in wheels] + [0.0, 0.0]
         velocity += estimate.wheel_velocity.tolist() + estimate.road_velocity.tolist()
         effort += [0.0, 0.0, 0.0, 0.0]
-    return (joint_state(names, stamp, position, velocity, effort),
-            joint_state(state_names, stamp, estimate.state))
+    return joint_state(names, stamp, position, velocity, effort)
+
+
+def estimate_state_message(stamp, estimate: Estimate, state_names):
+    """Return ``estimate/state`` (see :func:`estimate_messages`)."""
+    return joint_state(state_names, stamp, estimate.state.tolist())
 
 
 @functools.lru_cache(maxsize=16)
@@ -683,6 +693,10 @@ class StepInput:
         """
         Take one message received at the node's clock ``now_ns`` [ns] (wall time ``wall``).
 
+        ``now_ns`` may be a function returning it: in lockstep mode it is then read only for
+        a stamp further ahead of the last step than ``max_ahead`` (reading a node's clock
+        costs more than the rest of the window check).
+
         Returns
         -------
         (kind, stamp, values) or None
@@ -694,6 +708,8 @@ class StepInput:
         """
         wall = time.monotonic() if wall is None else wall
         statistics = self.statistics[topic]
+        if not self.lockstep and callable(now_ns):
+            now_ns = now_ns()
         try:
             stamp = self._stamp(message)
             values = self.parsers[topic](message)
@@ -738,7 +754,12 @@ class StepInput:
                                'stamp')
         if stamp < 0:
             raise MessageError(f'stamp {stamp} ns is before the start of time', 'stamp')
-        reference = max(now_ns, last or 0) if self.lockstep else now_ns
+        if self.lockstep:
+            reference = last or 0
+            if stamp > reference + self.max_ahead_ns:    # ahead of the last step: the clock?
+                reference = max(now_ns() if callable(now_ns) else now_ns, reference)
+        else:
+            reference = now_ns
         if stamp > reference + self.max_ahead_ns:
             raise MessageError(f'stamp {stamp} ns is more than {self.max_ahead_ns} ns ahead '
                                f'of {reference} ns', 'stamp')
@@ -850,7 +871,8 @@ def take_step_input(node, topic, message, republish):
         a new step.
 
     """
-    result = node.step_input.take(topic, message, node.get_clock().now().nanoseconds)
+    result = node.step_input.take(topic, message,
+                                  lambda: node.get_clock().now().nanoseconds)
     if result is None:
         return None
     kind, stamp, values = result

@@ -205,8 +205,8 @@ class PlantNode(Node):
         self.commands = {}           # lockstep: commands by step index
         self.sensor_sets = {}        # lockstep: the sensor messages sent, by step index
         # lockstep: what a finished step sends that no other step waits for (its
-        # suspension/state, actuator/state and the next /clock), sent once the next
-        # step's sensors are out or the plant waits
+        # suspension/state, actuator/state and the next /clock), built and sent once the
+        # next step's sensors are out or the plant waits: (function, its argument)
         self.deferred = []
         self.waiting_for = None      # lockstep: the command index a step waits for
         self.phase = 'starting'
@@ -357,8 +357,8 @@ class PlantNode(Node):
 
     def _send_deferred(self):
         deferred, self.deferred = self.deferred, []
-        for publisher, message in deferred:
-            publisher.publish(message)
+        for send, what in deferred:
+            send(what)
 
     def _advance_steps(self):
         while self.phase != 'finished':
@@ -401,7 +401,8 @@ class PlantNode(Node):
             if self.phase != 'finished':
                 self.phase = 'stepping'
                 self.step_stamp = step_time_ns(self.step, self.rate_hz)
-                self.deferred.append((self.clock_publisher, clock_message(self.step_stamp)))
+                self.deferred.append((self.clock_publisher.publish,
+                                      clock_message(self.step_stamp)))
 
     def _wait(self, phase, command=None):
         if self.phase != phase or self.waiting_for != command:
@@ -603,23 +604,27 @@ class PlantNode(Node):
     def _finish_step(self, command, stale=False):
         state = self.core.state
         applied = self.core.actuate(command)
-        displacement, velocity = self.points(state, self.core.previous)
-        road_force = truth_road_force(self.core.truth)
-        point_force = [road_force[0], road_force[0] + road_force[1], road_force[1]]
-        point_force += [road_force[AXLES.index(a)] for a in self.points.wheel_axles] + [0.0]
-        messages = ((self.state_publisher, joint_state(
-            self.points.names, self.step_stamp, displacement, velocity, point_force)),
-            (self.actuator_publisher, joint_state(AXLES, self.step_stamp, effort=applied)))
+        step = (self.step_stamp, state, self.core.previous, self.core.truth, applied)
         if self.lockstep:
-            self.deferred.extend(messages)      # sent by _advance (see there)
+            self.deferred.append((self._publish_step, step))    # see _advance
         else:
-            for publisher, message in messages:
-                publisher.publish(message)
-        self.peak_displacement = np.maximum(self.peak_displacement, np.abs(displacement))
+            self._publish_step(step)
         self.stale_steps += stale
         self.step += 1
         if self.step >= self.steps:
             self._finish()
+
+    def _publish_step(self, step):
+        # suspension/state and actuator/state of a finished step
+        stamp, state, previous, truth, applied = step
+        displacement, velocity = self.points(state, previous)
+        road_force = truth_road_force(truth)
+        point_force = [road_force[0], road_force[0] + road_force[1], road_force[1]]
+        point_force += [road_force[AXLES.index(a)] for a in self.points.wheel_axles] + [0.0]
+        self.state_publisher.publish(joint_state(
+            self.points.names, stamp, displacement, velocity, point_force))
+        self.actuator_publisher.publish(joint_state(AXLES, stamp, effort=applied))
+        self.peak_displacement = np.maximum(self.peak_displacement, np.abs(displacement))
 
     def _finish(self):
         self.phase = 'finished'

@@ -39,7 +39,7 @@ import sys
 
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, parameter_values, run_node)
-from active_suspension.nodes.messages import queue_depth
+from active_suspension.nodes.messages import joint_state, queue_depth
 from active_suspension.params import ParameterError
 from active_suspension.road import (
     AxleSampler, DistanceIntegrator, profile_from_params, ROAD_PROFILE_PARAMS)
@@ -174,15 +174,11 @@ class RoadProfileNode(Node):
         distance = self.integrator.distance(t)
         speed = self.integrator.speed(t) if self._epoch_ns is not None else 0.0
         heights, rates = self.sampler.sample(distance, speed)
-        message = JointState()
-        message.header.stamp = Time(nanoseconds=nanoseconds).to_msg()
-        message.name = list(AxleSampler.AXLES)
-        message.position = heights.tolist()
-        message.velocity = rates.tolist()
-        message.effort = [0.0] * len(message.name)
+        message = joint_state(AxleSampler.AXLES, nanoseconds, heights.tolist(),
+                              rates.tolist())
         self.profile_publisher.publish(message)
         self._sent[nanoseconds] = message
-        while len(self._sent) > RESEND_MEMORY:
+        if len(self._sent) > RESEND_MEMORY:
             self._sent.popitem(last=False)
         self.integrator.forget_before(t)
         self.samples_published += 1
