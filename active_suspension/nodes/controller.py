@@ -179,7 +179,8 @@ class ControllerNode(Node):
             self._resume()
         estimate = estimate_from_values(values['estimate/road_force'],
                                         values.get('estimate/state', self.no_state))
-        self.answer = command_message(stamp, self.core.step(estimate))
+        # the same message filled again (a publisher sends a copy): the last step's answer
+        self.answer = command_message(stamp, self.core.step(estimate), into=self.answer)
         self.last_stamp = stamp
         self.steps += 1
         self.command_publisher.publish(self.answer)

@@ -143,9 +143,13 @@ class EstimatorNode(Node):
         estimate = self.core.step(sample)
         # estimate/road_force first: the controller waits for it (estimate/state only with
         # the lqr law)
-        road_force = estimate_road_force_message(stamp, estimate, self.state_names)
+        # the same two messages filled again (a publisher sends a copy); they hold the
+        # last step's answer, sent again on a repeat of that step
+        last = self.answer or (None, None)
+        road_force = estimate_road_force_message(stamp, estimate, self.state_names,
+                                                 into=last[0])
         self.road_force_publisher.publish(road_force)
-        state = estimate_state_message(stamp, estimate, self.state_names)
+        state = estimate_state_message(stamp, estimate, self.state_names, into=last[1])
         self.state_publisher.publish(state)
         self.answer = (road_force, state)
         self.steps += 1

@@ -129,7 +129,7 @@ def clock_message(nanoseconds):
     return Clock(clock=time_message(nanoseconds))
 
 
-def joint_state(names, stamp, position=None, velocity=None, effort=None):
+def joint_state(names, stamp, position=None, velocity=None, effort=None, into=None):
     """
     Return a ``sensor_msgs/JointState`` with every array as long as ``names``.
 
@@ -142,10 +142,17 @@ def joint_state(names, stamp, position=None, velocity=None, effort=None):
     position, velocity, effort : array_like, optional
         Values per name; a missing one is zeros (the rosbags reader rejects a message that
         ends in an empty float64 array).
+    into : sensor_msgs.msg.JointState, optional
+        A message made by this function for the same ``names``, to fill again instead of
+        making a new one (a publisher sends a copy: the message may be filled again once
+        published; making one costs more than filling it).
 
     """
     count = len(names)
-    message = JointState(name=list(names))
+    if into is None:
+        message = JointState(name=list(names))
+    else:
+        message = into
     message.header.stamp = time_message(stamp)
     zeros = [0.0] * count
     message.position = zeros if position is None else [float(v) for v in position]
@@ -224,7 +231,7 @@ def joint_values(message, names, fields=('position', 'velocity', 'effort'), exac
     return tuple(arrays[field] for field in fields)
 
 
-def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0)):
+def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0), into=None):
     """
     Return the body IMU as ``sensor_msgs/Imu``.
 
@@ -242,9 +249,11 @@ def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0)):
     variances : sequence of 3 float
         Of pitch, pitch rate and acceleration (the squared noise parameters); the other
         axes are not in the planar model and have zero covariance.
+    into : sensor_msgs.msg.Imu, optional
+        A message made by this function, to fill again (see :func:`joint_state`).
 
     """
-    message = Imu()
+    message = Imu() if into is None else into
     message.header.stamp = time_message(stamp)
     message.header.frame_id = IMU_FRAME
     message.orientation.y = math.sin(0.5 * pitch)
@@ -289,7 +298,7 @@ def imu_values(message, limit=None):
     return np.array([2.0 * math.atan2(quaternion[1], quaternion[3]), rates[0], rates[1]])
 
 
-def sensor_messages(stamp, sample, noise):
+def sensor_messages(stamp, sample, noise, into=None):
     """
     Turn one sensor sample into the plant's three sensor messages.
 
@@ -301,6 +310,8 @@ def sensor_messages(stamp, sample, noise):
         In :data:`~active_suspension.sim.sensors.MEASUREMENTS` order.
     noise : ndarray
         Noise standard deviation per measurement (for the IMU covariances).
+    into : tuple of 3 messages, optional
+        Messages made by this function, to fill again (see :func:`joint_state`).
 
     Returns
     -------
@@ -313,14 +324,17 @@ def sensor_messages(stamp, sample, noise):
     # Python floats: numpy's per-call overhead on these few values cost more than the rest
     values = [float(v) for v in sample]
     noise = [float(v) for v in noise]
+    into = into or (None, None, None)
     imu = imu_message(stamp, *(values[k] for k in _IMU),
-                      variances=[noise[k] * noise[k] for k in _IMU])
+                      variances=[noise[k] * noise[k] for k in _IMU], into=into[0])
     deflection = [values[k] for k in _DEFLECTION]
     rate = [values[k] for k in _DEFLECTION_RATE]
     suspension = joint_state(
         SUSPENSION_NAMES, stamp, deflection + deflection, rate + rate,
-        [values[k] for k in _STRUT_FORCE] + [values[k] for k in _ACTUATOR_FORCE])
-    road_force = joint_state(AXLES, stamp, effort=[values[k] for k in _ROAD_FORCE])
+        [values[k] for k in _STRUT_FORCE] + [values[k] for k in _ACTUATOR_FORCE],
+        into=into[1])
+    road_force = joint_state(AXLES, stamp, effort=[values[k] for k in _ROAD_FORCE],
+                             into=into[2])
     return imu, suspension, road_force
 
 
@@ -403,8 +417,8 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
             estimate_state_message(stamp, estimate, state_names))
 
 
-def estimate_road_force_message(stamp, estimate: Estimate, state_names):
-    """Return ``estimate/road_force`` (see :func:`estimate_messages`)."""
+def estimate_road_force_message(stamp, estimate: Estimate, state_names, into=None):
+    """Return ``estimate/road_force`` (see :func:`estimate_messages`; ``into``: joint_state)."""
     wheels = [k for k in _wheel_states(state_names) if k is not None]
     names = list(AXLES)
     position = estimate.body_displacement.tolist()
@@ -415,12 +429,12 @@ def estimate_road_force_message(stamp, estimate: Estimate, state_names):
         position += [float(estimate.state[k]) for k in wheels] + [0.0, 0.0]
         velocity += estimate.wheel_velocity.tolist() + estimate.road_velocity.tolist()
         effort += [0.0, 0.0, 0.0, 0.0]
-    return joint_state(names, stamp, position, velocity, effort)
+    return joint_state(names, stamp, position, velocity, effort, into=into)
 
 
-def estimate_state_message(stamp, estimate: Estimate, state_names):
-    """Return ``estimate/state`` (see :func:`estimate_messages`)."""
-    return joint_state(state_names, stamp, estimate.state.tolist())
+def estimate_state_message(stamp, estimate: Estimate, state_names, into=None):
+    """Return ``estimate/state`` (see :func:`estimate_messages`; ``into``: joint_state)."""
+    return joint_state(state_names, stamp, estimate.state.tolist(), into=into)
 
 
 @functools.lru_cache(maxsize=16)
@@ -483,9 +497,9 @@ def estimate_from_messages(road_force, state, state_names, limit=VALUE_LIMIT):
                                 estimate_state_values(state, state_names, limit))
 
 
-def command_message(stamp, force):
-    """Return ``actuator/command``: effort = commanded force per axle [N]."""
-    return joint_state(AXLES, stamp, effort=force)
+def command_message(stamp, force, into=None):
+    """Return ``actuator/command``: effort = the force per axle [N] (``into``: joint_state)."""
+    return joint_state(AXLES, stamp, effort=force, into=into)
 
 
 def command_values(message, exact=False, limit=None):

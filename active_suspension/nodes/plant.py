@@ -203,7 +203,9 @@ class PlantNode(Node):
         self.connected = False       # lockstep: the first command came back (no pipelining before)
         self.roads = {}              # lockstep: road samples by stamp [ns]
         self.commands = {}           # lockstep: commands by step index
-        self.sensor_sets = {}        # lockstep: the sensor messages sent, by step index
+        self.sensor_sets = {}        # lockstep: the sensor samples sent, by step index
+        # the messages filled again at every step (see _publish_sensors, _publish_step)
+        self.sensor_out = self.state_out = self.actuator_out = None
         # lockstep: what a finished step sends that no other step waits for (its
         # suspension/state, actuator/state and the next /clock), built and sent once the
         # next step's sensors are out or the plant waits: (function, its argument)
@@ -329,7 +331,7 @@ class PlantNode(Node):
             elif now - self.last_resend > RESEND_PERIOD:
                 # the sensor set the missing command answers, sent again
                 for publisher, message in zip(self._sensor_publishers(),
-                                              self.sensor_sets.get(self.waiting_for, ())):
+                                              self._sensor_set(self.waiting_for)):
                     publisher.publish(message)
                 self.resends += 1
                 self.last_resend = now
@@ -410,10 +412,20 @@ class PlantNode(Node):
             self.phase_since = self.last_resend = time.monotonic()
 
     def _publish_sensors(self, index, sample):
-        messages = sensor_messages(step_time_ns(index, self.rate_hz), sample, self.noise)
-        for publisher, message in zip(self._sensor_publishers(), messages):
+        # The same three messages filled again every step (a publisher sends a copy); a
+        # resend builds the set of its step anew from the sample kept.
+        self.sensor_out = sensor_messages(step_time_ns(index, self.rate_hz), sample,
+                                          self.noise, into=self.sensor_out)
+        for publisher, message in zip(self._sensor_publishers(), self.sensor_out):
             publisher.publish(message)
-        self.sensor_sets[index] = messages
+        self.sensor_sets[index] = sample
+
+    def _sensor_set(self, index):
+        # the sensor messages sent for step index (none when it has no set kept)
+        sample = self.sensor_sets.get(index)
+        if sample is None:
+            return ()
+        return sensor_messages(step_time_ns(index, self.rate_hz), sample, self.noise)
 
     def on_road(self, message):
         """Take a road sample: in lockstep, the one of this step starts the step."""
@@ -597,8 +609,9 @@ class PlantNode(Node):
     def _sense(self, heights, rates):
         # realtime: the core's delay line releases the sample of sensor_steps ago
         sample = self.core.sense(heights, rates)
-        for publisher, message in zip(self._sensor_publishers(),
-                                      sensor_messages(self.step_stamp, sample, self.noise)):
+        self.sensor_out = sensor_messages(self.step_stamp, sample, self.noise,
+                                          into=self.sensor_out)
+        for publisher, message in zip(self._sensor_publishers(), self.sensor_out):
             publisher.publish(message)
 
     def _finish_step(self, command, stale=False):
@@ -621,9 +634,11 @@ class PlantNode(Node):
         road_force = truth_road_force(truth)
         point_force = [road_force[0], road_force[0] + road_force[1], road_force[1]]
         point_force += [road_force[AXLES.index(a)] for a in self.points.wheel_axles] + [0.0]
-        self.state_publisher.publish(joint_state(
-            self.points.names, stamp, displacement, velocity, point_force))
-        self.actuator_publisher.publish(joint_state(AXLES, stamp, effort=applied))
+        self.state_out = joint_state(self.points.names, stamp, displacement, velocity,
+                                     point_force, into=self.state_out)
+        self.state_publisher.publish(self.state_out)
+        self.actuator_out = joint_state(AXLES, stamp, effort=applied, into=self.actuator_out)
+        self.actuator_publisher.publish(self.actuator_out)
         self.peak_displacement = np.maximum(self.peak_displacement, np.abs(displacement))
 
     def _finish(self):
