@@ -14,9 +14,10 @@ t[k - ACTUATOR_STEPS] is in (the paper's 1 and 2 steps), after the first command
 back. The road, estimator and controller relays run with ``use_sim_time`` (rclpy's own
 ``/clock`` subscription in each, as in the graph), every relay spins in the executor the
 graph's nodes use (:func:`~active_suspension.nodes.executor.make_executor`), and the plant
-sends a finished step's other messages after the next step's sensors, as the graph's. So
-its rate is the rclpy and DDS limit of the graph on this machine. The plant role prints
-``steps seconds`` at the end; an unanswered step is sent again after 0.1 s.
+sends a finished step's other messages after the next step's sensors and every relay fills
+one message per topic again, as the graph's nodes do. So its rate is the rclpy and DDS limit
+of the graph on this machine. The plant role prints ``steps seconds`` at the end; an
+unanswered step is sent again after 0.1 s.
 
 """
 
@@ -25,7 +26,7 @@ import time
 
 from active_suspension.nodes.common import lean_publisher, lean_subscription
 from active_suspension.nodes.executor import make_executor
-from active_suspension.nodes.messages import clock_message, joint_state, stamp_ns
+from active_suspension.nodes.messages import clock_message, joint_state, stamp_ns, time_message
 from active_suspension.nodes.messages import LOCKSTEP_QUEUE_DEPTH as QUEUE_DEPTH
 import rclpy
 from rclpy.node import Node
@@ -52,6 +53,7 @@ class Relay(Node):
         self.done = False
         self.pending = {}
         self.deferred = []
+        self.messages, self.imu = {}, Imu()
         self.roads, self.commands = set(), set()
         self.sensed = self.connected = False
         self.next_road = 0
@@ -107,16 +109,15 @@ class Relay(Node):
     def on_clock(self, message):
         horizon = stamp_ns(message.clock) // PERIOD_NS + LOOKAHEAD
         while self.next_road <= horizon:
-            self.out.publish(joint_state(NAMES, self.next_road * PERIOD_NS))
+            self.out.publish(self.message('road', NAMES, self.next_road * PERIOD_NS))
             self.next_road += 1
 
     def publish_sensors(self, index):
         stamp = index * PERIOD_NS
-        imu = Imu()
-        imu.header.stamp = joint_state(NAMES, stamp).header.stamp
-        self.sensors[0].publish(imu)
-        self.sensors[1].publish(joint_state(NAMES * 2, stamp))
-        self.sensors[2].publish(joint_state(NAMES, stamp))
+        self.imu.header.stamp = time_message(stamp)
+        self.sensors[0].publish(self.imu)
+        self.sensors[1].publish(self.message('suspension', NAMES * 2, stamp))
+        self.sensors[2].publish(self.message('road_force', NAMES, stamp))
 
     def on_road(self, message):
         self.roads.add(stamp_ns(message.header.stamp) // PERIOD_NS)
@@ -129,8 +130,9 @@ class Relay(Node):
             self.advance_steps()
         finally:
             deferred, self.deferred = self.deferred, []
-            for publisher, message in deferred:
-                publisher.publish(message)
+            for publisher, what in deferred:
+                publisher.publish(clock_message(what) if publisher is self.clock
+                                  else self.message(*what))
 
     def advance_steps(self):
         while not self.done:
@@ -153,8 +155,8 @@ class Relay(Node):
                 return
             self.commands.discard(needed)
             stamp = k * PERIOD_NS
-            self.deferred += [(self.state, joint_state(('front', 'center', 'rear'), stamp)),
-                              (self.actuator, joint_state(NAMES, stamp))]
+            self.deferred += [(self.state, ('state', ('front', 'center', 'rear'), stamp)),
+                              (self.actuator, ('actuator', NAMES, stamp))]
             self.step += 1
             self.sensed = False
             self.progress = time.monotonic()
@@ -162,7 +164,7 @@ class Relay(Node):
                 print(self.step, time.monotonic() - self.start, flush=True)
                 self.done = True
                 return
-            self.deferred.append((self.clock, clock_message(self.step * PERIOD_NS)))
+            self.deferred.append((self.clock, self.step * PERIOD_NS))
 
     def on_set(self, topic, message, count):
         stamp = stamp_ns(message.header.stamp)
@@ -172,10 +174,15 @@ class Relay(Node):
             return
         del self.pending[stamp]
         if self.role == 'estimator':
-            self.out[0].publish(joint_state(NAMES, stamp))
-            self.out[1].publish(joint_state(['x'] * 6, stamp))
+            self.out[0].publish(self.message('road_force', NAMES, stamp))
+            self.out[1].publish(self.message('state', ['x'] * 6, stamp))
         else:
-            self.out.publish(joint_state(NAMES, stamp))
+            self.out.publish(self.message('command', NAMES, stamp))
+
+    def message(self, key, names, stamp):
+        # as the graph's nodes: one message per topic, filled again (a publish copies it)
+        self.messages[key] = joint_state(names, stamp, into=self.messages.get(key))
+        return self.messages[key]
 
     def on_command(self, message):
         self.commands.add(stamp_ns(message.header.stamp) // PERIOD_NS)
