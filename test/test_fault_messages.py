@@ -245,7 +245,8 @@ def test_lockstep_stamp_window():
     bad = [good_sensors(0)['sensors/imu'],
            stamped(good_sensors(0)['sensors/imu'], sec=-5, nanosec=0),
            stamped(good_sensors(0)['sensors/imu'], sec=0, nanosec=2_000_000_000),
-           good_sensors(DT_NS + 100_000_001)['sensors/imu'],
+           # beyond the node's clock (DT_NS) plus one step plus input_max_ahead
+           good_sensors(2 * DT_NS + 100_000_001)['sensors/imu'],
            good_sensors(10 ** 18)['sensors/imu']]
     for message in bad:
         assert take_step_input(node, 'sensors/imu', message, None) is None
@@ -255,6 +256,29 @@ def test_lockstep_stamp_window():
                        DT_NS) is None
     assert inputs.dropped['sensors/imu']['stamp'] == len(bad)
     assert inputs.synchronizer.pending == 1
+
+
+def test_lockstep_window_allows_the_step_whose_clock_comes_after_its_sensors():
+    # A lockstep plant sends a step's sensors before its /clock: with input_max_ahead 0,
+    # the next step's messages (one step ahead of the node's clock and of the last step)
+    # are taken, two steps ahead are not.
+    inputs = sensor_input(lockstep=True, max_ahead=0.0)
+    for topic, message in good_sensors(0).items():
+        result = inputs.take(topic, message, 0)
+    assert result[0] == 'new'
+    for topic, message in good_sensors(DT_NS).items():
+        result = inputs.take(topic, message, 0)
+    assert result[0] == 'new' and inputs.rejected == 0
+    assert inputs.take('sensors/imu', good_sensors(3 * DT_NS)['sensors/imu'], DT_NS) is None
+    assert inputs.dropped['sensors/imu']['stamp'] == 1
+    # the clock read only when the stamp is beyond the last step's window
+    reads = []
+    inputs.take('sensors/imu', good_sensors(2 * DT_NS)['sensors/imu'],
+                lambda: reads.append(1) or DT_NS)
+    assert reads == [1] and inputs.rejected == 1
+    inputs = sensor_input(lockstep=True)
+    inputs.take('sensors/imu', good_sensors(DT_NS)['sensors/imu'], lambda: reads.append(2))
+    assert reads == [1]
 
 
 def test_realtime_stamp_window():

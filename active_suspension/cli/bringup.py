@@ -73,8 +73,8 @@ EXIT_TIMEOUT = 3
 #: What the plant waits for from each node, in the graph's lockstep order.
 WAITS_FOR = {
     'road_profile': 'road/profile (the road_profile node answers each /clock tick)',
-    'estimator': 'actuator/command (the controller waits for estimate/road_force and '
-                 'estimate/state from the estimator)',
+    'estimator': 'actuator/command (the controller waits for estimate/road_force, and '
+                 'estimate/state with law lqr, from the estimator)',
     'controller': 'actuator/command (from the controller)',
     'recorder': 'the recorder to acknowledge its messages',
 }

@@ -17,7 +17,8 @@ def _input_params(what, fallback):
               60.0, read_only=True),
         Param('input_max_ahead', float, 0.1,
               'A message stamped further ahead than this of the node clock (lockstep: of '
-              'the newer of /clock and the last step) is dropped and counted [s]', 0.0,
+              "the newer of /clock plus one step, as the plant sends a step's sensors "
+              'before its /clock, and the last step) is dropped and counted [s]', 0.0,
               3600.0, read_only=True),
         Param('input_max_age', float, 0.5,
               'Realtime mode: a message older than this when it arrives is dropped and '

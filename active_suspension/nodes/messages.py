@@ -665,8 +665,9 @@ class StepInput:
         Plant step [s] (the latency deadline).
     max_ahead : float
         [s] A stamp further than this ahead of the node's clock is dropped. In lockstep mode
-        the reference is the newest of the node's simulated clock and the last step
-        completed; in realtime mode the node's (wall) clock.
+        the reference is the newest of the node's simulated clock plus one step (a
+        lockstep plant sends a step's sensors before that step's ``/clock``) and the last
+        step completed; in realtime mode the node's (wall) clock.
     max_age : float
         [s] Realtime mode: a stamp older than this when it arrives is dropped (a backlog,
         or a publisher far behind). Not used in lockstep mode, where the window's old end is
@@ -682,6 +683,7 @@ class StepInput:
         self.topics = tuple(self.parsers)
         self.lockstep = bool(lockstep)
         self.dt = float(dt)
+        self.dt_ns = int(round(self.dt * 1e9))
         self.max_ahead_ns = int(round(max_ahead * 1e9))
         self.max_age_ns = int(round(max_age * 1e9))
         self.synchronizer = StampSynchronizer(self.topics, max_pending)
@@ -771,7 +773,8 @@ class StepInput:
         if self.lockstep:
             reference = last or 0
             if stamp > reference + self.max_ahead_ns:    # ahead of the last step: the clock?
-                reference = max(now_ns() if callable(now_ns) else now_ns, reference)
+                now = now_ns() if callable(now_ns) else now_ns
+                reference = max(now + self.dt_ns, reference)
         else:
             reference = now_ns
         if stamp > reference + self.max_ahead_ns:
