@@ -332,3 +332,37 @@ def test_a_recorder_that_writes_no_states_does_not_hold_the_plant(launcher, grap
     with Reader(tmp_path / 'clock_only') as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts['/clock'] >= 2001 > RECORDER_LAG_STEPS, counts
+
+
+def test_a_plant_told_to_wait_for_the_recorder_waits_for_one_that_comes_late(
+        launcher, graph, tmp_path):
+    # suspension bringup --record runs the plant with wait_for_recorder: however late the
+    # recorder is discovered (a make demo run saw it match 1.4 s after the plant had
+    # started, and its bags began at 2 s), the first step waits for its first report.
+    from ros_process import describe_all, scenario_copy, start_graph
+    scenario = scenario_copy(REPO / 'config' / 'paper_bump.yaml', tmp_path / 'short.yaml',
+                             {'suspension_plant': {'duration': 1.0}})
+    processes = start_graph(launcher, scenario, 'passive', None,
+                            plant_parameters={'wait_for_recorder': True})
+    plant = processes['plant']
+    assert wait_for(lambda: 'the recorder to match the topics it records' in plant.output,
+                    DISCOVERY_TIMEOUT), describe_all(processes)
+    time.sleep(2.0)         # the graph is matched; without the parameter it would run now
+    assert 'graph connected' not in plant.output, plant.describe()
+    bag = tmp_path / 'late'
+    recorder = launcher.start('recorder', parameters={'bag': str(bag), 'use_sim_time': True})
+    assert wait_for(lambda: not plant.running, 120.0), describe_all(processes)
+    assert plant.wait(timeout=1.0) == 0, plant.describe()
+    assert 'scenario finished: 1001 steps' in plant.output, plant.describe()
+    assert 'no recorder/progress report' not in plant.output, plant.describe()
+    assert recorder.stop(timeout=15.0) == 0, recorder.describe()
+    with Reader(bag) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        stamps = []
+        connections = [c for c in reader.connections if c.topic == '/suspension/state']
+        store = get_typestore(Stores.ROS2_JAZZY)
+        for connection, _, raw in reader.messages(connections=connections):
+            stamp = store.deserialize_cdr(raw, connection.msgtype).header.stamp
+            stamps.append(stamp.sec * 10 ** 9 + stamp.nanosec)
+    assert counts['/suspension/state'] == 1001, counts
+    assert sorted(stamps) == [k * 1_000_000 for k in range(1001)]

@@ -260,7 +260,8 @@ class PlantNode(Node):
             missing.append('a /clock subscriber')
         if self.lockstep and self.recorder_heard is None and \
                 time.monotonic() - self._created < RECORDER_START_TIMEOUT and \
-                self.progress_subscription.get_publisher_count() > 0:
+                (self.params['wait_for_recorder'] or
+                 self.progress_subscription.get_publisher_count() > 0):
             missing.append('the recorder to match the topics it records (recorder/progress)')
         for publisher in self._sensor_publishers():
             if publisher.get_subscription_count() == 0:
@@ -280,6 +281,10 @@ class PlantNode(Node):
                 return False
         self._started_at = time.monotonic()
         self._window = (self._started_at, 0)
+        if self.lockstep and self.params['wait_for_recorder'] and self.recorder_heard is None:
+            self.get_logger().warning(
+                f'no recorder/progress report within {RECORDER_START_TIMEOUT:g} s: running '
+                'without waiting for the recorder (its bag may miss the start)')
         self.get_logger().info('graph connected: running')
         self.last_waiting_log = 0.0     # the first stall is logged at once, not throttled
         return True

@@ -50,6 +50,12 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           "only when the step's road sample and actuator command have arrived "
           "(deterministic, equal to the offline simulator); 'realtime' steps on the wall "
           'clock at rate_hz', choices=CLOCK_MODES, read_only=True),
+    Param('wait_for_recorder', bool, False,
+          'Lockstep: before the first step, wait (at most 30 s of wall time) for the first '
+          "recorder/progress report of the package's recorder, so its bag holds the run "
+          'from the start however slow discovery is (suspension bringup --record sets it; '
+          'without it the plant waits only for a recorder it has discovered by then)',
+          read_only=True),
     Param('command_timeout', float, 1.0,
           'Wall time the plant node goes on without the actuator command it needs (the '
           "step's command in lockstep mode, a new one in realtime mode) before it applies "
