@@ -12,6 +12,7 @@ checks the rate and the heights against the distance implied by the stamps.
 import math
 import re
 import threading
+import time
 
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from builtin_interfaces.msg import Time as TimeMessage
@@ -46,6 +47,7 @@ class ProfileRecorder:
 
     def __init__(self, graph, topic):
         self.samples = []
+        self.received = 0       # messages, repeated answers included
         self.by_stamp = {}
         self.different = []     # a stamp answered twice with different samples
         self.condition = threading.Condition()
@@ -53,6 +55,7 @@ class ProfileRecorder:
             JointState, topic, self.on_profile, 1000)
 
     def on_profile(self, message):
+        self.received += 1
         sample = (message.header.stamp.sec * 10 ** 9 + message.header.stamp.nanosec,
                   list(message.name), list(message.position), list(message.velocity),
                   list(message.effort))
@@ -102,7 +105,7 @@ def run_lockstep(clock_publisher, recorder, tick_ns, before_tick=None):
     /clock is best effort and the node's subscription may match a little after rclpy's own
     one, and its publisher may match this reader a little after this side sees it: a tick
     without an answer within 50 ms is sent again (the node answers a repeated tick with the
-    sample it sent for it; the recorder keeps one sample per stamp).
+    samples it sent from it on; the recorder keeps one sample per stamp).
 
     """
     for tick in tick_ns:
@@ -114,6 +117,36 @@ def run_lockstep(clock_publisher, recorder, tick_ns, before_tick=None):
                 break
         else:
             pytest.fail(f'no road/profile sample for t = {tick} ns')
+
+
+def test_a_repeated_tick_is_answered_with_every_sample_sent_from_it_on(
+        launcher, graph, tmp_path):
+    # The first tick sends its sample and the look-ahead ones; a reader the node matched
+    # only after that burst (discovery is not symmetric) lost them all, so a resent tick
+    # gets them all again, as they were sent (seen in a CI run: samples 1-10 ms lost).
+    params = write_params_file(tmp_path / 'paper_bump.yaml', 'road_profile', {
+        'profile': 'pulse', 'speed': 10.0, 'rate_hz': 1000.0})
+    process = launcher.start('road_profile', params_file=params,
+                             parameters={'use_sim_time': True})
+    recorder = ProfileRecorder(graph, '/road/profile')
+    clock = graph.node.create_publisher(Clock, '/clock', 10)
+    connect(graph, process, [clock], recorder)
+    lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
+    run_lockstep(clock, recorder, [0])
+    burst = lookahead + 1
+    assert wait_for(lambda: len(recorder.samples) == burst, SAMPLE_TIMEOUT), recorder.samples
+    time.sleep(0.2)         # answers to run_lockstep's own repeats of tick 0, if any
+    before = recorder.received
+    for _ in range(5):      # /clock is best effort: a repeat can be lost
+        clock.publish(Clock(clock=time_message(0)))
+        if wait_for(lambda: recorder.received >= before + burst, 1.0):
+            break
+    time.sleep(0.2)
+    assert recorder.received > before and (recorder.received - before) % burst == 0, \
+        (before, recorder.received)
+    assert len(recorder.samples) == burst and recorder.different == []
+    assert [sample[0] for sample in recorder.samples] == [k * 1_000_000 for k in range(burst)]
+    assert process.running, process.describe()
 
 
 def test_pulse_under_both_axles_in_lockstep(launcher, graph, tmp_path):

@@ -13,8 +13,8 @@ with ``speed_source: parameter`` also the samples of the next ``lockstep_lookahe
 periods, which the speed already determines, so that a lockstep plant does not wait for
 them; a run-time change of ``speed`` then acts from the first sample not yet sent). The
 same tick again (a lockstep plant resending a step whose sample it did not get) is answered
-with the sample of that time again, as it was sent. Health on ``/diagnostics`` about once
-a second (wall time).
+with the samples sent from that time on again, as they were sent. Health on
+``/diagnostics`` about once a second (wall time).
 
 Distance: the front axle is at ``x(t)``, the rear one at ``x(t) - wheelbase``. With
 ``speed_source: parameter``, ``x(t) = initial_distance + speed * t``, ``t`` counted from
@@ -151,11 +151,13 @@ class RoadProfileNode(Node):
             return
         if nanoseconds == self._last_clock_ns:
             # The same tick again: a lockstep plant resending a step whose sample it did not
-            # get (or a probe doing so). Answer with the sample of that time, as sent.
-            sent = self._sent.get(nanoseconds)
-            if sent is not None:
-                self.profile_publisher.publish(sent)
-                self.resent += 1
+            # get (or a probe doing so). Answer with the samples sent from that time on, as
+            # sent: the look-ahead ones went out with the first tick too, and a reader matched
+            # only after that burst (discovery is not symmetric) lost them all.
+            for stamp, sent in self._sent.items():
+                if stamp >= nanoseconds:
+                    self.profile_publisher.publish(sent)
+                    self.resent += 1
             return
         self._last_clock_ns = nanoseconds
         if self._next_sample_ns is None or nanoseconds >= self._next_sample_ns:
