@@ -29,21 +29,23 @@ time ``t[k]``:
 
 ``clock_mode: lockstep`` (default): once a road publisher, a command publisher and a clock
 subscriber are matched, the plant publishes ``/clock`` = ``t[0]``; the road sample stamped
-``t[k]`` makes it publish step k's sensors; the command stamped ``t[k]`` (computed from them)
-makes it advance and publish ``/clock`` = ``t[k+1]``. A tick or a sensor set left unanswered
-for :data:`RESEND_PERIOD` is sent again (the estimator and controller answer a repeated
-stamp with their previous answer). Without the step's command for ``command_timeout`` (wall
-time) it steps with zero force and goes on so, reporting stale commands, until commands
-come back. With a recorder (its ``recorder/progress``), a lockstep plant also waits before
-its first step until the recorder has matched every topic it records, and holds a step
-while the newest ``suspension/state`` in the bag is more than :data:`RECORDER_LAG_STEPS`
-behind, so the bag misses nothing of a run faster than the recorder (it goes on without it
-after :data:`RECORDER_TIMEOUT` without a report). ``clock_mode: realtime``: steps on the
-wall clock at ``rate_hz`` with the newest
-road sample and command, in a thread of its own that sleeps to each step's absolute deadline
-(the executor thread only takes the messages in); a step started more than one period after
-its deadline is a deadline miss, and late steps are caught up at once. Zero force when the
-newest command is older than ``command_timeout``.
+``t[k]`` makes it publish step k's sensors; the command stamped ``t[k]`` (computed from
+them) makes it advance and publish ``/clock`` = ``t[k+1]`` (after the next step's sensors,
+when its road sample is in: the sensors are what the loop waits for; ``suspension/state``
+and ``actuator/state`` of step k likewise). A tick or a sensor set left unanswered for
+:data:`RESEND_PERIOD` is sent again (the estimator and controller answer a repeated stamp
+with their previous answer, the road with the samples it sent from that tick on). Without
+the step's command for ``command_timeout`` (wall time) it steps with zero force and goes on
+so, reporting stale commands, until commands come back. With a recorder (its
+``recorder/progress``, or ``wait_for_recorder``), a lockstep plant also waits before its
+first step until the recorder has matched every topic it records, and holds a step while
+the newest ``suspension/state`` in the bag is more than :data:`RECORDER_LAG_STEPS` behind,
+so the bag misses nothing of a run faster than the recorder (it goes on without it after
+:data:`RECORDER_TIMEOUT` without a report). ``clock_mode: realtime``: steps on the wall
+clock at ``rate_hz`` with the newest road sample and command, in a thread of its own that
+sleeps to each step's absolute deadline (the executor thread only takes the messages in); a
+step started more than one period after its deadline is a deadline miss, and late steps are
+caught up at once. Zero force when the newest command is older than ``command_timeout``.
 
 Faults (DESIGN section 5): a road sample or command that is not finite, names joints other
 than ``front`` and ``rear`` (or one twice), has an array that is neither empty nor one value
