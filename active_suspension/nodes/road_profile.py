@@ -176,6 +176,10 @@ class RoadProfileNode(Node):
         distance = self.integrator.distance(t)
         speed = self.integrator.speed(t) if self._epoch_ns is not None else 0.0
         heights, rates = self.sampler.sample(distance, speed)
+        if self.samples_published == 0:
+            # the first rate window starts at the first sample, not at the node's start-up
+            # (a CI run's first status read 133 Hz of 200 while the timer ran on time)
+            self._window_start = (self.get_clock().now().nanoseconds, 0)
         message = joint_state(AxleSampler.AXLES, nanoseconds, heights.tolist(),
                               rates.tolist())
         self.profile_publisher.publish(message)
