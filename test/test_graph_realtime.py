@@ -50,8 +50,15 @@ def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_pa
     controller_status = statuses(diagnostics, 'suspension_controller')
     estimator_status = statuses(diagnostics, 'bump_estimator')
     last = plant_status[-1]
-    # A status from the middle of the run (the busiest window) of each node.
-    busiest = {name: max(found, key=lambda status: float(status['step rate [Hz]']))
+    # A status from the middle of the run (the busiest window) of each node, at least a
+    # second in: a status sent 30 steps after the start (an event's, over a window of a
+    # few ms) once read the highest rate, with no command latency in it yet.
+
+    def into_the_run(status):
+        return float(status.get('step', status.get('steps', 0))) >= RATE
+
+    busiest = {name: max(filter(into_the_run, found),
+                         key=lambda status: float(status['step rate [Hz]']))
                for name, found in (('plant', plant_status), ('estimator', estimator_status),
                                    ('controller', controller_status))}
     print(f'\nrealtime: {steps} steps in {wall:.3f} s (rate {steps / wall:.1f} Hz), {late} late '
