@@ -351,6 +351,8 @@ def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, t
         start = time.monotonic()
         action()
         back = wait_for(lambda: commands.first(start, is_law), 40.0)
+        if not back:        # every node's whole output (an assertion message is cut short)
+            print(f'{label}: no law command within 40 s\n{describe_all(processes)}')
         assert back, (label, commands.since(start)[-5:], describe_all(processes))
         seen, status = wait_status(diagnostics, controller, ok, 20.0, after)
         assert seen, (label, status)
