@@ -141,10 +141,10 @@ class EstimatorNode(Node):
             self._resume()
         sample = measurement_from_values(*(values[t] for t in SENSOR_TOPICS))
         estimate = self.core.step(sample)
-        # estimate/road_force first: the controller waits for it (estimate/state only with
-        # the lqr law)
-        # the same two messages filled again (a publisher sends a copy); they hold the
-        # last step's answer, sent again on a repeat of that step
+        # estimate/road_force first: the controller waits for it (for estimate/state only
+        # with the lqr law). The same two messages are filled again at every step (a
+        # publisher sends a copy); they hold the last step's answer, sent again by
+        # _publish on a repeat of that step.
         last = self.answer or (None, None)
         road_force = estimate_road_force_message(stamp, estimate, self.state_names,
                                                  into=last[0])

@@ -419,13 +419,11 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
 
 def estimate_road_force_message(stamp, estimate: Estimate, state_names, into=None):
     """Return ``estimate/road_force`` (see :func:`estimate_messages`; ``into``: joint_state)."""
-    wheels = [k for k in _wheel_states(state_names) if k is not None]
-    names = list(AXLES)
+    wheels, names = _estimate_names(tuple(state_names))
     position = estimate.body_displacement.tolist()
     velocity = estimate.body_velocity.tolist()
     effort = estimate.road_force.tolist()
     if wheels:
-        names += [f'wheel_{axle}' for axle in AXLES] + [f'road_{axle}' for axle in AXLES]
         position += [float(estimate.state[k]) for k in wheels] + [0.0, 0.0]
         velocity += estimate.wheel_velocity.tolist() + estimate.road_velocity.tolist()
         effort += [0.0, 0.0, 0.0, 0.0]
@@ -439,10 +437,11 @@ def estimate_state_message(stamp, estimate: Estimate, state_names, into=None):
 
 @functools.lru_cache(maxsize=16)
 def _estimate_names(state_names):
-    # (with wheels, the joint names of estimate/road_force) for a model's state names
-    wheels = any(k is not None for k in _wheel_states(state_names))
-    names = list(AXLES) + ([f'{part}_{a}' for part in ('wheel', 'road') for a in AXLES]
-                           if wheels else [])
+    # (the wheel displacement states' indices, empty without wheels; the joint names of
+    # estimate/road_force) for a model's state names, worked out once per model
+    wheels = tuple(k for k in _wheel_states(state_names) if k is not None)
+    names = tuple(AXLES) + (tuple(f'{part}_{a}' for part in ('wheel', 'road') for a in AXLES)
+                            if wheels else ())
     return wheels, names
 
 
