@@ -17,7 +17,7 @@ def parameter_tables():
     from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
     from active_suspension.report.recording import RECORDER_PARAMS
     from active_suspension.road import ROAD_PROFILE_PARAMS
-    from active_suspension.sim.parameters import PLANT_PARAMS
+    from active_suspension.model.parameters import PLANT_PARAMS
     return {table.node: table for table in (ROAD_PROFILE_PARAMS, PLANT_PARAMS,
                                             ESTIMATOR_PARAMS, CONTROLLER_PARAMS,
                                             RECORDER_PARAMS)}

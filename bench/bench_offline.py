@@ -35,13 +35,13 @@ import resource
 import sys
 import time
 
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.network.model import DiscreteStateSpace
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.offline import (check_consistency, COLUMNS, road_under_axles,
                                            simulate)
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
 import control
 import numpy as np
 import scipy

@@ -4,9 +4,9 @@
 
 from pathlib import Path
 
+from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.offline import compare, simulate, static_axle_loads
-from active_suspension.sim.parameters import PLANT_PARAMS
 from active_suspension.vehicle import BicycleParameters
 import numpy as np
 import pytest

@@ -25,12 +25,12 @@ import threading
 import time
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.nodes.messages import estimate_messages, MAX_PENDING, sensor_messages
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
-from active_suspension.sim.sensors import MEASUREMENTS
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np

@@ -19,6 +19,9 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.nodes.messages import (
     command_values, DROP_REASONS, estimate_from_messages, estimate_from_values,
     estimate_messages, estimate_parsers, estimate_road_force_values, estimate_state_values,
@@ -27,9 +30,6 @@ from active_suspension.nodes.messages import (
     StampSynchronizer, StepInput, suspension_values, take_step_input, VALUE_LIMIT)
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import ControllerCore, EstimatorCore, LoopConfig
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
-from active_suspension.sim.sensors import MEASUREMENTS
 from active_suspension.vehicle import AXLES
 from builtin_interfaces.msg import Time
 from hypothesis import given, HealthCheck, settings, strategies as st

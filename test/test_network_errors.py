@@ -4,12 +4,12 @@
 
 import textwrap
 
+from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.network import (
     capacitance, compile_network, conductance, coupled_capacitance, flow_source, inductance,
     load_netlist, Network, NetworkError, potential_source, transformer)
 from active_suspension.scenario import load_scenario, ScenarioError
 from active_suspension.sim.offline import simulate
-from active_suspension.sim.parameters import PLANT_PARAMS
 import pytest
 
 

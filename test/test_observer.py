@@ -5,13 +5,13 @@
 from pathlib import Path
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import (ControllerCore, EstimatorCore, LoopConfig,
                                                PlantCore)
 from active_suspension.sim.offline import road_under_axles, simulate
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]

@@ -3,7 +3,7 @@
 """
 Physical limits: unilateral tire contact, bump stops, actuator saturation (issue 7).
 
-The hybrid engine (:mod:`active_suspension.sim.plant`) is checked against truth: an
+The hybrid engine (:mod:`active_suspension.model.limits`) is checked against truth: an
 independent integration (scipy's ``solve_ivp``) of the half car's nonlinear equations of
 motion written out here from Newton's laws, with ``max(0, .)`` tire forces and piecewise
 linear stops, not through the network compiler; the energy of the undamped car with gravity
@@ -13,11 +13,12 @@ across lift-offs and landings; and, without a limit reached, the linear engine b
 
 from pathlib import Path
 
+from active_suspension.model.limits import GRAVITY, static_axle_loads
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, ScenarioError
 from active_suspension.sim.offline import road_under_axles, simulate
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import GRAVITY, PlantConfig, static_axle_loads
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -283,7 +284,7 @@ def test_energy_is_conserved_across_lift_off_and_landing():
 def _response(loaded):
     """Return the passive HybridResponse of a scenario (the run's states)."""
     from active_suspension.sim.offline import limited_response
-    from active_suspension.sim.plant import VehiclePlant
+    from active_suspension.model.plant import VehiclePlant
     params = loaded.params(PLANT_PARAMS)
     plant = VehiclePlant(PlantConfig.from_params(params))
     _, height, rate = road_under_axles(loaded.params(ROAD_PROFILE_PARAMS), params['duration'],

@@ -119,7 +119,7 @@ def test_bad_scenario_is_a_clear_error_not_a_traceback(tmp_path):
 def test_netlist_command_writes_a_loadable_netlist(tmp_path):
     from active_suspension.network import compile_network, load_netlist
     from active_suspension.scenario import load_scenario
-    from active_suspension.sim.parameters import PLANT_PARAMS
+    from active_suspension.model.parameters import PLANT_PARAMS
     from active_suspension.vehicle import bicycle_network, BicycleParameters
     out = tmp_path / 'fig3b.yaml'
     result = _suspension('netlist', str(SCENARIO), '--body', 'star', '--out', str(out))

@@ -46,11 +46,11 @@ import tempfile
 import time
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
 from active_suspension.report.recording import RECORDER_PARAMS
 from active_suspension.road.parameters import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
-from active_suspension.sim.parameters import PLANT_PARAMS
 
 PACKAGE = 'active_suspension'
 #: Start order: the controller last, so the lockstep plant starts once the others listen.

@@ -131,7 +131,7 @@ def cmd_netlist(args):
     if args.check:
         return _check_netlist(args.file)
     from active_suspension.scenario import load_scenario
-    from active_suspension.sim.parameters import PLANT_PARAMS
+    from active_suspension.model.parameters import PLANT_PARAMS
     from active_suspension.vehicle import bicycle_network, BicycleParameters
     params = load_scenario(args.file).params(PLANT_PARAMS)
     network = bicycle_network(BicycleParameters.from_params(params), body=args.body,

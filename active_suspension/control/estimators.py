@@ -15,7 +15,7 @@ inputs (``F_road`` or ``v_road`` per axle) appended to the state as random walks
 
 from dataclasses import dataclass, field
 
-from active_suspension.sim.sensors import MEASUREMENTS, sensor_matrices
+from active_suspension.model.sensors import MEASUREMENTS, sensor_matrices
 from active_suspension.vehicle import AXLES
 import numpy as np
 

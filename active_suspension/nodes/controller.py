@@ -52,6 +52,8 @@ import time
 
 from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, fetch_parameters, lean_publisher,
     lean_subscription, parameter_values, run_node)
@@ -60,8 +62,6 @@ from active_suspension.nodes.messages import (
     take_step_input)
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.sim.closed_loop import ControllerCore, LoopConfig
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult

@@ -38,6 +38,8 @@ import sys
 import time
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
     declare_parameters, diagnostic_array, fetch_parameters, lean_publisher, lean_subscription,
     run_node)
@@ -46,8 +48,6 @@ from active_suspension.nodes.messages import (
     SENSOR_PARSERS, StepInput, take_step_input)
 from active_suspension.params import ParameterError
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node

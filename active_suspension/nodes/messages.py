@@ -11,7 +11,7 @@ Every node converts between its core's numpy values and messages here, and nowhe
   the length of ``name`` (:func:`joint_state`), read back by name with checks
   (:func:`joint_values`, raising :class:`MessageError` for a message to drop and count);
 * the plant's sensors (:func:`sensor_messages` / :func:`measurement_vector`: the
-  :data:`~active_suspension.sim.sensors.MEASUREMENTS` vector as ``sensors/imu``,
+  :data:`~active_suspension.model.sensors.MEASUREMENTS` vector as ``sensors/imu``,
   ``sensors/suspension`` and ``sensors/road_force``), the estimator's output
   (:func:`estimate_messages` / :func:`estimate_from_messages`), the actuator command;
 * :class:`StampSynchronizer` pairs the messages of several topics that carry one step (the
@@ -33,7 +33,7 @@ import sys
 import time
 
 from active_suspension.control.estimators import Estimate
-from active_suspension.sim.sensors import MEASUREMENTS
+from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.vehicle import AXLES
 from builtin_interfaces.msg import Time
 import numpy as np
@@ -307,7 +307,7 @@ def sensor_messages(stamp, sample, noise, into=None):
     stamp : int
         [ns].
     sample : ndarray
-        In :data:`~active_suspension.sim.sensors.MEASUREMENTS` order.
+        In :data:`~active_suspension.model.sensors.MEASUREMENTS` order.
     noise : ndarray
         Noise standard deviation per measurement (for the IMU covariances).
     into : tuple of 3 messages, optional

@@ -77,6 +77,8 @@ import threading
 import time
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
     declare_parameters, diagnostic_array, lean_publisher, lean_subscription, run_node)
 from active_suspension.nodes.messages import (
@@ -84,8 +86,6 @@ from active_suspension.nodes.messages import (
     queue_depth, sensor_messages, stamp_ns, step_time_ns, truth_road_force)
 from active_suspension.params import ParameterError
 from active_suspension.sim.closed_loop import BodyPoints, LoopConfig, PlantCore
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import PlantConfig, VehiclePlant
 from active_suspension.vehicle import AXLES
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np

@@ -6,7 +6,7 @@ The closed loop, step by step: sensors, delays, estimator, controller, actuator,
 Step k (the same order the node graph follows):
 
 1. the plant holds ``x[k]``; the road at ``t[k]`` is known;
-2. the sensors sample (:mod:`active_suspension.sim.sensors`: IMU, suspension, the paper's
+2. the sensors sample (:mod:`active_suspension.model.sensors`: IMU, suspension, the paper's
    road-force "DAQ current sensor", the actuator's force), with seeded noise; the sample
    enters the sensor delay line;
 3. the estimator (:mod:`active_suspension.control.estimators`) takes what leaves that line;
@@ -28,9 +28,9 @@ from active_suspension.control.actuator import Actuator
 from active_suspension.control.delay import delay_steps, DelayLine
 from active_suspension.control.estimators import Estimate, KalmanEstimator
 from active_suspension.control.laws import make_law
+from active_suspension.model.limits import HybridResponse, LimitStepper
+from active_suspension.model.sensors import MEASUREMENTS, noise_levels, sensor_matrices
 from active_suspension.network.model import Response
-from active_suspension.sim.plant import HybridResponse, LimitStepper
-from active_suspension.sim.sensors import MEASUREMENTS, noise_levels, sensor_matrices
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -102,8 +102,9 @@ class PlantCore:
     ``k - sensor_steps``); :meth:`actuate` takes the command that arrived for step k and
     advances the state to ``k + 1``.
 
-    With physical limits (``plant.limits``, :class:`~active_suspension.sim.plant.PhysicalLimits`)
-    the state advances through a :class:`~active_suspension.sim.plant.LimitStepper`: the
+    With physical limits (``plant.limits``,
+    :class:`~active_suspension.model.limits.PhysicalLimits`)
+    the state advances through a :class:`~active_suspension.model.limits.LimitStepper`: the
     linear step bit for bit while no limit is reached, the exact hybrid step otherwise.
     :meth:`limit_counts` reports lift-offs, air time, bump-stop time and actuator saturation.
 
@@ -297,7 +298,7 @@ def run_closed_loop(plant, road_height, road_rate, loop: LoopConfig, speed=None)
     -------
     Response
         States and inputs at every sample, as the open-loop simulator returns them; with
-        physical limits a :class:`~active_suspension.sim.plant.HybridResponse`. Its
+        physical limits a :class:`~active_suspension.model.limits.HybridResponse`. Its
         ``counts`` holds :meth:`PlantCore.limit_counts` and ``saturated`` /
         ``rate_limited`` (shape (T, 2), bool) whether each actuator limit acted in step k.
 

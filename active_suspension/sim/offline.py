@@ -5,7 +5,7 @@ The offline simulator: one scenario file in, a time series and a summary out.
 
 It reads the same sections of the scenario file as the nodes (road_profile and
 suspension_plant) with the same parameter tables, and follows the plant's step semantics
-(:mod:`active_suspension.sim.plant`).
+(:mod:`active_suspension.model.limits`).
 
 """
 
@@ -20,12 +20,12 @@ from active_suspension.control.delay import DelayError
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.metrics import (dynamic_tire_load, peak, rms, suspension_travel, vdv,
                                        weighted_rms)
+from active_suspension.model.limits import GRAVITY, HybridResponse, LimitStepper, static_axle_loads
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
-from active_suspension.sim.parameters import PLANT_PARAMS
-from active_suspension.sim.plant import (GRAVITY, HybridResponse, LimitStepper, PlantConfig,
-                                         static_axle_loads, VehiclePlant)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -204,7 +204,7 @@ def limited_response(plant: VehiclePlant, response):
     HybridResponse
         Equal to ``response`` (bit for bit) up to the first step where a guard of the
         linear (nominal) mode fails, at its start or its end; from there stepped by a
-        :class:`~active_suspension.sim.plant.LimitStepper`.
+        :class:`~active_suspension.model.limits.LimitStepper`.
 
     """
     limits = plant.limits
@@ -270,7 +270,7 @@ def state_columns(plant: VehiclePlant, response, road_height):
     extension. ``tire_load_<axle>`` is the tire's force deviation from static, positive in
     compression: minus the network's tire spring (and tire damper) through variable, plus
     the road force source in ``road_input='force'`` (the same correction as the sensors'
-    strut force, :mod:`active_suspension.sim.sensors`). ``P_act_<axle>`` is the power the
+    strut force, :mod:`active_suspension.model.sensors`). ``P_act_<axle>`` is the power the
     actuator delivers at ``t[k]+`` (its element power, negated), ``W_act_<axle>`` the work
     it has delivered since t = 0, exactly per step; they sum to ``W_actuator``.
 

@@ -61,7 +61,7 @@ class SensorMatrices:
 
 def sensor_matrices(plant):
     """
-    Build the sensor matrices of a :class:`~active_suspension.sim.plant.VehiclePlant`.
+    Build the sensor matrices of a :class:`~active_suspension.model.plant.VehiclePlant`.
 
     Returns
     -------
