@@ -78,7 +78,7 @@ def test_no_text_outside_the_generated_blocks_repeats_them(page):
 
 
 def test_a_stray_parameter_row_is_caught():
-    row = "| `preview.lead` | float | `0.0` | [0, 1] | yes | lead [s] |"
+    row = '| `preview.lead` | float | `0.0` | [0, 1] | yes | lead [s] |'
     tail = README.split('<!-- END params suspension_controller -->')[1]
     assert repeats_of_generated_blocks(tail.replace('\n', f'\n\n{row}\n', 1))
     copied = next(line for line in README.splitlines() if line.startswith('| `law` |'))
