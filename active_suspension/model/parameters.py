@@ -5,7 +5,7 @@
 from active_suspension.params import Param, ParamTable
 from active_suspension.vehicle import BODY_MODELS, ROAD_INPUTS
 
-#: How the plant node runs time (DESIGN section 4).
+#: How the plant node runs time (docs/architecture.md, "Time model and stamps").
 CLOCK_MODES = ('lockstep', 'realtime')
 
 _VEHICLE = [

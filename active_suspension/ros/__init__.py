@@ -1,3 +1,3 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""ROS-side helpers that are not nodes (DESIGN section 1 keeps rclpy in nodes/ and here)."""
+"""ROS-side helpers that are not nodes; only nodes/ and ros/ use rclpy (docs/architecture.md)."""
