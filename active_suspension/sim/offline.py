@@ -18,9 +18,9 @@ from typing import Dict
 
 from active_suspension.control.delay import DelayError
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
-from active_suspension.metrics import (dynamic_tire_load, peak, rms, suspension_travel, vdv,
-                                       weighted_rms)
-from active_suspension.model.limits import GRAVITY, HybridResponse, LimitStepper, static_axle_loads
+from active_suspension.metrics.summary import (COLUMNS, LIMIT_COLUMNS, summarize, TIRE_COLUMNS,
+                                               UNITS, WHEEL_COLUMNS)
+from active_suspension.model.limits import HybridResponse, LimitStepper, static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
@@ -29,41 +29,8 @@ from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
 from active_suspension.vehicle import AXLES
 import numpy as np
 
-#: Columns of timeseries.csv, with units.
-COLUMNS = {
-    't': 's',
-    'z_front': 'm', 'z_center': 'm', 'z_rear': 'm',
-    'v_front': 'm/s', 'v_center': 'm/s', 'v_rear': 'm/s',
-    'pitch': 'rad', 'pitch_rate': 'rad/s',
-    'z_road_front': 'm', 'z_road_rear': 'm',
-    'F_road_front': 'N', 'F_road_rear': 'N',
-    'P_front': 'W', 'P_rear': 'W',
-    'F_act_front': 'N', 'F_act_rear': 'N',
-    'F_spring_front': 'N', 'F_spring_rear': 'N',
-    'E_stored': 'J', 'W_road': 'J', 'W_dissipated': 'J', 'W_actuator': 'J',
-    'a_center': 'm/s^2',
-    'deflection_front': 'm', 'deflection_rear': 'm',
-    'P_act_front': 'W', 'P_act_rear': 'W',
-    'W_act_front': 'J', 'W_act_rear': 'J',
-}
-
-#: Columns present only when the vehicle has wheels (and tires): the tire force deviation
-#: from static, positive in compression [N].
-TIRE_COLUMNS = {'tire_load_front': 'N', 'tire_load_rear': 'N'}
-
-#: Columns present only with physical limits (``limits.*``): whether each tire touches
-#: the road at ``t[k]+`` (1) or not (0), each stop's state (1 bump stop, -1 rebound stop,
-#: 0 free) and force (positive pushing the body up), the work the limit forces did.
-LIMIT_COLUMNS = {'contact_front': '', 'contact_rear': '', 'stop_front': '', 'stop_rear': '',
-                 'F_stop_front': 'N', 'F_stop_rear': 'N', 'W_limits': 'J'}
-
-#: Columns present when the actuator has a force or rate limit: whether it acted in step k.
-SATURATION_COLUMNS = {'saturated_front': '', 'saturated_rear': '',
-                      'rate_limited_front': '', 'rate_limited_rear': ''}
-
-__all__ = ['COLUMNS', 'GRAVITY', 'LIMIT_COLUMNS', 'SATURATION_COLUMNS', 'TIRE_COLUMNS',
-           'check_consistency', 'compare', 'road_under_axles', 'Run', 'simulate',
-           'state_columns', 'static_axle_loads', 'summarize']
+__all__ = ['check_consistency', 'compare', 'limited_response', 'road_under_axles', 'Run',
+           'simulate', 'state_columns', 'static_axle_loads']
 
 
 @dataclass
@@ -74,9 +41,10 @@ class Run:
     Attributes
     ----------
     columns : dict of str -> ndarray
-        The time series (see :data:`COLUMNS`).
+        The time series (the columns of :mod:`active_suspension.metrics.summary`).
     summary : dict
-        Peaks, RMS values and energies (JSON-ready).
+        :func:`~active_suspension.metrics.summary.summarize` of the columns, and the run's
+        ``loop_delay`` [s] and ``law`` (JSON-ready).
 
     """
 
@@ -91,8 +59,7 @@ class Run:
         names = list(self.columns)
         with open(directory / 'timeseries.csv', 'w', newline='') as stream:
             writer = csv.writer(stream)
-            units = {**COLUMNS, **TIRE_COLUMNS, **LIMIT_COLUMNS, **SATURATION_COLUMNS}
-            writer.writerow([f'{n} [{units[n]}]' if units.get(n) else n for n in names])
+            writer.writerow([f'{n} [{UNITS[n]}]' if UNITS[n] else n for n in names])
             data = np.column_stack([self.columns[n] for n in names])
             writer.writerows(data.tolist())
         (directory / 'summary.json').write_text(json.dumps(self.summary, indent=2) + '\n')
@@ -128,9 +95,6 @@ def check_consistency(scenario: Scenario, road_params, plant_params):
         raise scenario.error('road_profile', 'speed_source',
                              f'{road_params["speed_source"]!r}: the offline simulator drives '
                              "at the constant 'speed'; use 'parameter'")
-
-
-MODES = ('passive', 'active', 'both')
 
 
 def simulate(scenario, mode='passive', overrides=None):
@@ -189,7 +153,7 @@ def simulate(scenario, mode='passive', overrides=None):
                 flags = getattr(response, name, None)
                 columns[f'{name}_{axle}'] = (np.zeros(len(t)) if flags is None
                                              else flags[:, k].astype(float))
-    summary = summarize(columns, plant.vehicle, counts)
+    summary = summarize(columns, static_axle_loads(plant.vehicle), counts)
     summary['loop_delay'] = loop.loop_steps * plant.dt
     summary['law'] = controller_params['law'] if mode == 'active' else 'passive'
     return Run(mode, columns, summary)
@@ -259,7 +223,9 @@ def state_columns(plant: VehiclePlant, response, road_height):
     Returns
     -------
     dict of str -> ndarray
-        The :data:`COLUMNS`, and the :data:`TIRE_COLUMNS` when both axles have wheels.
+        The ``COLUMNS`` of :mod:`active_suspension.metrics.summary`, the ``WHEEL_COLUMNS``
+        of the axles with a wheel, the ``TIRE_COLUMNS`` when both axles have wheels, and
+        with physical limits the ``LIMIT_COLUMNS``.
 
     Notes
     -----
@@ -297,7 +263,8 @@ def state_columns(plant: VehiclePlant, response, road_height):
         col[f'F_road_{axle}'] = model.element_through(f'road_{axle}', x, u)[:, 0]
         col[f'P_{axle}'] = -power[f'road_{axle}']
         if vehicle.has_wheel(axle):
-            lower = response[f'z_wheel_{axle}']
+            lower = col[f'z_wheel_{axle}'] = response[f'z_wheel_{axle}']
+            col[f'v_wheel_{axle}'] = response[f'v_wheel_{axle}']
         elif force_mode:
             lower = road_height[:, k]
         else:
@@ -330,7 +297,7 @@ def state_columns(plant: VehiclePlant, response, road_height):
     col['W_dissipated'] = sum((w for name, w in work.items() if kinds[name] == 'conductance'),
                               np.zeros(len(response.t)))
     col['W_actuator'] = -sum(work[f'actuator_{axle}'] for axle in AXLES)
-    names = list(COLUMNS)
+    names = list(COLUMNS) + [name for name in WHEEL_COLUMNS if name in col]
     if all(vehicle.has_wheel(axle) for axle in AXLES):
         for axle in AXLES:
             tension = model.element_through(f'tire_{axle}', x, u)[:, 0]
@@ -347,138 +314,3 @@ def state_columns(plant: VehiclePlant, response, road_height):
     if hybrid:
         names += [name for name in LIMIT_COLUMNS if name in col]
     return {name: col[name] + 0.0 for name in names}     # + 0.0: no '-0.0' in the CSV
-
-
-def summarize(col, vehicle=None, counts=None):
-    """
-    Summarise a run's columns: peaks, RMS values, comfort, travel, tire load, energies.
-
-    Parameters
-    ----------
-    col : dict of str -> ndarray
-        Columns from :func:`state_columns`.
-    vehicle : BicycleParameters, optional
-        For the static axle loads of the relative dynamic tire load.
-    counts : dict, optional
-        The engine's counters (:meth:`~active_suspension.sim.closed_loop.PlantCore.limit_counts`)
-        for the ``limits`` block.
-
-    Returns
-    -------
-    dict
-        JSON-ready. ``comfort``: ISO 2631-1 Wk-weighted r.m.s. [m/s^2] and VDV [m/s^1.75]
-        of ``a_center`` (the weighting filter starts at rest with the record), its
-        unweighted r.m.s. and peak. ``travel``: per axle ``max_abs``, ``peak_to_peak``,
-        ``rms`` of the deflection [m]. ``tire_load`` (with wheels): per axle ``rms``,
-        ``peak`` [N], ``relative_rms``, ``relative_peak`` (over ``static_load`` [N]) and
-        ``lift_off_fraction``. ``actuator``: per axle and ``total``, force r.m.s. and peak
-        [N], energy delivered, absorbed and net [J], and with actuator limits
-        ``saturated_fraction`` and ``rate_limited_fraction`` (of the steps, from the
-        :data:`SATURATION_COLUMNS`). ``limits`` (with ``counts``): ``actuator`` (the
-        engine's counts of saturated and rate-limited steps per axle, active runs),
-        ``tire_contact`` per axle (``air_time`` [s], ``lift_offs``, ``landings``,
-        ``min_tire_force``: the smallest total tire force at the samples [N]),
-        ``bump_stops`` per axle (time on the bump and rebound stop [s], engagements,
-        ``max_excess`` [m]: the largest travel beyond a stop), ``hybrid_steps``.
-
-    """
-    summary = {'peak_abs': {}, 'rms': {}}
-    for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'v_center', 'v_rear', 'pitch'):
-        summary['peak_abs'][name] = float(np.max(np.abs(col[name])))
-        summary['rms'][name] = float(np.sqrt(np.mean(col[name] ** 2)))
-    dt = float(col['t'][1] - col['t'][0]) if len(col['t']) > 1 else None
-    if dt is not None:
-        fs = 1.0 / dt
-        accel = col['a_center']
-        summary['comfort'] = {
-            'wk_rms': weighted_rms('Wk', accel, fs),
-            'vdv': vdv('Wk', accel, fs),
-            'rms': rms(accel),
-            'peak': peak(accel),
-        }
-        summary['travel'] = {axle: dataclasses.asdict(
-            suspension_travel(col[f'deflection_{axle}'])) for axle in AXLES}
-        if 'tire_load_front' in col:
-            loads = static_axle_loads(vehicle) if vehicle is not None else {}
-            summary['tire_load'] = {}
-            for axle in AXLES:
-                static = loads.get(axle)
-                entry = dataclasses.asdict(dynamic_tire_load(col[f'tire_load_{axle}'], static))
-                entry['static_load'] = static
-                summary['tire_load'][axle] = entry
-        summary['actuator'] = _actuator_summary(col)
-    limit_work = float(col['W_limits'][-1]) if 'W_limits' in col else 0.0
-    summary['energy'] = {
-        'road_work': float(col['W_road'][-1]),
-        'actuator_work': float(col['W_actuator'][-1]),
-        'dissipated': float(col['W_dissipated'][-1]),
-        'stored_final': float(col['E_stored'][-1]),
-        'stored_max': float(np.max(col['E_stored'])),
-        'balance_residual': float(col['W_road'][-1] + col['W_actuator'][-1] + limit_work
-                                  - col['W_dissipated'][-1] - col['E_stored'][-1]),
-    }
-    if 'W_limits' in col:
-        summary['energy']['limits_work'] = limit_work
-    limits = _limits_summary(col, vehicle, counts) if counts is not None else {}
-    if limits:
-        summary['limits'] = limits
-    summary['units'] = {'peak_abs': 'SI (m, m/s, rad)', 'energy': 'J',
-                        'comfort': 'm/s^2 (vdv: m/s^1.75)', 'travel': 'm',
-                        'tire_load': 'N (relative_*: -)', 'actuator': 'N, J'}
-    summary['samples'] = int(len(col['t']))
-    summary['dt'] = dt
-    return summary
-
-
-def _limits_summary(col, vehicle, counts):
-    """Build the ``limits`` block of :func:`summarize` from the counters and columns."""
-    block = {}
-    if counts.get('actuator'):
-        block['actuator'] = counts['actuator']
-    loads = static_axle_loads(vehicle) if vehicle is not None else {}
-    tires = {}
-    stops = {}
-    for axle in AXLES:
-        contact = counts.get(f'contact_{axle}')
-        if contact is not None:
-            entry = dict(contact)
-            if f'tire_load_{axle}' in col and axle in loads:
-                entry['min_tire_force'] = float(np.min(loads[axle] + col[f'tire_load_{axle}']))
-            tires[axle] = entry
-        stop = counts.get(f'stop_{axle}')
-        if stop is not None:
-            stops[axle] = dict(stop)
-    if tires:
-        block['tire_contact'] = tires
-    if stops:
-        block['bump_stops'] = stops
-    if 'hybrid_steps' in counts:
-        block['hybrid_steps'] = counts['hybrid_steps']
-    return block
-
-
-def _actuator_summary(col):
-    """
-    Force r.m.s. / peak and energy delivered / absorbed per actuator and in total.
-
-    The energies split the exact work of each step by its sign (``W_act_<axle>``), so
-    ``energy_net`` is the actuator's work in the energy balance; ``power_peak`` is the
-    largest ``|P_act|`` at the samples [W].
-
-    """
-    block = {}
-    for axle in AXLES:
-        force = col[f'F_act_{axle}']
-        per_step = np.diff(col[f'W_act_{axle}'])
-        delivered = float(np.sum(per_step[per_step > 0.0]))
-        absorbed = float(-np.sum(per_step[per_step < 0.0]))
-        block[axle] = {'force_rms': rms(force), 'force_peak': peak(force),
-                       'power_peak': peak(col[f'P_act_{axle}']),
-                       'energy_delivered': delivered, 'energy_absorbed': absorbed,
-                       'energy_net': delivered - absorbed}
-        for name in ('saturated', 'rate_limited'):
-            if f'{name}_{axle}' in col:
-                block[axle][f'{name}_fraction'] = float(np.mean(col[f'{name}_{axle}']))
-    block['total'] = {key: sum(block[axle][key] for axle in AXLES)
-                      for key in ('energy_delivered', 'energy_absorbed', 'energy_net')}
-    return block
