@@ -4,7 +4,6 @@
 
 import math
 
-from active_suspension.metrics import actuator_effort
 from active_suspension.metrics import comfort_metrics
 from active_suspension.metrics import crest_factor
 from active_suspension.metrics import dynamic_tire_load
@@ -165,35 +164,6 @@ def test_energy_splits_at_interpolated_zero_crossings():
 def test_energy_of_a_constant_power():
     energy = energy_balance(np.full(101, 20.0), fs=10.0)
     assert (energy.delivered, energy.absorbed) == pytest.approx((200.0, 0.0))
-
-
-def test_actuator_acting_as_a_damper_only_absorbs():
-    fs, damping, v0, f = 1000.0, 1500.0, 0.2, 1.0
-    t = np.arange(int(5.0 * fs) + 1) / fs
-    velocity = v0 * np.cos(2 * np.pi * f * t)
-    effort = actuator_effort(-damping * velocity, velocity, fs)
-    assert effort.energy_delivered == pytest.approx(0.0, abs=1e-12)
-    assert effort.energy_absorbed == pytest.approx(damping * v0 ** 2 / 2 * 5.0, rel=1e-4)
-    assert effort.power_mean == pytest.approx(-damping * v0 ** 2 / 2, rel=1e-4)
-    assert effort.force_peak == pytest.approx(damping * v0)
-    assert effort.force_rms == pytest.approx(damping * v0 / math.sqrt(2), rel=1e-3)
-
-
-def test_actuator_acting_as_a_spring_gives_back_what_it_takes():
-    fs, f = 1000.0, 2.0
-    t = np.arange(int(3.0 * fs) + 1) / fs
-    force = 400.0 * np.sin(2 * np.pi * f * t)
-    velocity = 0.1 * np.cos(2 * np.pi * f * t)
-    effort = actuator_effort(force, velocity, fs)
-    # p = 20 sin(2 pi (2 f) t): 12 positive half periods in 3 s, each 20 / (pi 2 f).
-    assert effort.energy_delivered == pytest.approx(12 * 20.0 / (2 * math.pi * f), rel=1e-4)
-    assert effort.energy_net == pytest.approx(0.0, abs=1e-9)
-    assert effort.power_peak == pytest.approx(20.0, rel=1e-4)
-
-
-def test_actuator_effort_rejects_mismatched_signals():
-    with pytest.raises(ValueError, match='force and velocity differ in length: 3 and 2'):
-        actuator_effort([1.0, 2.0, 3.0], [1.0, 2.0], 100.0)
 
 
 def test_suspension_travel_of_an_offset_sine():

@@ -3,10 +3,12 @@
 """
 ``suspension report``: offline runs and bags into the same numbers, and figures that show them.
 
-The offline runs are the paper's scenario, passive and active. Their metrics are computed
-here a second time straight from ``timeseries.csv`` with :mod:`active_suspension.metrics`;
-a bag of the same runs is written by another writer (rosbags directly, sqlite3 storage) and
-its report must give the offline run's numbers.
+The offline runs are the paper's scenario, passive and active, and two sedan runs. The report
+of an offline run directory must give its ``summary.json`` again, every number; the paper's
+are also computed here a second time straight from ``timeseries.csv`` with
+:mod:`active_suspension.metrics`. A bag of the same runs is written by another writer
+(rosbags directly, sqlite3 storage) and its report must give the offline run's numbers where
+the bag carries or derives them exactly, and the acceleration's where it derives it.
 
 """
 
@@ -17,10 +19,9 @@ import sys
 
 from active_suspension.cli.main import main as suspension_main
 from active_suspension.metrics import (
-    actuator_effort, energy_balance, peak, rms, suspension_travel, vdv, weighted_rms)
-from active_suspension.report.bag import load_bag
+    dynamic_tire_load, energy_balance, peak, rms, suspension_travel, vdv, weighted_rms)
 from active_suspension.report.document import write_report
-from active_suspension.report.runs import read_timeseries, ReportError
+from active_suspension.report.runs import load_bag, read_timeseries, ReportError
 from active_suspension.ros.deserialize import MessageDecoder
 from active_suspension.sim.offline import simulate
 from matplotlib import image
@@ -52,10 +53,11 @@ def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
     """
     Write a run's columns as the graph's topics, serialized by rosbags, not by rclpy.
 
-    As the plant node publishes them: suspension/state, joints front, center, rear
-    (position z, velocity v, effort the road force under the point: front, rear, their sum)
-    and, for the pitch, sensors/imu; road/profile: z_road; actuator/state: effort. Stamps t
-    [ns].
+    As the plant node publishes them (with the road as a force): suspension/state, joints
+    front, center, rear (position z, velocity v, effort the road force under the point: front,
+    rear, their sum), and wheel_front, wheel_rear when the run has wheels (effort the road
+    force under the axle); for the pitch, sensors/imu; road/profile: z_road; actuator/state:
+    effort. Stamps t [ns].
 
     """
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -86,12 +88,15 @@ def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
             linear_acceleration_covariance=np.zeros(9))
         return message
 
+    wheels = [f'wheel_{axle}' for axle in AXLES if f'z_wheel_{axle}' in columns]
     topics = {
         '/suspension/state': lambda k: joint_state(
-            stamps[k], POINTS, [columns[f'z_{p}'][k] for p in POINTS],
-            [columns[f'v_{p}'][k] for p in POINTS],
+            stamps[k], POINTS + tuple(wheels),
+            [columns[f'z_{p}'][k] for p in POINTS + tuple(wheels)],
+            [columns[f'v_{p}'][k] for p in POINTS + tuple(wheels)],
             [columns['F_road_front'][k], columns['F_road_front'][k]
-             + columns['F_road_rear'][k], columns['F_road_rear'][k]]),
+             + columns['F_road_rear'][k], columns['F_road_rear'][k]]
+            + [columns[f'F_road_{w[6:]}'][k] for w in wheels]),
         '/sensors/imu': lambda k: imu(stamps[k], columns['pitch'][k], columns['pitch_rate'][k]),
         '/road/profile': lambda k: joint_state(
             stamps[k], AXLES, [columns[f'z_road_{a}'][k] for a in AXLES], [0.0, 0.0],
@@ -112,19 +117,31 @@ def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
     return path
 
 
-def direct_metrics(columns):
-    """Compute the measures straight from the columns, without the report package."""
+def direct_metrics(columns, acceleration=None):
+    """
+    Compute the measures straight from the columns, without the report or the summary.
+
+    ``acceleration``: the centre's acceleration for Wk; by default the central difference of
+    ``v_center``, as a bag gives it. Travel: body minus road (the paper's model, no wheels).
+    Actuator energies: the steps of the simulator's exact work ``W_act_*`` split by sign.
+
+    """
     fs = 1.0 / (columns['t'][1] - columns['t'][0])
-    accel = np.gradient(columns['v_center'], 1.0 / fs)
+    if acceleration is None:
+        acceleration = np.gradient(columns['v_center'], 1.0 / fs)
     result = {name: (peak(columns[name]), rms(columns[name]))
               for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'pitch')}
-    result['a_w'] = weighted_rms('Wk', accel, fs)
-    result['vdv'] = vdv('Wk', accel, fs)
+    result['a_w'] = weighted_rms('Wk', acceleration, fs)
+    result['vdv'] = vdv('Wk', acceleration, fs)
     for axle in AXLES:
         result[f'travel_{axle}'] = suspension_travel(columns[f'z_{axle}']
                                                      - columns[f'z_road_{axle}'])
-        result[f'actuator_{axle}'] = actuator_effort(columns[f'F_act_{axle}'],
-                                                     columns[f'v_{axle}'], fs)
+        steps = np.diff(columns[f'W_act_{axle}'])
+        result[f'actuator_{axle}'] = {
+            'force_peak': peak(columns[f'F_act_{axle}']),
+            'force_rms': rms(columns[f'F_act_{axle}']),
+            'energy_delivered': float(np.sum(steps[steps > 0.0])),
+            'energy_absorbed': float(-np.sum(steps[steps < 0.0]))}
         result[f'road_{axle}'] = energy_balance(columns[f'P_{axle}'], fs)
     return result
 
@@ -141,15 +158,18 @@ def assert_metrics_equal(metrics, expected, rtol):
                                    rtol=rtol)
         np.testing.assert_allclose(metrics['travel'][axle]['peak_to_peak'],
                                    travel.peak_to_peak, rtol=rtol)
-        effort = expected[f'actuator_{axle}']
-        for field in ('force_peak', 'force_rms', 'power_peak', 'energy_delivered',
-                      'energy_absorbed'):
-            np.testing.assert_allclose(metrics['actuator'][axle][field],
-                                       getattr(effort, field), rtol=rtol, atol=1e-15)
+        for field, value in expected[f'actuator_{axle}'].items():
+            np.testing.assert_allclose(metrics['actuator'][axle][field], value, rtol=rtol,
+                                       atol=1e-15, err_msg=field)
         road = expected[f'road_{axle}']
         np.testing.assert_allclose(metrics['road_power'][axle]['net'], road.net, rtol=rtol)
         np.testing.assert_allclose(metrics['road_power'][axle]['delivered'], road.delivered,
                                    rtol=rtol)
+
+
+def run_description(summary):
+    """Return a summary.json without the run's description (law, loop delay): its metrics."""
+    return {key: value for key, value in summary.items() if key not in ('law', 'loop_delay')}
 
 
 @pytest.fixture(scope='module')
@@ -165,11 +185,9 @@ def test_offline_report_equals_metrics_of_its_timeseries(offline_runs, offline_r
     for name, values in runs[mode].columns.items():     # the CSV holds the run exactly
         np.testing.assert_array_equal(columns[name], values)
     metrics = offline_report.metrics[mode]
-    assert_metrics_equal(metrics, direct_metrics(columns), rtol=1e-9)
+    assert_metrics_equal(metrics, direct_metrics(columns, columns['a_center']), rtol=1e-9)
     summary = json.loads((out / mode / 'summary.json').read_text())
-    for measure in ('peak_abs', 'rms'):
-        for name, value in metrics[measure].items():
-            assert value == summary[measure][name], (measure, name)
+    assert metrics == run_description(summary)          # every number, bit for bit
     assert metrics['samples'] == 10001
     assert {run.label: run.mode for run in offline_report.runs} == {
         'passive': 'passive', 'active': 'active'}
@@ -209,16 +227,104 @@ def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, tmp_pat
         ('rclpy' if prefer_rclpy else 'rosbags')
     assert run.kind == 'bag' and run.mode == mode
     np.testing.assert_allclose(run.columns['t'], columns['t'], rtol=0, atol=1e-12)
-    for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'F_act_front', 'P_rear'):
+    for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'F_act_front'):
         np.testing.assert_array_equal(run.columns[name], columns[name])
     np.testing.assert_allclose(run.columns['pitch'], columns['pitch'], rtol=1e-12, atol=1e-18)
     report = write_report([bag], tmp_path / 'report')
-    assert_metrics_equal(report.metrics[run.label], direct_metrics(columns), rtol=1e-9)
-    offline = write_report([offline_runs[0] / mode], tmp_path / 'offline_report')
-    bag_metrics, offline_metrics = report.metrics[run.label], offline.metrics[mode]
-    for measure in ('peak_abs', 'rms'):
-        for name, value in offline_metrics[measure].items():
-            np.testing.assert_allclose(bag_metrics[measure][name], value, rtol=1e-12)
+    (reported,) = report.runs
+    for name in ('P_rear', 'deflection_front', 'P_act_front'):    # derived, as offline
+        np.testing.assert_array_equal(reported.columns[name], columns[name])
+    assert 'derived a_center = d v_center / dt (central difference)' in reported.notes
+    metrics = report.metrics[run.label]
+    assert_metrics_equal(metrics, direct_metrics(columns), rtol=1e-9)
+    assert_bag_gives_the_summary(metrics, runs[mode].summary)
+    # the acceleration derived from the velocity: not the exact one (see complete_columns)
+    exact = runs[mode].summary['comfort']
+    for name in ('a_w', 'vdv'):
+        assert metrics['comfort'][name] == pytest.approx(exact[name], rel=0.01)
+
+
+def assert_bag_gives_the_summary(metrics, summary):
+    """Assert a bag's metrics are the offline summary's where the bag has their columns."""
+    assert set(summary) - set(metrics) <= {'energy', 'tire_load', 'limits', 'law', 'loop_delay'}
+    for block in ('peak_abs', 'rms'):
+        for name, value in summary[block].items():    # pitch from the IMU's quaternion
+            assert metrics[block][name] == (pytest.approx(value, rel=1e-12)
+                                            if name == 'pitch' else value), (block, name)
+    assert metrics['travel'] == summary['travel']
+    assert metrics['road_power'] == summary['road_power']
+    for axle in AXLES:
+        bag, offline = metrics['actuator'][axle], summary['actuator'][axle]
+        for name in ('force_rms', 'force_peak', 'power_peak'):
+            assert bag[name] == offline[name], name
+        for name in ('energy_delivered', 'energy_absorbed', 'energy_net'):
+            assert bag[name] == pytest.approx(offline[name], rel=1e-9, abs=1e-15), name
+
+
+@pytest.fixture(scope='module', params=['sedan_bump', 'sedan_lift_off'])
+def sedan_runs(request, tmp_path_factory):
+    """Simulate a sedan scenario (wheels and tires), passive and active, on the command line."""
+    out = tmp_path_factory.mktemp(request.param)
+    assert suspension_main(['simulate', str(REPO / 'config' / f'{request.param}.yaml'),
+                            '--mode', 'both', '--out', str(out)]) == 0
+    return request.param, out
+
+
+def test_simulate_and_report_give_the_same_metrics_of_a_sedan_run(sedan_runs, tmp_path,
+                                                                  capsys):
+    name, out = sedan_runs
+    assert suspension_main(['report', str(out), '--out', str(tmp_path / 'report')]) == 0
+    printed = capsys.readouterr().out
+    document = json.loads((tmp_path / 'report' / 'metrics.json').read_text())
+    both = json.loads((out / 'summary.json').read_text())
+    for mode in ('passive', 'active'):
+        summary = json.loads((out / mode / 'summary.json').read_text())
+        assert summary == both[mode]
+        metrics = document['runs'][f'{out.name}/{mode}']['metrics']
+        assert metrics == run_description(summary), mode      # every number, bit for bit
+        assert set(metrics['tire_load']) == set(AXLES)
+        if name == 'sedan_lift_off':
+            assert metrics['limits']['tire_contact']['front']['lift_offs'] >= 1
+    # the tire loads: in the report, and what the tire-load columns give
+    columns = read_timeseries(out / 'active' / 'timeseries.csv')
+    loads = both['active']['tire_load']
+    expected = dynamic_tire_load(columns['tire_load_rear'], loads['rear']['static_load'])
+    assert loads['rear']['rms'] == expected.rms > 100.0
+    assert loads['rear']['relative_rms'] == expected.relative_rms
+    text = (tmp_path / 'report' / 'report.md').read_text()
+    passive = both['passive']['tire_load']['rear']['rms']
+    assert f'| dynamic tire load rear, RMS [N] | {passive:.4g} | {expected.rms:.4g} |' in text
+    assert '| tire load rear, RMS [N] | ' in text               # compared, passive/active
+    assert 'against' in printed
+
+
+def test_bag_of_a_sedan_run_derives_the_deflection_and_has_no_tire_load(sedan_runs, tmp_path):
+    """With wheels the deflection is body minus wheel; the bag carries no tire force."""
+    name, out = sedan_runs
+    columns = read_timeseries(out / 'active' / 'timeseries.csv')
+    summary = json.loads((out / 'active' / 'summary.json').read_text())
+    report = write_report([write_bag_with_rosbags(tmp_path / 'graph_active', columns)],
+                          tmp_path / 'report')
+    (run,) = report.runs
+    assert run.mode == 'active'
+    assert 'derived deflection_front = z_front - z_wheel_front' in run.notes
+    np.testing.assert_array_equal(run.columns['deflection_rear'], columns['deflection_rear'])
+    metrics = report.metrics[run.label]
+    assert 'tire_load' not in metrics and 'energy' not in metrics
+    if name == 'sedan_bump':    # the road as a force: the bag's road force is the offline one
+        assert_bag_gives_the_summary(metrics, summary)
+    else:
+        assert metrics['travel'] == summary['travel']
+        assert metrics['actuator']['total']['energy_net'] == pytest.approx(
+            summary['actuator']['total']['energy_net'], rel=1e-9)
+
+
+def test_a_bag_with_a_missing_state_is_refused(offline_runs, tmp_path):
+    columns = {name: np.delete(values, 5000)
+               for name, values in offline_runs[1]['passive'].columns.items()}
+    bag = write_bag_with_rosbags(tmp_path / 'gap', columns)
+    with pytest.raises(ReportError, match='gap: t: the samples are not evenly spaced'):
+        write_report([bag], tmp_path / 'report')
 
 
 def test_report_of_mcap_bag_and_sweep_from_the_command_line(offline_runs, tmp_path, capsys):

@@ -1,13 +1,12 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Safety and effort measures of a suspension: travel, dynamic tire load, actuator."""
+"""Safety measures of a suspension: travel and dynamic tire load."""
 
 from dataclasses import dataclass
 import math
 from typing import Optional
 
-from active_suspension.metrics._validation import as_samples, check_rate
-from active_suspension.metrics.signals import energy_balance
+from active_suspension.metrics._validation import as_samples
 import numpy as np
 
 
@@ -119,79 +118,3 @@ def dynamic_tire_load(force_deviation, static_load=None):
                     relative_rms=force_rms / static_load,
                     relative_peak=force_peak / static_load,
                     lift_off_fraction=float(np.mean(samples <= -static_load)))
-
-
-@dataclass(frozen=True)
-class ActuatorEffort:
-    """
-    Force, power and energy of a suspension actuator.
-
-    Parameters
-    ----------
-    force_rms, force_peak : float
-        r.m.s. and largest |force| [N].
-    power_peak : float
-        Largest |power| [W].
-    power_mean : float
-        Net energy over the duration ``(samples - 1) / fs`` [W].
-    energy_delivered : float
-        Work done by the actuator on the suspension (positive power) [J].
-    energy_absorbed : float
-        Work taken back from the suspension (negative power), positive [J].
-    energy_net : float
-        ``energy_delivered - energy_absorbed`` [J].
-
-    """
-
-    force_rms: float
-    force_peak: float
-    power_peak: float
-    power_mean: float
-    energy_delivered: float
-    energy_absorbed: float
-    energy_net: float
-
-
-def actuator_effort(force, velocity, fs):
-    """
-    Return the :class:`ActuatorEffort` of an actuator run.
-
-    Parameters
-    ----------
-    force : array_like
-        Actuator force [N], 1-D, at least two samples, positive when it pushes the sprung
-        and unsprung mass apart.
-    velocity : array_like
-        Actuator extension rate [m/s] (the rate of the suspension deflection), same length
-        and sign convention as ``force``.
-    fs : float
-        Sampling rate [Hz].
-
-    Returns
-    -------
-    ActuatorEffort
-        With power ``force * velocity``: positive when the actuator does work on the
-        suspension.
-
-    Notes
-    -----
-    The energies come from :func:`active_suspension.metrics.signals.energy_balance`
-    (trapezoidal rule, positive and negative parts split at the zero crossings).
-
-    """
-    fs = check_rate(fs)
-    force = as_samples(force, 'force', min_length=2)
-    velocity = as_samples(velocity, 'velocity', min_length=2)
-    if force.shape != velocity.shape:
-        raise ValueError(f'force and velocity differ in length: {force.size} and '
-                         f'{velocity.size} samples')
-    power = force * velocity
-    energy = energy_balance(power, fs)
-    return ActuatorEffort(
-        force_rms=float(np.sqrt(np.mean(force ** 2))),
-        force_peak=float(np.max(np.abs(force))),
-        power_peak=float(np.max(np.abs(power))),
-        power_mean=energy.net * fs / (force.size - 1),
-        energy_delivered=energy.delivered,
-        energy_absorbed=energy.absorbed,
-        energy_net=energy.net)

@@ -4,9 +4,10 @@
 Reports of runs: bags and offline runs in, numbers and the seed paper's figures out.
 
 * :mod:`.runs`: the inputs (bags, offline run directories, delay sweeps) in one shape;
-* :mod:`.bag`: a rosbag2 bag of the node graph into a run's columns, loop latency;
-* :mod:`.deserialize`: CDR to messages, rclpy where installed, else the rosbags typestore;
-* :mod:`.metrics`: every measure of :mod:`active_suspension.metrics` for a run, comparisons;
+* :mod:`.bag`: a rosbag2 bag of the node graph into a run's columns, loop latency (below
+  :mod:`.runs`; CDR is decoded by :mod:`active_suspension.ros.deserialize`);
+* :mod:`.metrics`: a run's measures, :func:`active_suspension.metrics.summary.summarize` as
+  for ``suspension simulate``, and the comparison of an active run with a passive one;
 * :mod:`.figures`: the paper's Figs. 6-9 and the delay sweep (matplotlib);
 * :mod:`.document`: ``report.md`` and ``metrics.json``;
 * :mod:`.recording`: the package's topics and the recorder node's parameters.

@@ -4,7 +4,7 @@
 Read a rosbag2 bag of the node graph into a run's columns.
 
 The bag is read with the rosbags Reader (MCAP or sqlite3), messages deserialized by
-:class:`~active_suspension.report.deserialize.MessageDecoder`. Topics are found by their
+:class:`~active_suspension.ros.deserialize.MessageDecoder`. Topics are found by their
 relative name under the vehicle's namespace (``/car1/suspension/state`` for ``--namespace
 /car1``). Every column is a time series on the time base of ``suspension/state``: its
 ``header.stamp`` (the sample time), ``t`` counted from the first one. Another topic's value at
@@ -12,16 +12,16 @@ a sample time is the one of its latest message stamped at or before it (the firs
 its first message), so topics sampled at the same instants (the lockstep graph) line up
 exactly, whatever their delays in transit.
 
-What is read from where (JointState arrays by joint name):
+What is read from where (JointState arrays by joint name; the columns are those of
+:mod:`active_suspension.metrics.summary`):
 
 ========================  =======================================================
 ``suspension/state``      joints ``front``, ``center``, ``rear`` (and ``wheel_front``,
                           ``wheel_rear``): position -> ``z_*`` [m], velocity -> ``v_*``
                           [m/s]; joint ``pitch``: position -> ``pitch`` [rad],
-                          velocity -> ``pitch_rate`` [rad/s]; joints ``tire_front``,
-                          ``tire_rear``: effort -> ``F_tire_*``, the dynamic tire load [N]
-                          joints ``front``, ``rear``: effort -> ``F_road_*``, the true road
-                          force under that axle [N]
+                          velocity -> ``pitch_rate`` [rad/s]; joints ``front``,
+                          ``rear``: effort -> ``F_road_*``, the true road force under
+                          that axle [N]
 ``road/profile``          ``front``, ``rear``: position -> ``z_road_*`` [m], velocity ->
                           ``v_road_*`` [m/s]
 ``sensors/road_force``    ``front``, ``rear``: effort -> ``F_road_*`` [N] (the paper's DAQ
@@ -29,29 +29,33 @@ What is read from where (JointState arrays by joint name):
 ``actuator/state``        ``front``, ``rear``: effort -> ``F_act_*`` [N], the applied force
                           (else ``actuator/command``'s effort, the commanded one)
 ``sensors/imu``           orientation, angular_velocity.y -> ``pitch``, ``pitch_rate`` when
-                          ``suspension/state`` has no pitch joint (the plant node's case)
+                          ``suspension/state`` has no pitch joint
 ========================  =======================================================
 
-Derived as the offline simulator defines them: ``P_*``, the power the road delivers at an
-axle, ``F_road_* v_*`` (``v_wheel_*`` with wheels: the road force acts on the first mass), and
-``pitch = (z_rear - z_front) / wheelbase`` when a wheelbase is given and nothing else gives
-the pitch.
+What a bag lacks and its columns allow (the acceleration, the deflection, the powers and
+the actuator's work) is derived by
+:func:`~active_suspension.metrics.summary.complete_columns`, as for every input of a report.
+A problem with the bag raises :class:`BagError`; :mod:`active_suspension.report.runs`, which
+reads a bag into a run, names the bag in it.
 
 """
 
 from pathlib import Path
 
-from active_suspension.report.runs import mode_from_name, ReportError, RunData
 from active_suspension.ros.deserialize import MessageDecoder
+from active_suspension.vehicle import AXLES
 import numpy as np
 
 #: Points of the body (and wheels) in ``suspension/state``.
 BODY_POINTS = ('front', 'center', 'rear', 'wheel_front', 'wheel_rear')
-AXLES = ('front', 'rear')
 SENSOR_TOPICS = ('sensors/road_force', 'sensors/suspension', 'sensors/imu')
 #: Topics the report reads (relative names).
 REPORT_TOPICS = ('suspension/state', 'road/profile', 'sensors/road_force', 'actuator/state',
                  'actuator/command') + SENSOR_TOPICS[1:]
+
+
+class BagError(ValueError):
+    """A bag that cannot be read into a run: says what is missing or wrong."""
 
 
 class TopicSeries:
@@ -132,8 +136,8 @@ def _resolve(topics, relative, namespace):
         return name if name in topics else None
     found = [t for t in topics if t == '/' + relative or t.endswith('/' + relative)]
     if len(found) > 1:
-        raise ReportError(f'several {relative} topics ({", ".join(sorted(found))}): give the '
-                          'namespace of the vehicle to report')
+        raise BagError(f'several {relative} topics ({", ".join(sorted(found))}): give the '
+                       'namespace of the vehicle to report')
     return found[0] if found else None
 
 
@@ -166,7 +170,7 @@ def read_topics(path, relative_names=REPORT_TOPICS, namespace=None, decoder=None
         reader = Reader(Path(path))
         reader.open()
     except (ReaderError, OSError) as error:
-        raise ReportError(f'{path}: cannot read the bag ({error})') from None
+        raise BagError(f'cannot read the bag ({error})') from None
     try:
         by_topic = {}
         for connection in reader.connections:
@@ -208,7 +212,7 @@ def _hold(series_stamps, values, base_stamps):
     return values[np.clip(index, 0, len(stamps) - 1)]
 
 
-def bag_columns(series, wheelbase=None):
+def bag_columns(series):
     """
     Build a run's columns from the topics of a bag (see the module's description).
 
@@ -216,17 +220,17 @@ def bag_columns(series, wheelbase=None):
     -------
     columns : dict of str -> ndarray
     notes : list of str
-        What was derived, what was missing.
+        Where columns came from when not from ``suspension/state``, what was missing.
 
     Raises
     ------
-    ReportError
+    BagError
         Without ``suspension/state`` holding ``front`` and ``rear``.
 
     """
     state = series.get('suspension/state')
     if state is None:
-        raise ReportError('no suspension/state messages: nothing to report')
+        raise BagError('no suspension/state messages: nothing to report')
     order = np.argsort(state.stamps, kind='stable')
     stamps = state.stamps[order]
     keep = np.concatenate(([True], np.diff(stamps) > 0))  # a repeated sample counts once
@@ -241,7 +245,7 @@ def bag_columns(series, wheelbase=None):
             if values is not None:
                 columns[f'{prefix}_{point}'] = values[rows]
     if 'z_front' not in columns or 'z_rear' not in columns:
-        raise ReportError('suspension/state has no front and rear joints (position)')
+        raise BagError('suspension/state has no front and rear joints (position)')
     if state.value('pitch', 'position') is not None:
         columns['pitch'] = state.value('pitch', 'position')[rows]
         rate = state.value('pitch', 'velocity')
@@ -252,15 +256,6 @@ def bag_columns(series, wheelbase=None):
         columns['pitch'] = _hold(imu.stamps, imu.imu['pitch'], stamps)
         columns['pitch_rate'] = _hold(imu.stamps, imu.imu['pitch_rate'], stamps)
         notes.append('pitch from sensors/imu (a measurement: noise as configured)')
-    elif wheelbase:
-        columns['pitch'] = (columns['z_rear'] - columns['z_front']) / wheelbase
-        notes.append(f'pitch from z_rear - z_front over the wheelbase {wheelbase:g} m')
-    else:
-        notes.append('no pitch: suspension/state has no pitch joint and there is no IMU')
-    for axle in AXLES:
-        values = state.value(f'tire_{axle}', 'effort')
-        if values is not None:
-            columns[f'F_tire_{axle}'] = values[rows]
     _add_axle_fields(columns, series, stamps, 'road/profile',
                      (('position', 'z_road'), ('velocity', 'v_road')), notes)
     truth = {axle: state.value(axle, 'effort') for axle in AXLES}
@@ -275,11 +270,6 @@ def bag_columns(series, wheelbase=None):
         if _add_axle_fields(columns, series, stamps, 'actuator/command',
                             (('effort', 'F_act'),), notes):
             notes.append('actuator force: the commanded one (no actuator/state)')
-    for axle in AXLES:
-        if f'F_road_{axle}' in columns:
-            velocity = columns.get(f'v_wheel_{axle}', columns.get(f'v_{axle}'))
-            if velocity is not None:
-                columns[f'P_{axle}'] = columns[f'F_road_{axle}'] * velocity
     return columns, notes
 
 
@@ -342,30 +332,3 @@ def _statistics(values):
     return {'count': int(len(values)), 'mean': float(np.mean(values)),
             'median': float(np.median(values)), 'p99': float(np.percentile(values, 99)),
             'max': float(np.max(values))}
-
-
-def load_bag(path, namespace=None, wheelbase=None, decoder=None, label=None):
-    """
-    Read a bag into a :class:`~active_suspension.report.runs.RunData`.
-
-    The mode is ``'passive'`` when the actuator force is zero throughout (or there is no
-    actuator topic and the bag's name does not say ``active``), ``'active'`` otherwise.
-
-    """
-    path = Path(path)
-    decoder = decoder or MessageDecoder()
-    series, counts = read_topics(path, namespace=namespace, decoder=decoder)
-    try:
-        columns, notes = bag_columns(series, wheelbase)
-    except ReportError as error:
-        raise ReportError(f'{path}: {error}') from None
-    forces = [columns[f'F_act_{axle}'] for axle in AXLES if f'F_act_{axle}' in columns]
-    if forces:
-        mode = 'active' if any(np.any(f != 0.0) for f in forces) else 'passive'
-    else:
-        mode = mode_from_name(path) or 'passive'
-        notes.append(f'no actuator topic: mode {mode} from the name')
-    backends = sorted({decoder.backend(s.msgtype) for s in series.values()} - {None})
-    notes.append(f'deserialized with {", ".join(backends)}')
-    return RunData(label or path.name, path, 'bag', mode, columns, latency=loop_latency(series),
-                   notes=notes, topics=counts)

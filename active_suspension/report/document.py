@@ -40,6 +40,12 @@ TABLE_ROWS = (
     ('suspension travel rear, peak to peak', ('travel', 'rear', 'peak_to_peak'), 1e3, 'mm'),
     ('dynamic tire load front, RMS', ('tire_load', 'front', 'rms'), 1.0, 'N'),
     ('dynamic tire load rear, RMS', ('tire_load', 'rear', 'rms'), 1.0, 'N'),
+    ('dynamic tire load front, peak', ('tire_load', 'front', 'peak'), 1.0, 'N'),
+    ('dynamic tire load rear, peak', ('tire_load', 'rear', 'peak'), 1.0, 'N'),
+    ('dynamic tire load front, RMS over static', ('tire_load', 'front', 'relative_rms'), 1e2,
+     '%'),
+    ('dynamic tire load rear, RMS over static', ('tire_load', 'rear', 'relative_rms'), 1e2,
+     '%'),
     ('actuator force front, peak', ('actuator', 'front', 'force_peak'), 1.0, 'N'),
     ('actuator force rear, peak', ('actuator', 'rear', 'force_peak'), 1.0, 'N'),
     ('actuator force front, RMS', ('actuator', 'front', 'force_rms'), 1.0, 'N'),
@@ -50,20 +56,31 @@ TABLE_ROWS = (
     ('actuator energy front, absorbed', ('actuator', 'front', 'energy_absorbed'), 1.0, 'J'),
     ('actuator energy rear, delivered', ('actuator', 'rear', 'energy_delivered'), 1.0, 'J'),
     ('actuator energy rear, absorbed', ('actuator', 'rear', 'energy_absorbed'), 1.0, 'J'),
+    ('actuator saturated front, of the steps', ('actuator', 'front', 'saturated_fraction'),
+     1e2, '%'),
+    ('actuator saturated rear, of the steps', ('actuator', 'rear', 'saturated_fraction'),
+     1e2, '%'),
+    ('actuator rate-limited front, of the steps',
+     ('actuator', 'front', 'rate_limited_fraction'), 1e2, '%'),
+    ('actuator rate-limited rear, of the steps',
+     ('actuator', 'rear', 'rate_limited_fraction'), 1e2, '%'),
     ('road power front, peak', ('road_power', 'front', 'peak'), 1.0, 'W'),
     ('road power rear, peak', ('road_power', 'rear', 'peak'), 1.0, 'W'),
     ('road work front, net', ('road_power', 'front', 'net'), 1.0, 'J'),
     ('road work rear, net', ('road_power', 'rear', 'net'), 1.0, 'J'),
-    ('tire in the air front, of the samples', ('limits', 'front', 'air_fraction'), 1e2, '%'),
-    ('tire in the air rear, of the samples', ('limits', 'rear', 'air_fraction'), 1e2, '%'),
-    ('lift-offs front', ('limits', 'front', 'lift_offs'), 1.0, 'count'),
-    ('lift-offs rear', ('limits', 'rear', 'lift_offs'), 1.0, 'count'),
-    ('on a bump or rebound stop front', ('limits', 'front', 'stop_fraction'), 1e2, '%'),
-    ('on a bump or rebound stop rear', ('limits', 'rear', 'stop_fraction'), 1e2, '%'),
-    ('actuator saturated front', ('limits', 'front', 'saturated_fraction'), 1e2, '%'),
-    ('actuator saturated rear', ('limits', 'rear', 'saturated_fraction'), 1e2, '%'),
-    ('actuator rate-limited front', ('limits', 'front', 'rate_limited_fraction'), 1e2, '%'),
-    ('actuator rate-limited rear', ('limits', 'rear', 'rate_limited_fraction'), 1e2, '%'),
+    ('tire in the air front', ('limits', 'tire_contact', 'front', 'air_time'), 1e3, 'ms'),
+    ('tire in the air rear', ('limits', 'tire_contact', 'rear', 'air_time'), 1e3, 'ms'),
+    ('lift-offs front', ('limits', 'tire_contact', 'front', 'lift_offs'), 1.0, 'count'),
+    ('lift-offs rear', ('limits', 'tire_contact', 'rear', 'lift_offs'), 1.0, 'count'),
+    ('on the bump stop front', ('limits', 'bump_stops', 'front', 'compression_time'), 1e3,
+     'ms'),
+    ('on the bump stop rear', ('limits', 'bump_stops', 'rear', 'compression_time'), 1e3, 'ms'),
+    ('on the rebound stop front', ('limits', 'bump_stops', 'front', 'extension_time'), 1e3,
+     'ms'),
+    ('on the rebound stop rear', ('limits', 'bump_stops', 'rear', 'extension_time'), 1e3,
+     'ms'),
+    ('beyond a stop front, max', ('limits', 'bump_stops', 'front', 'max_excess'), 1e3, 'mm'),
+    ('beyond a stop rear, max', ('limits', 'bump_stops', 'rear', 'max_excess'), 1e3, 'mm'),
 )
 
 #: Rows of the latency table: (label, keys in the latency dict).
@@ -180,14 +197,7 @@ def write_report(inputs, out, namespace=None, wheelbase=None):
         For an input that cannot be read, or when there is nothing to report.
 
     """
-    runs, sweeps = load_inputs(inputs, namespace=namespace)
-    if wheelbase:
-        for run in runs:
-            if run.kind == 'bag' and 'pitch' not in run.columns:
-                run.columns['pitch'] = (run.columns['z_rear'] - run.columns['z_front']) / \
-                    wheelbase
-                run.notes.append(f'pitch from z_rear - z_front over the wheelbase '
-                                 f'{wheelbase:g} m')
+    runs, sweeps = load_inputs(inputs, namespace=namespace, wheelbase=wheelbase)
     if not runs and not sweeps:
         raise ReportError('nothing to report: no runs and no sweeps')
     out = Path(out)
@@ -195,7 +205,7 @@ def write_report(inputs, out, namespace=None, wheelbase=None):
     metrics = {}
     for run in runs:
         try:
-            metrics[run.label] = run_metrics(run.columns)
+            metrics[run.label] = run_metrics(run)
         except ValueError as error:
             raise ReportError(f'{run.path}: {error}') from None
     comparisons = [Comparison(p.label, a.label, compare_metrics(metrics[p.label],
@@ -259,10 +269,13 @@ def markdown(report):
             lines.append(f'| {run.label} | {run.kind} | {run.mode} | `{run.path}` | '
                          f'{m["samples"]} | {m["duration"]:.4g} | {"; ".join(run.notes)} |')
         lines += ['', '## Measures', '',
-                  'Peak and RMS over the whole run; the comfort measures weight the vertical '
-                  'acceleration at the mass centre (d v_center / dt) with ISO 2631-1 Wk; '
-                  'suspension travel is body minus road (or wheel); road power is road force '
-                  'times the velocity where it acts.', '',
+                  'The measures of `suspension simulate` (its summary.json), over the whole '
+                  'run: the comfort measures weight the vertical acceleration at the mass '
+                  'centre (a_center) with ISO 2631-1 Wk; suspension travel is the deflection, '
+                  'body minus wheel (minus road without a wheel); road power is road force '
+                  'times the velocity where it acts. A bag lacks the acceleration, the '
+                  'deflection and the powers: they are derived from its states (see each '
+                  "run's notes; the acceleration as d v_center / dt).", '',
                   '| measure | ' + ' | '.join(run.label for run in runs) + ' |',
                   '|---|' + '---|' * len(runs)]
         for label, keys, scale, unit in TABLE_ROWS:

@@ -13,11 +13,11 @@ says. matplotlib is imported on first use, with the Agg backend.
 from dataclasses import dataclass, field
 from typing import Dict, List, Tuple
 
+from active_suspension.vehicle import AXLES
 import numpy as np
 
 DPI = 100
 POINTS = ('front', 'center', 'rear')
-AXLES = ('front', 'rear')
 
 
 @dataclass

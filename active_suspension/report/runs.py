@@ -7,14 +7,17 @@ An input is
 
 * a rosbag2 bag (a directory with ``metadata.yaml``, MCAP or sqlite3 storage, written by the
   ``recorder`` node, by ``ros2 bag record`` or by any rosbag2 writer), or one of its storage
-  files; see :mod:`active_suspension.report.bag` for what is read from which topic;
+  files; :mod:`active_suspension.report.bag` (below this module) reads its topics;
 * an offline run directory (``timeseries.csv`` + ``summary.json`` of ``suspension simulate``),
   or the directory of ``suspension simulate --mode both`` (its ``passive`` and ``active``
   runs);
 * a delay sweep: ``sweep.csv`` of ``suspension sweep``, or its directory.
 
-A run's mode (passive or active) comes from its summary (offline), from the actuator force
-being zero throughout or not (bag), or else from the input's name (``passive``, ``active``).
+Every run's columns then go through
+:func:`~active_suspension.metrics.summary.complete_columns`, which derives what the input
+lacks (a bag's acceleration, deflection, powers; an offline run lacks nothing). A run's mode
+(passive or active) comes from its summary (offline), from the actuator force being zero
+throughout or not (bag), or else from the input's name (``passive``, ``active``).
 
 """
 
@@ -25,6 +28,10 @@ from pathlib import Path
 import re
 from typing import Dict, Optional
 
+from active_suspension.metrics.summary import complete_columns
+from active_suspension.report.bag import bag_columns, BagError, loop_latency, read_topics
+from active_suspension.ros.deserialize import MessageDecoder
+from active_suspension.vehicle import AXLES
 import numpy as np
 
 
@@ -48,8 +55,9 @@ class RunData:
     mode : str
         ``'passive'``, ``'active'`` or ``'unknown'``.
     columns : dict of str -> ndarray
-        Time series on one time base, named as the offline simulator's columns (``t``,
-        ``z_front``, ``v_front``, ``P_front``, ``F_act_front``, ...) [SI].
+        Time series on one time base, the columns of
+        :mod:`active_suspension.metrics.summary` (``t``, ``z_front``, ``v_front``,
+        ``P_front``, ``F_act_front``, ...) [SI].
     summary : dict
         The offline run's ``summary.json`` (empty for a bag).
     latency : dict, optional
@@ -122,6 +130,19 @@ def read_timeseries(path):
     return {name: data[:, k] for k, name in enumerate(names)}
 
 
+def static_loads(run):
+    """
+    Return the static tire load per axle [N] of a run, or None when it does not say.
+
+    An offline run's ``summary.json`` holds them in its ``tire_load`` block
+    (``static_load``); a bag does not carry the vehicle's masses.
+
+    """
+    block = run.summary.get('tire_load') or {}
+    loads = {axle: block[axle].get('static_load') for axle in AXLES if axle in block}
+    return loads if loads and all(v is not None for v in loads.values()) else None
+
+
 def load_offline(directory, label=None):
     """Read an offline run directory (``timeseries.csv`` and ``summary.json``)."""
     directory = Path(directory)
@@ -155,11 +176,65 @@ def read_sweep(path, label=None):
     return SweepData(label or path.parent.name, path, data[:, 0], factors)
 
 
+def load_bag(path, namespace=None, decoder=None, label=None):
+    """
+    Read a bag (:mod:`active_suspension.report.bag`) into a :class:`RunData`.
+
+    The mode is ``'passive'`` when the actuator force is zero throughout (or there is no
+    actuator topic and the bag's name does not say ``active``), ``'active'`` otherwise.
+
+    Raises
+    ------
+    ReportError
+        Naming the bag, when it cannot be read or holds no ``suspension/state``.
+
+    """
+    path = Path(path)
+    decoder = decoder or MessageDecoder()
+    try:
+        series, counts = read_topics(path, namespace=namespace, decoder=decoder)
+        columns, notes = bag_columns(series)
+    except BagError as error:
+        raise ReportError(f'{path}: {error}') from None
+    forces = [columns[f'F_act_{axle}'] for axle in AXLES if f'F_act_{axle}' in columns]
+    if forces:
+        mode = 'active' if any(np.any(f != 0.0) for f in forces) else 'passive'
+    else:
+        mode = mode_from_name(path) or 'passive'
+        notes.append(f'no actuator topic: mode {mode} from the name')
+    backends = sorted({decoder.backend(s.msgtype) for s in series.values()} - {None})
+    notes.append(f'deserialized with {", ".join(backends)}')
+    return RunData(label or path.name, path, 'bag', mode, columns, latency=loop_latency(series),
+                   notes=notes, topics=counts)
+
+
+def complete(run, wheelbase=None):
+    """
+    Derive the columns ``run`` lacks (:func:`~active_suspension.metrics.summary.complete_columns`).
+
+    Each derived column is named in the run's notes, and a run left without a pitch says so.
+
+    Raises
+    ------
+    ReportError
+        Naming the input, when its time base is not evenly spaced.
+
+    """
+    try:
+        run.columns, derived = complete_columns(run.columns, wheelbase)
+    except ValueError as error:
+        raise ReportError(f'{run.path}: {error}') from None
+    run.notes += [f'derived {line}' for line in derived]
+    if 'pitch' not in run.columns:
+        run.notes.append('no pitch: no pitch joint, no IMU and no wheelbase given')
+    return run
+
+
 def _is_bag(path):
     return (path / 'metadata.yaml').exists()
 
 
-def load_inputs(paths, namespace=None):
+def load_inputs(paths, namespace=None, wheelbase=None):
     """
     Read every input; return (runs, sweeps).
 
@@ -171,6 +246,9 @@ def load_inputs(paths, namespace=None):
     namespace : str, optional
         For bags holding several vehicles: the namespace of the one to report
         (``'/car1'``).
+    wheelbase : float, optional
+        For runs without pitch (a bag with no pitch joint and no IMU): the pitch is then
+        ``(z_rear - z_front) / wheelbase`` [m].
 
     Raises
     ------
@@ -178,7 +256,6 @@ def load_inputs(paths, namespace=None):
         For an input that is none of these, naming it.
 
     """
-    from active_suspension.report.bag import load_bag
     runs, sweeps = [], []
     for given in paths:
         path = Path(given)
@@ -201,7 +278,7 @@ def load_inputs(paths, namespace=None):
             raise ReportError(f'{path}: not a bag (no metadata.yaml), an offline run (no '
                               'timeseries.csv) or a sweep (no sweep.csv)')
     _unique_labels(runs)
-    return runs, sweeps
+    return [complete(run, wheelbase) for run in runs], sweeps
 
 
 def _unique_labels(runs):
