@@ -52,7 +52,7 @@ def limits_line(summary):
     """
     Return the physical limits a run reached, as one line ('' when it reached none).
 
-    From the ``limits`` block of :func:`~active_suspension.sim.offline.summarize`: per axle
+    From the ``limits`` block of :func:`~active_suspension.metrics.summary.summarize`: per axle
     the time a tire spent off the road and its lift-offs, the time on a bump stop and how far
     beyond its travel, the fraction of steps an actuator limit acted.
 
@@ -176,7 +176,7 @@ def cmd_demo(args):
     print(f'  road work {energy["road_work"]:.4f} J = dissipated {energy["dissipated"]:.4f} J'
           f' + stored {energy["stored_final"]:.4f} J (residual '
           f'{energy["balance_residual"]:.1e} J)')
-    from active_suspension.sim.figures import plot_displacements
+    from active_suspension.report.figures import plot_displacements
     figure = out / 'passive' / 'displacements.png'
     plot_displacements(run.columns, figure, 'Paper bump scenario, passive suspension')
     print(f'  time series: {out / "passive" / "timeseries.csv"}; figure: {figure}')
