@@ -9,15 +9,20 @@ forces of Eq. 2 written out here: a path that shares no code with the package.
 
 """
 
+import copy
 import csv
 import json
 from pathlib import Path
 import subprocess
 import sys
 
+from active_suspension.scenario import load_scenario
+from active_suspension.sim import sweep
+from active_suspension.sim.offline import simulate
 import numpy as np
 import pytest
 from scipy import signal
+import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = REPO / 'config' / 'paper_bump.yaml'
@@ -154,3 +159,49 @@ def test_simulate_prints_the_limits_a_run_reached(tmp_path):
     assert (f'passive: front tire in the air {contact["air_time"] * 1e3:.1f} ms '
             f'({contact["lift_offs"]} lift-offs)') in result.stdout
     assert 'on its stops' in result.stdout
+
+
+def _short_copy(tmp_path, **plant):
+    """Write the paper's scenario with ``plant`` over its suspension_plant section."""
+    document = yaml.safe_load(SCENARIO.read_text())
+    document['suspension_plant']['ros__parameters'].update(plant)
+    path = tmp_path / 'paper_short.yaml'
+    path.write_text(yaml.safe_dump(document))
+    return path
+
+
+def test_simulate_leaves_the_callers_scenario_as_it_was():
+    scenario = load_scenario(SCENARIO)
+    written = copy.deepcopy(scenario.sections)
+    short = simulate(scenario, 'active', {'suspension_plant': {'duration': 0.5},
+                                          'suspension_controller': {'processing_delay': 0.0}})
+    assert len(short.columns['t']) == 501 and short.summary['loop_delay'] == pytest.approx(
+        0.004)                                  # the override acted: 5 ms less 1 ms
+    assert scenario.sections == written
+    assert len(simulate(scenario, 'passive').columns['t']) == 10001    # the file's 10 s
+
+
+def test_the_sweep_reads_the_scenario_once_and_each_point_is_its_delay(tmp_path, monkeypatch):
+    """A point of the sweep equals a run of the file with that loop delay written in it."""
+    path = _short_copy(tmp_path, duration=1.0)
+    reads = []
+
+    def counted(given):
+        reads.append(given)
+        return load_scenario(given)
+
+    monkeypatch.setattr(sweep, 'load_scenario', counted)
+    rows = sweep.delay_sweep(path, [0.002, 0.02])
+    assert reads == [path]
+    delayed = _short_copy(tmp_path, duration=1.0, sensor_delay=0.0, actuator_delay=0.02)
+    document = yaml.safe_load(delayed.read_text())
+    for node in ('bump_estimator', 'suspension_controller'):
+        document.setdefault(node, {'ros__parameters': {}})['ros__parameters'][
+            'processing_delay'] = 0.0
+    delayed.write_text(yaml.safe_dump(document))
+    passive, active = simulate(path, 'passive'), simulate(delayed, 'active')
+    assert active.summary['loop_delay'] == pytest.approx(0.02)
+    for point in sweep.POINTS:
+        assert rows[1][1][point] == pytest.approx(
+            passive.summary['peak_abs'][point] / active.summary['peak_abs'][point], rel=1e-12)
+    assert rows[0][1]['z_front'] > 5 * rows[1][1]['z_front']     # 10 times shorter delay

@@ -109,7 +109,8 @@ def simulate(scenario, mode='passive', overrides=None):
         ``'passive'``: zero actuator force (the active system OFF); ``'active'``: the
         scenario's estimator and controller in the loop, switched ON.
     overrides : dict, optional
-        Node name -> {parameter: value} applied over the file (for sweeps).
+        Node name -> {parameter: value} applied over the file (for sweeps); the scenario
+        given is not changed.
 
     Returns
     -------
@@ -120,8 +121,11 @@ def simulate(scenario, mode='passive', overrides=None):
         scenario = load_scenario(scenario)
     if mode not in ('passive', 'active'):
         raise ValueError(f'mode {mode!r}: expected passive or active')
-    for node, values in (overrides or {}).items():
-        scenario.sections.setdefault(node, {}).update(values)
+    if overrides:
+        sections = {node: dict(values) for node, values in scenario.sections.items()}
+        for node, values in overrides.items():
+            sections[node] = {**sections.get(node, {}), **values}
+        scenario = dataclasses.replace(scenario, sections=sections)
     road_params = scenario.params(ROAD_PROFILE_PARAMS)
     plant_params = scenario.params(PLANT_PARAMS)
     estimator_params = scenario.params(ESTIMATOR_PARAMS)
