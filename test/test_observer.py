@@ -1,18 +1,21 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The observer estimator on a known bump, and bit-for-bit repeatable noisy runs."""
+"""The observer on a known bump, bit-for-bit repeatable noisy runs, the noise floor by name."""
 
 from pathlib import Path
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.sensors import (
+    by_measurement, check_measurements, MEASUREMENTS, NOISE_FLOOR, NOISE_PARAMETER)
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import (ControllerCore, EstimatorCore, LoopConfig,
                                                PlantCore)
 from active_suspension.sim.offline import road_under_axles, simulate
 import numpy as np
+import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / 'config' / 'paper_bump.yaml'
@@ -84,3 +87,17 @@ def test_same_seed_same_noisy_sedan_run_bit_for_bit():
     reseeded['suspension_plant']['sensors.seed'] = 8
     other = simulate(load_scenario(SEDAN), 'active', reseeded).columns
     assert not np.array_equal(first['F_act_front'], other['F_act_front'])
+
+
+def test_every_measurement_has_its_noise_floor_and_noise_parameter_by_name():
+    check_measurements(NOISE_FLOOR, 'NOISE_FLOOR')
+    check_measurements(NOISE_PARAMETER, 'NOISE_PARAMETER')
+    floor = by_measurement(NOISE_FLOOR, 'NOISE_FLOOR')
+    assert floor[MEASUREMENTS.index('accel_z')] == NOISE_FLOOR['accel_z'] == 1e-4
+    for name, parameter in NOISE_PARAMETER.items():
+        assert parameter in PLANT_PARAMS, name
+    without = {name: value for name, value in NOISE_FLOOR.items() if name != 'pitch_rate'}
+    with pytest.raises(ValueError, match='^NOISE_FLOOR: no entry for pitch_rate$'):
+        by_measurement(without, 'NOISE_FLOOR')
+    with pytest.raises(ValueError, match='^NOISE_FLOOR: yaw: not a measurement$'):
+        by_measurement(dict(NOISE_FLOOR, yaw=1e-6), 'NOISE_FLOOR')

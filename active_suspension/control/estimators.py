@@ -15,17 +15,16 @@ inputs (``F_road`` or ``v_road`` per axle) appended to the state as random walks
 
 from dataclasses import dataclass, field
 
-from active_suspension.model.sensors import MEASUREMENTS, sensor_matrices
+from active_suspension.model.sensors import (
+    by_measurement, MEASUREMENTS, NOISE_FLOOR, sensor_matrices)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
 ROAD_FORCE_ROWS = [MEASUREMENTS.index(f'road_force_{a}') for a in AXLES]
 ACTUATOR_ROWS = [MEASUREMENTS.index(f'actuator_force_{a}') for a in AXLES]
 
-#: Smallest measurement noise the filter assumes, per measurement (a noiseless sensor still
-#: has quantisation): [rad, rad/s, m/s^2, m, m, m/s, m/s, N, N, N, N, N, N].
-NOISE_FLOOR = np.array([1e-6, 1e-5, 1e-4, 1e-6, 1e-6, 1e-5, 1e-5, 0.1, 0.1, 0.1, 0.1, 0.1,
-                        0.1])
+#: :data:`~active_suspension.model.sensors.NOISE_FLOOR` in MEASUREMENTS order.
+_NOISE_FLOOR = by_measurement(NOISE_FLOOR, 'NOISE_FLOOR')
 
 
 #: Process noise on every model state per step (model error), in the state's unit.
@@ -122,7 +121,8 @@ class KalmanEstimator:
     method : {'direct', 'observer'}
         Whether the road force is measured (and passed through) or estimated.
     noise : ndarray, shape (len(MEASUREMENTS),)
-        Standard deviation of each measurement's noise (floored by :data:`NOISE_FLOOR`).
+        Standard deviation of each measurement's noise (floored by
+        :data:`~active_suspension.model.sensors.NOISE_FLOOR`).
     road_rate : float
         Expected rate of change of the road input, per second (N/s in force mode, m/s^2 in
         displacement mode): the random walk's intensity, how fast the estimate may move.
@@ -150,7 +150,7 @@ class KalmanEstimator:
         Hy = np.hstack([H.H_x, H.H_prev[:, road] + H.H_now[:, road]])[used]
         self._Ha = H.H_prev[:, act][used]
         noise = np.zeros(len(MEASUREMENTS)) if noise is None else np.asarray(noise, float)
-        R = np.diag(np.maximum(noise, NOISE_FLOOR)[used] ** 2)
+        R = np.diag(np.maximum(noise, _NOISE_FLOOR)[used] ** 2)
         Q = np.zeros((n + 2, n + 2))
         Q[:n, :n] = MODEL_NOISE ** 2 * np.eye(n)
         Q[n:, n:] = (road_rate * plant.dt) ** 2 * np.eye(2)

@@ -49,6 +49,48 @@ NOISE_PARAMETER = {
     'actuator_force_rear': 'sensors.strut_force_noise',
 }
 
+#: Smallest noise (standard deviation) an estimator assumes of each measurement, in its
+#: unit: a noiseless sensor still has quantisation.
+NOISE_FLOOR = {
+    'pitch': 1e-6, 'pitch_rate': 1e-5, 'accel_z': 1e-4,             # [rad], [rad/s], [m/s^2]
+    'deflection_front': 1e-6, 'deflection_rear': 1e-6,               # [m]
+    'deflection_rate_front': 1e-5, 'deflection_rate_rear': 1e-5,     # [m/s]
+    'strut_force_front': 0.1, 'strut_force_rear': 0.1,               # [N]
+    'road_force_front': 0.1, 'road_force_rear': 0.1,                 # [N]
+    'actuator_force_front': 0.1, 'actuator_force_rear': 0.1,         # [N]
+}
+
+
+def check_measurements(values, what):
+    """
+    Check that a mapping keyed by measurement name has exactly one entry per measurement.
+
+    Parameters
+    ----------
+    values : mapping
+        Measurement name -> value.
+    what : str
+        What the values are, for the error (``'NOISE_FLOOR'``).
+
+    Raises
+    ------
+    ValueError
+        Naming the measurements without an entry and the entries that are no measurement.
+
+    """
+    missing = [name for name in MEASUREMENTS if name not in values]
+    unknown = sorted(set(values) - set(MEASUREMENTS))
+    problems = ([f'no entry for {", ".join(missing)}'] if missing else []) + (
+        [f'{", ".join(unknown)}: not a measurement'] if unknown else [])
+    if problems:
+        raise ValueError(f'{what}: ' + '; '.join(problems))
+
+
+def by_measurement(values, what):
+    """Return a mapping of measurement name to number as a vector in MEASUREMENTS order."""
+    check_measurements(values, what)
+    return np.array([values[name] for name in MEASUREMENTS], dtype=float)
+
 
 @dataclass(frozen=True)
 class SensorMatrices:
@@ -147,4 +189,10 @@ def _negate(term):
 
 def noise_levels(plant_params):
     """Return the noise (standard deviation) of each measurement, in MEASUREMENTS order."""
-    return np.array([plant_params[NOISE_PARAMETER[name]] for name in MEASUREMENTS])
+    return by_measurement({name: plant_params[parameter]
+                           for name, parameter in NOISE_PARAMETER.items()}, 'NOISE_PARAMETER')
+
+
+# Every measurement has its noise parameter and noise floor (checked once, at import).
+check_measurements(NOISE_PARAMETER, 'NOISE_PARAMETER')
+check_measurements(NOISE_FLOOR, 'NOISE_FLOOR')
