@@ -4,7 +4,10 @@
 
 from pathlib import Path
 
+from active_suspension.control.laws import ControlLaw, LAWS, make_law, register_law, STATE_LAWS
+from active_suspension.control.parameters import CONTROLLER_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.params import Param
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.offline import compare, simulate, static_axle_loads
 from active_suspension.vehicle import BicycleParameters
@@ -42,7 +45,7 @@ def active(passive):
 @pytest.mark.parametrize('law', list(WK_RATIO), ids=list(WK_RATIO))
 def test_every_law_beats_passive_on_weighted_rms(passive, active, law):
     ratios = compare(passive, active[law])
-    assert ratios['comfort']['wk_rms'] <= WK_RATIO[law], ratios['comfort']
+    assert ratios['comfort']['a_w'] <= WK_RATIO[law], ratios['comfort']
     # and on VDV too (the same weighted signal, fourth power: the peaks count more)
     assert ratios['comfort']['vdv'] < 1.0
 
@@ -87,3 +90,44 @@ def test_tire_load_is_the_tire_spring_compression(passive):
         assert summary['tire_load'][axle]['static_load'] == pytest.approx(loads[axle])
         # the road pushes the tire as much as it lets go: mean deviation about zero
         assert abs(np.mean(col[f'tire_load_{axle}'])) < 0.05 * np.std(col[f'tire_load_{axle}'])
+
+
+# --- the registry -----------------------------------------------------------------------
+
+def test_every_registered_law_is_a_choice_of_the_table_with_its_parameter_group():
+    law = CONTROLLER_PARAMS['law']
+    assert law.choices == tuple(LAWS)
+    for name, spec in LAWS.items():
+        assert spec.name == name and issubclass(spec.law, ControlLaw), name
+        assert f"'{name}' ({spec.summary})" in law.description
+        for param in spec.parameters:
+            assert CONTROLLER_PARAMS[param.name] is param, param.name
+    assert 'lqr' in STATE_LAWS
+    assert STATE_LAWS == {name for name, spec in LAWS.items() if spec.reads_state}
+
+
+@pytest.mark.parametrize('law', list(LAWS))
+def test_every_registered_law_drives_the_sedan(law):
+    """One second of the sedan with each law: finite forces within the actuator's 3 kN."""
+    run = simulate(load_scenario(SEDAN), 'active', {'suspension_plant': {'duration': 1.0},
+                                                    'suspension_controller': {'law': law}})
+    forces = np.concatenate([run.columns[f'F_act_{axle}'] for axle in ('front', 'rear')])
+    assert np.all(np.isfinite(forces)) and np.max(np.abs(forces)) <= 3000.0 + 1e-9
+    assert (np.max(np.abs(forces)) == 0.0) == (law == 'passive'), law
+
+
+def test_a_second_registration_and_a_parameter_outside_the_group_are_refused():
+    class Again(ControlLaw):
+        pass
+
+    with pytest.raises(ValueError, match=r"law 'skyhook': registered twice \(Skyhook, Again\)"):
+        register_law('skyhook', 'again')(Again)
+    with pytest.raises(ValueError, match=r"law 'toy': parameter 'gain2' is not in its group "
+                                         r'toy\.\*'):
+        register_law('toy', 'a toy', [Param('gain2', float, 1.0, 'Gain [-]')])(Again)
+    assert LAWS['skyhook'].law.__name__ == 'Skyhook' and 'toy' not in LAWS
+
+
+def test_an_unknown_law_is_named():
+    with pytest.raises(ValueError, match=r"^law: unknown law 'wobbly' \(known: counter_force, "):
+        make_law('wobbly', CONTROLLER_PARAMS.defaults())

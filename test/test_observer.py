@@ -1,9 +1,16 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The observer on a known bump, bit-for-bit repeatable noisy runs, the noise floor by name."""
+"""
+The observer on a known bump, bit-for-bit repeatable noisy runs, the estimators' registry.
+
+The measurement noise floor is keyed by measurement name.
+
+"""
 
 from pathlib import Path
 
+from active_suspension.control.estimators import (
+    ESTIMATORS, EstimatorSpec, KalmanEstimator, make_estimator, register_estimator)
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -87,6 +94,45 @@ def test_same_seed_same_noisy_sedan_run_bit_for_bit():
     reseeded['suspension_plant']['sensors.seed'] = 8
     other = simulate(load_scenario(SEDAN), 'active', reseeded).columns
     assert not np.array_equal(first['F_act_front'], other['F_act_front'])
+
+
+# --- the registry and the noise floor ---------------------------------------------------
+
+def test_every_registered_method_is_a_choice_of_the_table_with_its_parameter_group():
+    method = ESTIMATOR_PARAMS['method']
+    assert method.choices == tuple(ESTIMATORS) and method.default in ESTIMATORS
+    for name, spec in ESTIMATORS.items():
+        assert spec.name == name and f"'{name}' ({spec.summary})" in method.description
+        for param in spec.parameters:
+            assert ESTIMATOR_PARAMS[param.name] is param, param.name
+    assert ESTIMATORS['direct'].reads_road_force and not ESTIMATORS['observer'].reads_road_force
+
+
+@pytest.mark.parametrize('method', list(ESTIMATORS))
+def test_the_registered_factory_is_what_the_loop_runs(method):
+    """make_estimator and the closed loop's EstimatorCore give the same estimates."""
+    scenario = load_scenario(PAPER)
+    scenario.sections.setdefault('bump_estimator', {}).update(
+        {'method': method, 'processing_delay': 0.0, 'observer.road_rate': 3e4})
+    plant_params, estimator = (scenario.params(t) for t in (PLANT_PARAMS, ESTIMATOR_PARAMS))
+    plant = VehiclePlant(PlantConfig.from_params(plant_params))
+    loop = LoopConfig.from_params(plant.dt, plant_params, estimator, CONTROLLER_PARAMS.defaults())
+    built, core = make_estimator(method, estimator, plant), EstimatorCore(plant, loop)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        sample = rng.standard_normal(len(MEASUREMENTS))
+        first, second = built.update(sample), core.step(sample)
+        np.testing.assert_array_equal(first.to_vector(), second.to_vector())
+
+
+def test_an_unknown_or_second_method_is_refused_by_name():
+    plant = VehiclePlant(PlantConfig.from_params(load_scenario(PAPER).params(PLANT_PARAMS)))
+    with pytest.raises(ValueError, match=r"^method: unknown method 'psychic' \(known: direct"):
+        make_estimator('psychic', ESTIMATOR_PARAMS.defaults(), plant)
+    with pytest.raises(ValueError, match=r"^method: unknown method 'psychic'"):
+        KalmanEstimator(plant, 'psychic')
+    with pytest.raises(ValueError, match="method 'direct': registered twice"):
+        register_estimator(EstimatorSpec('direct', None, 'again', True))
 
 
 def test_every_measurement_has_its_noise_floor_and_noise_parameter_by_name():

@@ -11,10 +11,10 @@ feature), distances to 1e-9 m (the edge tolerance of the discontinuous profiles)
 import math
 from pathlib import Path
 
-from active_suspension.params import ParameterError
+from active_suspension.params import Param, ParameterError
 from active_suspension.road import (
     AxleSampler, DistanceIntegrator, EDGE_TOLERANCE, Haversine, load_csv_profile,
-    profile_from_params, PROFILE_TYPES, Pulse, ROAD_PROFILE_PARAMS)
+    profile_from_params, PROFILE_TYPES, Pulse, register_profile, ROAD_PROFILE_PARAMS)
 from active_suspension.scenario import load_scenario
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -325,6 +325,30 @@ def test_every_profile_type_has_its_parameters_and_every_number_a_unit():
     assert (defaults['pulse.amplitude'], defaults['pulse.length'],
             defaults['pulse.start_distance']) == (0.05, 1.0, 1.0)
     assert (defaults['speed'], defaults['wheelbase'], defaults['rate_hz']) == (10.0, 4.0, 1000.0)
+
+
+def test_every_registered_type_is_a_choice_of_the_table_with_its_parameter_group():
+    assert ROAD_PROFILE_PARAMS['profile'].choices == tuple(PROFILE_TYPES)
+    for name, spec in PROFILE_TYPES.items():
+        assert spec.name == name
+        for param in spec.parameters:
+            assert ROAD_PROFILE_PARAMS[param.name] is param, param.name
+    segments = [name for name, spec in PROFILE_TYPES.items() if spec.segment]
+    assert segments == [name for name in PROFILE_TYPES if name != 'composite']
+    with pytest.raises(ParameterError, match=r'\(known: ' + ', '.join(segments) + r'\)$'):
+        profile_from_params({'profile': 'composite', 'composite.segments': 'flat, bump'})
+
+
+def test_a_second_registration_and_a_parameter_outside_the_group_are_refused():
+    with pytest.raises(ValueError, match="profile 'pulse': registered twice"):
+        register_profile('pulse', lambda params: None)
+    with pytest.raises(ValueError, match=r"profile 'ramp': parameter 'pulse\.slope' is not in "
+                                         r'its group ramp\.\*'):
+        register_profile('ramp', lambda params: None,
+                         [Param('pulse.slope', float, 0.1, 'Slope [m/m]')])
+    assert 'ramp' not in PROFILE_TYPES and PROFILE_TYPES['pulse'].build({
+        'pulse.amplitude': 0.1, 'pulse.length': 1.0, 'pulse.start_distance': 0.0}).height(0.5) \
+        == 0.1
 
 
 # --- distance and axles -----------------------------------------------------------------

@@ -11,12 +11,19 @@ inputs (``F_road`` or ``v_road`` per axle) appended to the state as random walks
 - ``observer``: the road force is not measured; it is estimated, with the state, from the
   IMU and suspension sensors alone (an unknown-input observer in Kalman form).
 
+Each method is registered in :data:`ESTIMATORS` (:func:`register_estimator`): its name (the
+estimator's ``method`` parameter), its factory, a summary, the parameters of its group
+(``observer.*``) and whether it reads the road-force sensor. The bump_estimator parameter
+table (:mod:`active_suspension.control.parameters`) and the README take the methods from it.
+
 """
 
 from dataclasses import dataclass, field
+from typing import Callable, Tuple
 
 from active_suspension.model.sensors import (
     by_measurement, MEASUREMENTS, NOISE_FLOOR, sensor_matrices)
+from active_suspension.params import Param
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -110,6 +117,74 @@ class Estimate:
         return cls.from_vector(np.zeros(10 + nstates))
 
 
+@dataclass(frozen=True)
+class EstimatorSpec:
+    """
+    The registration of an estimation method.
+
+    Attributes
+    ----------
+    name : str
+        The value of the estimator's ``method`` parameter.
+    build : callable
+        ``build(plant, estimator_params, noise)`` -> an object with ``update(sample)``
+        returning an :class:`Estimate` (``noise``: per measurement, MEASUREMENTS order).
+    summary : str
+        What it does, in a few words (for the ``method`` parameter's description).
+    reads_road_force : bool
+        Whether it takes the road-force sensor (``road_force_*``) as the estimate.
+    parameters : tuple of Param
+        Its parameter group: the ``<name>.*`` parameters of the bump_estimator table.
+
+    """
+
+    name: str
+    build: Callable
+    summary: str
+    reads_road_force: bool
+    parameters: Tuple[Param, ...] = ()
+
+
+#: Every estimation method by name, in registration order.
+ESTIMATORS = {}
+
+
+def register_estimator(spec):
+    """
+    Register an :class:`EstimatorSpec`.
+
+    Raises
+    ------
+    ValueError
+        A name registered twice, or a parameter outside the method's group (naming it).
+
+    """
+    if spec.name in ESTIMATORS:
+        raise ValueError(f'method {spec.name!r}: registered twice')
+    for param in spec.parameters:
+        if not param.name.startswith(spec.name + '.'):
+            raise ValueError(f'method {spec.name!r}: parameter {param.name!r} is not in its '
+                             f'group {spec.name}.*')
+    ESTIMATORS[spec.name] = spec
+    return spec
+
+
+def make_estimator(method, estimator_params, plant, noise=None):
+    """
+    Build the estimator ``method`` from the validated bump_estimator parameters.
+
+    Raises
+    ------
+    ValueError
+        ``'method: unknown method ...'`` for a name that is not registered.
+
+    """
+    spec = ESTIMATORS.get(method)
+    if spec is None:
+        raise ValueError(f'method: unknown method {method!r} (known: {", ".join(ESTIMATORS)})')
+    return spec.build(plant, estimator_params, noise)
+
+
 class KalmanEstimator:
     """
     Steady-state Kalman filter on the plant model with random-walk road inputs.
@@ -118,8 +193,9 @@ class KalmanEstimator:
     ----------
     plant : VehiclePlant
         The model the filter runs on.
-    method : {'direct', 'observer'}
-        Whether the road force is measured (and passed through) or estimated.
+    method : str
+        A registered method (:data:`ESTIMATORS`): its ``reads_road_force`` says whether the
+        road force is measured (and passed through) or estimated.
     noise : ndarray, shape (len(MEASUREMENTS),)
         Standard deviation of each measurement's noise (floored by
         :data:`~active_suspension.model.sensors.NOISE_FLOOR`).
@@ -130,15 +206,17 @@ class KalmanEstimator:
     """
 
     def __init__(self, plant, method='direct', noise=None, road_rate=1e5):
-        if method not in ('direct', 'observer'):
-            raise ValueError(f"method {method!r}: expected 'direct' or 'observer'")
+        if method not in ESTIMATORS:
+            raise ValueError(f'method: unknown method {method!r} '
+                             f'(known: {", ".join(ESTIMATORS)})')
         self.plant, self.method = plant, method
+        self.reads_road_force = ESTIMATORS[method].reads_road_force
         model, discrete = plant.model, plant.discrete
         n = model.nstates
         road, act = plant.road_columns, plant.actuator_columns
         H = sensor_matrices(plant)
         used = [k for k in range(len(MEASUREMENTS)) if k not in ACTUATOR_ROWS and
-                (method == 'direct' or k not in ROAD_FORCE_ROWS)]
+                (self.reads_road_force or k not in ROAD_FORCE_ROWS)]
         self._used = used
         # Augmented state [x; r]: x' = Ad x + B_r r + B_a a, r' = r.
         F = np.zeros((n + 2, n + 2))
@@ -192,7 +270,7 @@ class KalmanEstimator:
         self._xi = predicted + self.gain @ innovation
         x, road = self._xi[:self._n], self._xi[self._n:]
         road_velocity = np.zeros(2) if self._force_mode else road.copy()
-        if self.method == 'direct':
+        if self.reads_road_force:
             road_force = y[ROAD_FORCE_ROWS].copy()
         elif self._force_mode:
             road_force = road.copy()
@@ -203,3 +281,21 @@ class KalmanEstimator:
         wheel_v = np.array([0.0 if k is None else self._C[k, :self._n] @ x
                             for k in self._wheel])
         return Estimate(road_force, x.copy(), x[self._z].copy(), body_v, wheel_v, road_velocity)
+
+
+def _kalman(method):
+    def build(plant, estimator_params, noise):
+        return KalmanEstimator(plant, method, noise, estimator_params['observer.road_rate'])
+    return build
+
+
+register_estimator(EstimatorSpec(
+    'direct', _kalman('direct'), "the paper's DAQ current sensor, the measured road force",
+    reads_road_force=True))
+register_estimator(EstimatorSpec(
+    'observer', _kalman('observer'),
+    'a Kalman filter on the plant model from the IMU and suspension sensors alone',
+    reads_road_force=False, parameters=(
+        Param('observer.road_rate', float, 1e5,
+              'Expected rate of change of the road input, the random walk of the observer '
+              '[N/s, or m/s^2 for a displacement road]', 1e-6, 1e12, read_only=True),)))

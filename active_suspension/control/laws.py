@@ -22,48 +22,143 @@ The actuator force lifts the body and pushes the wheel (or road) down. Laws:
   the road arrives (the lead lets the command anticipate the actuator's lag);
 - ``passive``: no force.
 
+A law is one :class:`ControlLaw` subclass and its registration, the :func:`register_law`
+decorator on it: its name (the controller's ``law`` parameter), a summary, the parameters
+of its group (``skyhook.*``) and whether it reads the full state estimate. The
+suspension_controller parameter table (:mod:`active_suspension.control.parameters`), the
+README generated from it and :func:`make_law` take every law from :data:`LAWS`.
+
 """
 
+from dataclasses import dataclass
 import math
+from typing import Tuple
 
 from active_suspension.control.delay import DelayLine
+from active_suspension.params import Param
 from active_suspension.vehicle import AXLES
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-LAWS = ('counter_force', 'skyhook', 'groundhook', 'lqr', 'preview', 'passive')
-#: The laws that read the full state estimate (``Estimate.state``, the estimator's
-#: ``estimate/state``); the others read only the per-axle values (``estimate/road_force``).
-STATE_LAWS = frozenset({'lqr'})
+
+@dataclass(frozen=True)
+class LawSpec:
+    """
+    The registration of a control law.
+
+    Attributes
+    ----------
+    name : str
+        The value of the controller's ``law`` parameter.
+    law : type
+        The :class:`ControlLaw` subclass; its :meth:`~ControlLaw.from_params` builds it.
+    summary : str
+        What it does, in a few words (for the ``law`` parameter's description).
+    parameters : tuple of Param
+        Its parameter group: the ``<name>.*`` parameters of the suspension_controller table.
+    reads_state : bool
+        True: it reads the full state estimate (``Estimate.state``, the estimator's
+        ``estimate/state``); False: only the per-axle values (``estimate/road_force``).
+
+    """
+
+    name: str
+    law: type
+    summary: str
+    parameters: Tuple[Param, ...] = ()
+    reads_state: bool = False
+
+
+#: Every control law by name, in registration order (the order of their parameter groups
+#: in the suspension_controller table).
+LAWS = {}
+
+
+def register_law(name, summary, parameters=(), reads_state=False):
+    """
+    Register the decorated :class:`ControlLaw` subclass as the law ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The law's name, the value of the controller's ``law`` parameter.
+    summary : str
+        What it does, in a few words.
+    parameters : sequence of Param
+        Its parameter group; every name starts with ``name + '.'``.
+    reads_state : bool
+        Whether it reads the full state estimate (see :class:`LawSpec`).
+
+    Raises
+    ------
+    ValueError
+        A name registered twice, or a parameter outside the law's group (naming it).
+
+    """
+    def register(cls):
+        if name in LAWS:
+            raise ValueError(f'law {name!r}: registered twice ({LAWS[name].law.__name__}, '
+                             f'{cls.__name__})')
+        for param in parameters:
+            if not param.name.startswith(name + '.'):
+                raise ValueError(f'law {name!r}: parameter {param.name!r} is not in its '
+                                 f'group {name}.*')
+        LAWS[name] = LawSpec(name, cls, summary, tuple(parameters), bool(reads_state))
+        return cls
+    return register
 
 
 class ControlLaw:
     """Base: ``command(estimate) -> ndarray (2,)`` once per step."""
+
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """
+        Build the law from the validated suspension_controller parameters.
+
+        Parameters
+        ----------
+        params : dict
+            The controller's parameters (gains, weights, preview settings).
+        plant : VehiclePlant, optional
+            The model (needed by ``lqr`` and ``preview``).
+        loop_steps : int
+            The loop delay in steps (``preview``).
+        speed : float, optional
+            Driving speed [m/s] (``preview``; default ``preview.speed``).
+
+        """
+        raise NotImplementedError
 
     def command(self, estimate):
         """Return the force commands (front, rear) [N] for this step's estimate."""
         raise NotImplementedError
 
 
-class Passive(ControlLaw):
-    """No force."""
-
-    def command(self, estimate):
-        """Return zero force."""
-        return np.zeros(2)
-
-
+@register_law('counter_force', 'the paper: minus gain times the estimated road force on '
+              'each axle')
 class CounterForce(ControlLaw):
     """The seed paper's law: minus ``gain`` times the estimated road force, per axle."""
 
     def __init__(self, gain=1.0):
         self.gain = float(gain)
 
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """Return the law with the controller's ``gain``."""
+        return cls(params['gain'])
+
     def command(self, estimate):
         """Return ``-gain * road_force``."""
         return -self.gain * estimate.road_force
 
 
+@register_law('skyhook', 'a damper to the sky on the body at each axle', [
+    Param('skyhook.damping', float, 4000.0, 'Skyhook damping per axle [N s/m]', 0.0, 1e6),
+    Param('skyhook.damper_compensation', float, 0.0,
+          'Part of the passive damper the skyhook (and preview) law cancels, a force '
+          'c (v_body - v_wheel) per axle [N s/m]', 0.0, 1e6),
+])
 class Skyhook(ControlLaw):
     """
     A damper of ``damping`` [N s/m] between each axle's body point and the sky.
@@ -84,63 +179,51 @@ class Skyhook(ControlLaw):
         self.damping = float(damping)
         self.compensation = float(compensation)
 
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """Return the law with ``skyhook.damping`` and ``skyhook.damper_compensation``."""
+        return cls(params['skyhook.damping'], params['skyhook.damper_compensation'])
+
     def command(self, estimate):
         """Return ``-c_sky * v_body + c_comp * (v_body - v_wheel)``."""
         return -self.damping * estimate.body_velocity + self.compensation * (
             estimate.body_velocity - estimate.wheel_velocity)
 
 
+@register_law('groundhook', 'a damper to the ground on each wheel', [
+    Param('groundhook.damping', float, 2000.0, 'Groundhook damping per axle [N s/m]', 0.0,
+          1e6),
+])
 class Groundhook(ControlLaw):
     """A damper of ``damping`` [N s/m] between each wheel and the ground."""
 
     def __init__(self, damping):
         self.damping = float(damping)
 
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """Return the law with ``groundhook.damping``."""
+        return cls(params['groundhook.damping'])
+
     def command(self, estimate):
         """Return ``c_gnd * v_wheel`` (the actuator pushes the wheel down by F)."""
         return self.damping * estimate.wheel_velocity
 
 
-class Preview(ControlLaw):
-    """
-    Wheelbase preview: what the front meets drives the rear in advance.
-
-    Parameters
-    ----------
-    gain : float
-        Counter-force (feed-forward) gain.
-    advance_steps : int
-        ``wheelbase / (speed dt)`` minus the loop delay (and the lead) in steps; >= 0.
-    rear_over_front : float
-        Without wheels: ``K_rear / K_front``, the same bump gives this much more force at
-        the rear. With wheels: the rear's suspension damping ``b_rear`` [N s/m].
-    feedback : ControlLaw, optional
-        With wheels: the feedback law on both axles (skyhook), whose command the
-        feed-forward adds to. None: the seed paper's form (no wheels).
-
-    """
-
-    def __init__(self, gain, advance_steps, rear_over_front, feedback=None):
-        if advance_steps < 0:
-            raise ValueError('preview: the loop delay is longer than the wheelbase time; '
-                             'the rear cannot be served in advance')
-        self.gain = float(gain)
-        self.rear_over_front = float(rear_over_front)
-        self.feedback = feedback
-        self._front = DelayLine(int(advance_steps), 1)
-
-    def command(self, estimate):
-        """Return the feedback's command plus the rear's feed-forward from the front."""
-        if self.feedback is None:
-            front = estimate.road_force[0]
-            earlier_front = self._front.push([front])[0]
-            return -self.gain * np.array([front, self.rear_over_front * earlier_front])
-        earlier_front = self._front.push([estimate.road_velocity[0]])[0]
-        command = self.feedback.command(estimate)
-        command[1] -= self.gain * self.rear_over_front * earlier_front
-        return command
-
-
+@register_law('lqr', 'full-state feedback from the linear-quadratic regulator', [
+    Param('lqr.weight_accel', float, 1.0,
+          'LQR weight on the vertical acceleration of the mass centre [1/(m/s^2)^2]', 0.0,
+          1e9, read_only=True),
+    Param('lqr.weight_pitch', float, 1000.0, 'LQR weight on pitch [1/rad^2]', 0.0, 1e12,
+          read_only=True),
+    Param('lqr.weight_travel', float, 1000.0, 'LQR weight on suspension travel [1/m^2]',
+          0.0, 1e12, read_only=True),
+    Param('lqr.weight_force', float, 1e-8, 'LQR weight on actuator force [1/N^2]', 1e-15,
+          1.0, read_only=True),
+    Param('lqr.actuator_bandwidth', float, 0.0,
+          "Actuator lag corner the LQR design includes (the plant's actuator.bandwidth); "
+          '0 designs for an ideal actuator [Hz]', 0.0, 10000.0, read_only=True),
+], reads_state=True)
 class Lqr(ControlLaw):
     """
     State feedback ``F = -K x`` from the linear-quadratic regulator of the plant model.
@@ -207,6 +290,13 @@ class Lqr(ControlLaw):
         self._n = n
         self._force = np.zeros(2)
 
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """Return the law designed on ``plant`` with the ``lqr.*`` weights."""
+        return cls(plant, params['lqr.weight_accel'], params['lqr.weight_pitch'],
+                   params['lqr.weight_travel'], params['lqr.weight_force'],
+                   params['lqr.actuator_bandwidth'])
+
     def command(self, estimate):
         """Return ``-K x_estimate`` (with the tracked actuator force, when lagged)."""
         x = estimate.state[self._states]
@@ -215,6 +305,89 @@ class Lqr(ControlLaw):
         command = -self.K[:, :self._n] @ x - self.K[:, self._n:] @ self._force
         self._force = self._lag * self._force + (1.0 - self._lag) * command
         return command
+
+
+@register_law('preview', 'wheelbase preview at the rear', [
+    Param('preview.speed', float, 10.0,
+          'Driving speed the preview assumes when the road follows odometry (otherwise the '
+          "road_profile's speed), for the wheelbase time [m/s]", 0.1, 100.0,
+          read_only=True),
+    Param('preview.lead', float, 0.0,
+          "With wheels: how much earlier than the loop delay the rear's feed-forward is "
+          "sent, to lead the actuator's lag (about 1 / (2 pi actuator.bandwidth)) [s]",
+          0.0, 1.0, read_only=True),
+])
+class Preview(ControlLaw):
+    """
+    Wheelbase preview: what the front meets drives the rear in advance.
+
+    Parameters
+    ----------
+    gain : float
+        Counter-force (feed-forward) gain.
+    advance_steps : int
+        ``wheelbase / (speed dt)`` minus the loop delay (and the lead) in steps; >= 0.
+    rear_over_front : float
+        Without wheels: ``K_rear / K_front``, the same bump gives this much more force at
+        the rear. With wheels: the rear's suspension damping ``b_rear`` [N s/m].
+    feedback : ControlLaw, optional
+        With wheels: the feedback law on both axles (skyhook), whose command the
+        feed-forward adds to. None: the seed paper's form (no wheels).
+
+    """
+
+    def __init__(self, gain, advance_steps, rear_over_front, feedback=None):
+        if advance_steps < 0:
+            raise ValueError('preview: the loop delay is longer than the wheelbase time; '
+                             'the rear cannot be served in advance')
+        self.gain = float(gain)
+        self.rear_over_front = float(rear_over_front)
+        self.feedback = feedback
+        self._front = DelayLine(int(advance_steps), 1)
+
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """
+        Return the law for ``plant`` at ``speed`` (default ``preview.speed``).
+
+        Without a rear wheel, the paper's form; with one, :class:`Skyhook` feedback (its
+        parameters) plus the feed-forward, ``preview.lead`` earlier.
+
+        """
+        vehicle = plant.vehicle
+        speed = params['preview.speed'] if speed is None else speed
+        wheelbase_steps = int(round(vehicle.wheelbase / (speed * plant.dt)))
+        if not vehicle.has_wheel('rear'):
+            return cls(params['gain'], wheelbase_steps - loop_steps,
+                       vehicle.road_stiffness('rear') / vehicle.road_stiffness('front'))
+        lead_steps = int(round(params['preview.lead'] / plant.dt))
+        return cls(params['gain'], wheelbase_steps - loop_steps - lead_steps,
+                   vehicle.b('rear'), Skyhook.from_params(params))
+
+    def command(self, estimate):
+        """Return the feedback's command plus the rear's feed-forward from the front."""
+        if self.feedback is None:
+            front = estimate.road_force[0]
+            earlier_front = self._front.push([front])[0]
+            return -self.gain * np.array([front, self.rear_over_front * earlier_front])
+        earlier_front = self._front.push([estimate.road_velocity[0]])[0]
+        command = self.feedback.command(estimate)
+        command[1] -= self.gain * self.rear_over_front * earlier_front
+        return command
+
+
+@register_law('passive', 'no force')
+class Passive(ControlLaw):
+    """No force."""
+
+    @classmethod
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+        """Return the law (it has no parameters)."""
+        return cls()
+
+    def command(self, estimate):
+        """Return zero force."""
+        return np.zeros(2)
 
 
 def make_law(name, controller_params, plant=None, loop_steps=0, speed=None):
@@ -234,28 +407,19 @@ def make_law(name, controller_params, plant=None, loop_steps=0, speed=None):
     speed : float, optional
         Driving speed [m/s] (``preview``; default ``preview.speed``).
 
+    Raises
+    ------
+    ValueError
+        ``'law: unknown law ...'`` for a name that is not registered.
+
     """
-    p = controller_params
-    if name == 'passive':
-        return Passive()
-    if name == 'counter_force':
-        return CounterForce(p['gain'])
-    if name == 'skyhook':
-        return Skyhook(p['skyhook.damping'], p['skyhook.damper_compensation'])
-    if name == 'groundhook':
-        return Groundhook(p['groundhook.damping'])
-    if name == 'lqr':
-        return Lqr(plant, p['lqr.weight_accel'], p['lqr.weight_pitch'],
-                   p['lqr.weight_travel'], p['lqr.weight_force'], p['lqr.actuator_bandwidth'])
-    if name == 'preview':
-        vehicle = plant.vehicle
-        speed = p['preview.speed'] if speed is None else speed
-        wheelbase_steps = int(round(vehicle.wheelbase / (speed * plant.dt)))
-        if not vehicle.has_wheel('rear'):
-            return Preview(p['gain'], wheelbase_steps - loop_steps,
-                           vehicle.road_stiffness('rear') / vehicle.road_stiffness('front'))
-        lead_steps = int(round(p['preview.lead'] / plant.dt))
-        return Preview(p['gain'], wheelbase_steps - loop_steps - lead_steps,
-                       vehicle.b('rear'),
-                       Skyhook(p['skyhook.damping'], p['skyhook.damper_compensation']))
-    raise ValueError(f'unknown law {name!r} (known: {", ".join(LAWS)})')
+    spec = LAWS.get(name)
+    if spec is None:
+        raise ValueError(f'law: unknown law {name!r} (known: {", ".join(LAWS)})')
+    return spec.law.from_params(controller_params, plant, loop_steps, speed)
+
+
+#: The laws that read the full state estimate (``Estimate.state``, the estimator's
+#: ``estimate/state``); the others read only the per-axle values (``estimate/road_force``).
+#: Derived from the registrations above (the controller node subscribes by it).
+STATE_LAWS = frozenset(name for name, spec in LAWS.items() if spec.reads_state)

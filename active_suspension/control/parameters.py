@@ -1,11 +1,28 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The parameter tables of the bump_estimator and suspension_controller nodes."""
+"""
+The parameter tables of the bump_estimator and suspension_controller nodes.
 
+The ``method`` and ``law`` parameters take their choices and description from the
+registries (:data:`~active_suspension.control.estimators.ESTIMATORS`,
+:data:`~active_suspension.control.laws.LAWS`), and each registration's parameter group
+(``observer.*``, ``skyhook.*``, ...) follows the node's own parameters in registration order.
+
+"""
+
+from active_suspension.control.estimators import ESTIMATORS
+from active_suspension.control.laws import LAWS
 from active_suspension.params import Param, ParamTable
 
-ESTIMATOR_METHODS = ('direct', 'observer')
-CONTROL_LAWS = ('counter_force', 'skyhook', 'groundhook', 'lqr', 'preview', 'passive')
+
+def _choices_text(registry):
+    # "'a' (what a does), 'b' (what b does) or 'c' (...)", in registration order
+    items = [f"'{name}' ({spec.summary})" for name, spec in registry.items()]
+    return items[0] if len(items) == 1 else ', '.join(items[:-1]) + ' or ' + items[-1]
+
+
+def _groups(registry):
+    return [param for spec in registry.values() for param in spec.parameters]
 
 
 def _input_params(what, fallback):
@@ -29,56 +46,23 @@ def _input_params(what, fallback):
 
 ESTIMATOR_PARAMS = ParamTable('bump_estimator', [
     Param('method', str, 'direct',
-          "How the road (bump) force is estimated: 'direct' is the paper's DAQ current "
-          "sensor, the measured road force; 'observer' a Kalman filter on the plant model "
-          'from the IMU and suspension sensors alone', choices=ESTIMATOR_METHODS,
-          read_only=True),
-    Param('observer.road_rate', float, 1e5,
-          'Expected rate of change of the road input, the random walk of the observer '
-          '[N/s, or m/s^2 for a displacement road]', 1e-6, 1e12, read_only=True),
+          'How the road (bump) force is estimated: ' + _choices_text(ESTIMATORS),
+          choices=tuple(ESTIMATORS), read_only=True),
     Param('processing_delay', float, 0.0,
           'DAQ processing delay of the estimate; a whole number of plant steps [s]',
           0.0, 1.0, read_only=True),
-] + _input_params('sensors', 'the estimator restarts its filter when they return'))
+] + _groups(ESTIMATORS) + _input_params(
+    'sensors', 'the estimator restarts its filter when they return'))
 
 CONTROLLER_PARAMS = ParamTable('suspension_controller', [
-    Param('law', str, 'counter_force',
-          "Control law: 'counter_force' (the paper: minus gain times the estimated road "
-          "force on each axle), 'skyhook', 'groundhook', 'lqr', 'preview' (wheelbase "
-          "preview at the rear) or 'passive' (no force)", choices=CONTROL_LAWS,
-          read_only=True),
+    Param('law', str, 'counter_force', 'Control law: ' + _choices_text(LAWS),
+          choices=tuple(LAWS), read_only=True),
     Param('active', bool, True, "The paper's ON/OFF switch of the active system"),
     Param('gain', float, 1.0, 'Gain of the counter-force on the estimated road force [-]',
           0.0, 10.0),
     Param('processing_delay', float, 0.001,
           'Controller processing delay; a whole number of plant steps [s]', 0.0, 1.0,
           read_only=True),
-    Param('skyhook.damping', float, 4000.0, 'Skyhook damping per axle [N s/m]', 0.0, 1e6),
-    Param('skyhook.damper_compensation', float, 0.0,
-          'Part of the passive damper the skyhook (and preview) law cancels, a force '
-          'c (v_body - v_wheel) per axle [N s/m]', 0.0, 1e6),
-    Param('groundhook.damping', float, 2000.0, 'Groundhook damping per axle [N s/m]', 0.0,
-          1e6),
-    Param('lqr.weight_accel', float, 1.0,
-          'LQR weight on the vertical acceleration of the mass centre [1/(m/s^2)^2]', 0.0,
-          1e9, read_only=True),
-    Param('lqr.weight_pitch', float, 1000.0, 'LQR weight on pitch [1/rad^2]', 0.0, 1e12,
-          read_only=True),
-    Param('lqr.weight_travel', float, 1000.0, 'LQR weight on suspension travel [1/m^2]',
-          0.0, 1e12, read_only=True),
-    Param('lqr.weight_force', float, 1e-8, 'LQR weight on actuator force [1/N^2]', 1e-15,
-          1.0, read_only=True),
-    Param('lqr.actuator_bandwidth', float, 0.0,
-          "Actuator lag corner the LQR design includes (the plant's actuator.bandwidth); "
-          '0 designs for an ideal actuator [Hz]', 0.0, 10000.0, read_only=True),
-    Param('preview.speed', float, 10.0,
-          'Driving speed the preview assumes when the road follows odometry (otherwise the '
-          "road_profile's speed), for the wheelbase time [m/s]", 0.1, 100.0,
-          read_only=True),
-    Param('preview.lead', float, 0.0,
-          "With wheels: how much earlier than the loop delay the rear's feed-forward is "
-          "sent, to lead the actuator's lag (about 1 / (2 pi actuator.bandwidth)) [s]",
-          0.0, 1.0, read_only=True),
-] + _input_params(
+] + _groups(LAWS) + _input_params(
     'estimates', 'the controller commands zero force (passive) until they return, then '
     'restarts its law'))
