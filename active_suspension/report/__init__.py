@@ -9,11 +9,8 @@ Reports of runs: bags and offline runs in, numbers and the seed paper's figures 
 * :mod:`.metrics`: a run's measures, :func:`active_suspension.metrics.summary.summarize` as
   for ``suspension simulate``, and the comparison of an active run with a passive one;
 * :mod:`.figures`: the paper's Figs. 6-9 and the delay sweep (matplotlib);
-* :mod:`.document`: ``report.md`` and ``metrics.json``;
-* :mod:`.recording`: the package's topics and the recorder node's parameters.
+* :mod:`.document`: ``report.md`` and ``metrics.json``.
 
-Nothing here imports rclpy when imported (``suspension report`` runs without ROS); this
-package module imports nothing, so the recorder node and ``suspension readme`` reach
-:mod:`.recording` without numpy, scipy or matplotlib.
+Nothing here imports rclpy when imported (``suspension report`` runs without ROS).
 
 """
