@@ -11,16 +11,12 @@ README.md; ``suspension readme`` rewrites them from the parameter tables and
 
 import re
 
+from active_suspension import contract
+
 
 def parameter_tables():
-    """Return the parameter table of every node, by node name."""
-    from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
-    from active_suspension.report.recording import RECORDER_PARAMS
-    from active_suspension.road import ROAD_PROFILE_PARAMS
-    from active_suspension.model.parameters import PLANT_PARAMS
-    return {table.node: table for table in (ROAD_PROFILE_PARAMS, PLANT_PARAMS,
-                                            ESTIMATOR_PARAMS, CONTROLLER_PARAMS,
-                                            RECORDER_PARAMS)}
+    """Return the parameter table of every node, by node name (from the contract)."""
+    return contract.parameter_tables()
 
 
 def _pattern(node):

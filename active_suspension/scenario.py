@@ -14,12 +14,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict
 
+from active_suspension.contract import node_names
 from active_suspension.params import flatten, ParameterError, ParamTable
 import yaml
 
-#: The nodes a scenario file may configure (DESIGN section 3).
-NODE_NAMES = ('road_profile', 'suspension_plant', 'bump_estimator', 'suspension_controller',
-              'recorder')
+#: The nodes a scenario file may configure, by node name: every node of the package
+#: (docs/architecture.md, "The node graph").
+NODE_NAMES = node_names()
 
 
 class ScenarioError(ParameterError):

@@ -25,6 +25,7 @@ from pathlib import Path
 import subprocess
 import sys
 
+from active_suspension.contract import GRAPH
 import pytest
 from ros_process import private_domain_id, process_sockets, rtps_ports, wait_for
 from test_fault_stall import child_pid
@@ -33,7 +34,7 @@ pytestmark = pytest.mark.slow
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
-NODES = ('road_profile', 'estimator', 'plant', 'controller')
+NODES = tuple(spec.executable for spec in GRAPH)
 #: Ports rmw_fastrtps binds on 0.0.0.0 whatever the domain, one per participant on the
 #: machine, the shared-memory transport's (fastrtps_port7xxx in /dev/shm), taken from 7000
 #: up as they are free (measured: 7000 in a clean CI run, 7010 for a lone node, 7011,

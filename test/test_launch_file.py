@@ -13,12 +13,13 @@ import ast
 from pathlib import Path
 import re
 
+from active_suspension.contract import GRAPH
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILES = sorted((ROOT / 'launch').glob('*.launch.py'))
-NODE_NAMES = {'road_profile': 'road_profile', 'estimator': 'bump_estimator',
-              'plant': 'suspension_plant', 'controller': 'suspension_controller'}
+#: The graph's node name by executable, from the contract.
+NODE_NAMES = {spec.executable: spec.name for spec in GRAPH}
 
 
 def console_scripts():

@@ -45,25 +45,20 @@ import sys
 import tempfile
 import time
 
-from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension import contract
+from active_suspension.contract import PACKAGE, PEAK_LOG
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
-from active_suspension.report.recording import RECORDER_PARAMS
-from active_suspension.road.parameters import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 
-PACKAGE = 'active_suspension'
-#: Start order: the controller last, so the lockstep plant starts once the others listen.
-NODES = ('road_profile', 'estimator', 'plant', 'controller')
+#: Start order of a run's four nodes (the controller last, so the lockstep plant starts once
+#: the others listen), by executable.
+NODES = tuple(spec.executable for spec in contract.GRAPH)
 #: Wall time a node gets to stop after SIGINT before SIGKILL [s].
 STOP_TIMEOUT = 10.0
 POLL_PERIOD = 0.1  # [s]
-#: The plant node's last log line starts so (its PEAK_LOG; this module never imports rclpy).
-PEAK_LOG = 'peak |z| [m]:'
 #: Every node's parameter table, by executable.
-PARAMETER_TABLES = {'road_profile': ROAD_PROFILE_PARAMS, 'estimator': ESTIMATOR_PARAMS,
-                    'plant': PLANT_PARAMS, 'controller': CONTROLLER_PARAMS,
-                    'recorder': RECORDER_PARAMS}
+PARAMETER_TABLES = {executable: spec.parameters for executable, spec in contract.NODES.items()}
 #: Default ``--timeout``: a start-up allowance plus wall seconds per simulated second (the
 #: lockstep paper scenario runs at a real-time factor of about 0.25 on a loaded 2-core
 #: machine, 40 s for its 10 s).
@@ -71,13 +66,7 @@ TIMEOUT_BASE, TIMEOUT_PER_SECOND = 60.0, 20.0
 #: Exit code of a run ended by ``--timeout``.
 EXIT_TIMEOUT = 3
 #: What the plant waits for from each node, in the graph's lockstep order.
-WAITS_FOR = {
-    'road_profile': 'road/profile (the road_profile node answers each /clock tick)',
-    'estimator': 'actuator/command (the controller waits for estimate/road_force, and '
-                 'estimate/state with law lqr, from the estimator)',
-    'controller': 'actuator/command (from the controller)',
-    'recorder': 'the recorder to acknowledge its messages',
-}
+WAITS_FOR = contract.waits_for()
 
 
 def add_arguments(parser):
@@ -220,7 +209,7 @@ class Graph:
         topics 1.4 s after the plant had started).
 
         """
-        order = [n for n in ('recorder',) if n in self.commands] + list(NODES)
+        order = [name for name in contract.START_ORDER if name in self.commands]
         for name in order:
             with open(self.log_dir / f'{name}.log', 'wb') as output:
                 self.processes[name] = subprocess.Popen(
@@ -284,8 +273,7 @@ class Graph:
         if 'plant' in stopped:
             parts.append(f'the plant itself (pid {self.processes["plant"].pid}) is stopped '
                          '(SIGSTOP)')
-        for name in (n for n in ('road_profile', 'estimator', 'controller', 'recorder')
-                     if n in stopped or n in dead):
+        for name in (n for n in WAITS_FOR if n in stopped or n in dead):
             how = 'is stopped (SIGSTOP)' if name in stopped else 'is gone'
             parts.append(f'the plant waits for {WAITS_FOR[name]}: {name} (pid '
                          f'{self.processes[name].pid}) {how}')

@@ -45,10 +45,10 @@ import sys
 import threading
 import time
 
+from active_suspension.contract import RECORDED_TOPICS, RECORDER_PARAMS, split_topics
 from active_suspension.nodes.common import declare_parameters, EXIT_PARAMETER_ERROR
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import ParameterError
-from active_suspension.report.recording import PACKAGE_TOPICS, RECORDER_PARAMS, split_topics
 from builtin_interfaces.msg import Time
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -169,7 +169,7 @@ class RecorderNode(Node):
         self.message_count = 0
         self._stop_ns = None  # system time of the stop request, while draining
         self._lock = threading.Lock()
-        known = {self.resolve_topic_name(name): msgtype for name, msgtype in PACKAGE_TOPICS}
+        known = {self.resolve_topic_name(name): msgtype for name, msgtype in RECORDED_TOPICS}
         for topic in self.wanted:
             if topic in known:
                 # The package's own topics are subscribed before any publisher shows up, so
