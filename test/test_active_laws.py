@@ -122,10 +122,10 @@ def test_a_second_registration_and_a_parameter_outside_the_group_are_refused():
 
     with pytest.raises(ValueError, match=r"law 'skyhook': registered twice \(Skyhook, Again\)"):
         register_law('skyhook', 'again')(Again)
-    with pytest.raises(ValueError, match=r"law 'toy': parameter 'gain2' is not in its group "
-                                         r'toy\.\*'):
-        register_law('toy', 'a toy', [Param('gain2', float, 1.0, 'Gain [-]')])(Again)
-    assert LAWS['skyhook'].law.__name__ == 'Skyhook' and 'toy' not in LAWS
+    with pytest.raises(ValueError, match=r"law 'sketch': parameter 'gain2' is not in its group "
+                                         r'sketch\.\*'):
+        register_law('sketch', 'a sketch', [Param('gain2', float, 1.0, 'Gain [-]')])(Again)
+    assert LAWS['skyhook'].law.__name__ == 'Skyhook' and 'sketch' not in LAWS
 
 
 def test_an_unknown_law_is_named():
