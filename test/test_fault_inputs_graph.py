@@ -28,7 +28,8 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.sensors import MEASUREMENTS
-from active_suspension.nodes.messages import estimate_messages, MAX_PENDING, sensor_messages
+from active_suspension.nodes.messages import estimate_messages, sensor_messages
+from active_suspension.protocol.inputs import MAX_PENDING
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
 from builtin_interfaces.msg import Time

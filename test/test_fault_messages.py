@@ -3,7 +3,7 @@
 """
 Bad messages at the estimator and controller, without ROS: unit tests and hypothesis fuzz.
 
-* every adapter of :mod:`active_suspension.nodes.messages` lets only ``MessageError``
+* every adapter of :mod:`active_suspension.nodes.messages` lets only ``InputError``
   escape, whatever a message holds (random names, arrays of random lengths with nan, inf
   and huge values, random stamps), and names the reason it is dropped for;
 * :class:`~active_suspension.nodes.messages.StepInput` holds stamps to their window
@@ -16,18 +16,19 @@ Bad messages at the estimator and controller, without ROS: unit tests and hypoth
 
 import math
 from pathlib import Path
-from types import SimpleNamespace
 
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.nodes.messages import (
-    command_values, DROP_REASONS, estimate_from_messages, estimate_from_values,
+    command_values, estimate_from_messages, estimate_from_values,
     estimate_messages, estimate_parsers, estimate_road_force_values, estimate_state_values,
-    imu_message, imu_values, joint_state, joint_values, MAX_PENDING, measurement_from_values,
-    measurement_vector, MessageError, road_force_values, sensor_messages, SENSOR_PARSERS,
-    StampSynchronizer, StepInput, suspension_values, take_step_input, VALUE_LIMIT)
+    imu_message, imu_values, joint_state, joint_values, measurement_from_values,
+    measurement_vector, road_force_values, sensor_messages, SENSOR_PARSERS, suspension_values,
+    VALUE_LIMIT)
+from active_suspension.protocol.inputs import MAX_PENDING, StampSynchronizer, StepInput
+from active_suspension.protocol.stamps import DROP_REASONS, InputError
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import ControllerCore, EstimatorCore, LoopConfig
 from active_suspension.vehicle import AXLES
@@ -82,7 +83,7 @@ def good_estimates(stamp, state_names=STATE_NAMES, plant=PAPER_PLANT):
 # Unit tests: each reason -----------------------------------------------------------------
 
 def reason_of(function, *args, **kwargs):
-    with pytest.raises(MessageError) as raised:
+    with pytest.raises(InputError) as raised:
         function(*args, **kwargs)
     return raised.value.reason
 
@@ -117,8 +118,8 @@ def test_the_plant_side_adapters_read_as_before():
     assert command_values(command).tolist() == [1e12, -3.0]
     assert reason_of(command_values, command, exact=True) == 'names'
     assert reason_of(command_values, command, limit=1e6) == 'range'
-    assert issubclass(MessageError, ValueError)
-    assert MessageError('no reason given').reason in DROP_REASONS
+    assert issubclass(InputError, ValueError)
+    assert InputError('no reason given').reason in DROP_REASONS
 
 
 def test_imu_values_reasons():
@@ -155,17 +156,17 @@ def test_sensor_and_estimate_messages_round_trip():
 
 def test_stamp_synchronizer_pairs_and_bounds_its_pending_steps():
     sync = StampSynchronizer(('a', 'b'), max_pending=4)
-    assert sync.add('a', 10, 1) is None
-    assert sync.add('b', 10, 2) == ('new', {'a': 1, 'b': 2})
-    assert sync.add('a', 10, 1) is None
-    assert sync.add('b', 10, 2)[0] == 'repeat'
-    assert sync.add('a', 5, 1) == ('old', None)
+    assert sync.add('a', 10, 1) == []
+    assert sync.add('b', 10, 2) == [('new', 10, {'a': 1, 'b': 2})]
+    assert sync.add('a', 10, 1) == []
+    assert sync.add('b', 10, 2)[0][0] == 'repeat'
+    assert sync.add('a', 5, 1) == [('old', 5, None)]
     for stamp in range(11, 1011):      # a flood of distinct stamps
         sync.add('a', stamp, 0)
     assert sync.pending == 4 and sync.evicted == 996
     # The earliest pending steps are the ones kept ('b' has delivered nothing later, so
     # they can still complete): the next genuine step completes.
-    assert sync.add('b', 11, 0)[0] == 'new'
+    assert sync.add('b', 11, 0)[0][0] == 'new'
     assert sync.pending == 3 and sync.dropped == 0
 
 
@@ -180,9 +181,8 @@ def test_stamp_synchronizer_recovers_from_a_topic_lagging_past_its_bound():
     completed = []
 
     def add(topic, stamp):
-        result = sync.add(topic, stamp, stamp)
-        if result is not None:
-            completed.append((result[0], stamp))
+        for kind, _, _ in sync.add(topic, stamp, stamp):
+            completed.append((kind, stamp))
 
     for step in range(2000):
         for topic in ('imu', 'suspension'):
@@ -208,19 +208,13 @@ def test_stamp_synchronizer_keeps_the_steps_in_use_against_a_flood_ahead():
     for stamp in range(1000, 1064):
         sync.add('a', stamp, 0)
     for step in range(1, 50):
-        assert sync.add('a', step, 0) is None
-        assert sync.add('b', step, 0) == ('new', {'a': 0, 'b': 0})
+        assert sync.add('a', step, 0) == []
+        assert sync.add('b', step, 0) == [('new', step, {'a': 0, 'b': 0})]
 
 
-class FakeNode:
-    """What take_step_input needs of a node: a clock and a StepInput."""
-
-    def __init__(self, step_input, now_ns=0):
-        self.step_input = step_input
-        self.now_ns = now_ns
-
-    def get_clock(self):
-        return SimpleNamespace(now=lambda: SimpleNamespace(nanoseconds=self.now_ns))
+def last(steps):
+    """Return the last step a take released, or None."""
+    return steps[-1] if steps else None
 
 
 def sensor_input(lockstep=True, max_ahead=0.1, max_age=0.5, **kwargs):
@@ -230,30 +224,28 @@ def sensor_input(lockstep=True, max_ahead=0.1, max_age=0.5, **kwargs):
 
 def test_lockstep_stamp_window():
     inputs = sensor_input(lockstep=True)
-    node = FakeNode(inputs, now_ns=0)
-    republished = []
     for stamp in (0, DT_NS):
-        node.now_ns = stamp
-        results = [take_step_input(node, t, m, lambda: republished.append(1))
-                   for t, m in good_sensors(stamp).items()]
-        assert results[:2] == [None, None] and results[2][0] == stamp
+        results = [last(inputs.take(t, m, stamp)) for t, m in good_sensors(stamp).items()]
+        assert results[:2] == [None, None] and results[2][:2] == ('new', stamp)
     # A resend of the last step is answered again, not counted as a drop.
-    for topic, message in good_sensors(DT_NS).items():
-        take_step_input(node, topic, message, lambda: republished.append(1))
-    assert republished == [1] and inputs.rejected == 0
-    # Older than the last step, before the start of time, too far ahead: dropped, counted.
-    bad = [good_sensors(0)['sensors/imu'],
+    results = [last(inputs.take(t, m, DT_NS)) for t, m in good_sensors(DT_NS).items()]
+    assert results[2] == ('repeat', DT_NS, None) and inputs.rejected == 0
+    # A step answered before, sent again (its answer was lost): answered again.
+    results = [last(inputs.take(t, m, DT_NS)) for t, m in good_sensors(0).items()]
+    assert results[2] == ('repeat', 0, None) and inputs.rejected == 0
+    # Older than the steps answered, before the start of time, too far ahead: dropped.
+    bad = [good_sensors(DT_NS // 2)['sensors/imu'],
            stamped(good_sensors(0)['sensors/imu'], sec=-5, nanosec=0),
            stamped(good_sensors(0)['sensors/imu'], sec=0, nanosec=2_000_000_000),
            # beyond the node's clock (DT_NS) plus one step plus input_max_ahead
            good_sensors(2 * DT_NS + 100_000_001)['sensors/imu'],
            good_sensors(10 ** 18)['sensors/imu']]
     for message in bad:
-        assert take_step_input(node, 'sensors/imu', message, None) is None
+        assert inputs.take('sensors/imu', message, DT_NS) == []
     assert inputs.dropped['sensors/imu']['stamp'] == len(bad)
     # Within the window ahead (the node's clock may lag the plant's messages): taken.
     assert inputs.take('sensors/imu', good_sensors(DT_NS + 100_000_000)['sensors/imu'],
-                       DT_NS) is None
+                       DT_NS) == []
     assert inputs.dropped['sensors/imu']['stamp'] == len(bad)
     assert inputs.synchronizer.pending == 1
 
@@ -264,12 +256,12 @@ def test_lockstep_window_allows_the_step_whose_clock_comes_after_its_sensors():
     # are taken, two steps ahead are not.
     inputs = sensor_input(lockstep=True, max_ahead=0.0)
     for topic, message in good_sensors(0).items():
-        result = inputs.take(topic, message, 0)
+        result = last(inputs.take(topic, message, 0))
     assert result[0] == 'new'
     for topic, message in good_sensors(DT_NS).items():
-        result = inputs.take(topic, message, 0)
+        result = last(inputs.take(topic, message, 0))
     assert result[0] == 'new' and inputs.rejected == 0
-    assert inputs.take('sensors/imu', good_sensors(3 * DT_NS)['sensors/imu'], DT_NS) is None
+    assert inputs.take('sensors/imu', good_sensors(3 * DT_NS)['sensors/imu'], DT_NS) == []
     assert inputs.dropped['sensors/imu']['stamp'] == 1
     # the clock read only when the stamp is beyond the last step's window
     reads = []
@@ -298,7 +290,7 @@ def test_stale_report_names_the_stale_inputs():
     inputs = StepInput(estimate_parsers(STATE_NAMES), False, 1e-3, 0.1, 0.5)
     now = 50 * 10 ** 9
     for topic, message in good_estimates(now).items():
-        result = inputs.take(topic, message, now, wall=100.0)
+        result = last(inputs.take(topic, message, now, wall=100.0))
     assert result[0] == 'new'
     assert inputs.stale_report(100.2, 0.25, now, 'estimates') == ''
     report = inputs.stale_report(100.35, 0.25, now, 'estimates')
@@ -323,7 +315,7 @@ def test_drop_counts_per_topic_and_reason():
     road.name = ['front', 'middle']
     for topic, message in (('sensors/imu', imu), ('sensors/suspension', suspension),
                            ('sensors/road_force', road)):
-        assert inputs.take(topic, message, 0) is None
+        assert inputs.take(topic, message, 0) == []
     assert inputs.dropped['sensors/imu']['non-finite'] == 1
     assert inputs.dropped['sensors/suspension']['size'] == 1
     assert inputs.dropped['sensors/road_force']['names'] == 1
@@ -379,7 +371,7 @@ def imus(draw):
 def only_message_error(function, *args):
     try:
         result = function(*args)
-    except MessageError as error:
+    except InputError as error:
         assert error.reason in DROP_REASONS
         return None
     for array in result if isinstance(result, tuple) else (result,):
@@ -406,7 +398,7 @@ def test_fuzz_adapters_raise_only_message_error(a, b, imu):
     try:
         estimate = estimate_from_messages(a, b, STATE_NAMES)
         assert np.all(np.isfinite(estimate.to_vector()))
-    except MessageError:
+    except InputError:
         pass
 
 
@@ -442,12 +434,13 @@ def test_fuzz_estimator_step_handling_keeps_the_state_finite(steps, method, lock
     taken = 0
     for now, messages in steps:
         for topic, message in messages:
-            result = inputs.take(topic, message, now)
-            if result is not None and result[0] == 'new':
-                sample = measurement_from_values(*(result[2][t] for t in SENSOR_TOPICS))
+            for kind, stamp, values in inputs.take(topic, message, now):
+                if kind != 'new':
+                    continue
+                sample = measurement_from_values(*(values[t] for t in SENSOR_TOPICS))
                 estimate = core.step(sample)
                 assert np.all(np.isfinite(estimate.to_vector()))
-                answer = estimate_messages(result[1], estimate, STATE_NAMES)
+                answer = estimate_messages(stamp, estimate, STATE_NAMES)
                 assert all(np.all(np.isfinite(m.position)) for m in answer)
                 taken += 1
     assert inputs.synchronizer.pending <= 8
@@ -495,9 +488,10 @@ def test_fuzz_controller_step_handling_keeps_commands_finite(steps, law, lockste
                        max_pending=8)
     for now, messages in steps:
         for topic, message in messages:
-            result = inputs.take(topic, message, now)
-            if result is not None and result[0] == 'new':
-                estimate = estimate_from_values(*(result[2][t] for t in ESTIMATE_TOPICS))
+            for kind, _, values in inputs.take(topic, message, now):
+                if kind != 'new':
+                    continue
+                estimate = estimate_from_values(*(values[t] for t in ESTIMATE_TOPICS))
                 command = core.step(estimate)
                 assert np.all(np.isfinite(command)), (law, command)
                 TAKEN[law] = TAKEN.get(law, 0) + 1

@@ -301,7 +301,7 @@ def test_a_recorder_that_writes_no_states_does_not_hold_the_plant(launcher, grap
     # A recorder of /clock and /diagnostics only: ready (every topic it records matched),
     # so the lockstep plant starts, but its bag never gets a suspension/state. The plant
     # holds at step RECORDER_LAG_STEPS, then goes on RECORDER_TIMEOUT later and says so.
-    from active_suspension.nodes.plant import RECORDER_LAG_STEPS, RECORDER_TIMEOUT
+    from active_suspension.protocol.plant import RECORDER_LAG_STEPS, RECORDER_TIMEOUT
     from ros_process import describe_all, scenario_copy, start_graph
     scenario = scenario_copy(REPO / 'config' / 'paper_bump.yaml', tmp_path / 'short.yaml',
                              {'suspension_plant': {'duration': 2.0}})

@@ -61,6 +61,15 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           "step's command in lockstep mode, a new one in realtime mode) before it applies "
           'zero force (passive) and reports stale commands; it resumes when commands '
           'return [s]', 0.001, 3600.0, read_only=True),
+    Param('input_max_ahead', float, 0.1,
+          'A road sample or command stamped further ahead than this of the plant (lockstep: '
+          'of its step, and at least 100 steps, for the road look-ahead and pipelined '
+          'sensor sets; realtime: of the wall clock) is dropped and counted [s]', 0.0,
+          3600.0, read_only=True),
+    Param('input_max_age', float, 1.0,
+          'Realtime mode: a road sample or command older than this when it arrives is '
+          'dropped and counted (a stalled or replaying sender) [s]', 0.001, 3600.0,
+          read_only=True),
     Param('sensor_delay', float, 0.0,
           'Acquisition delay of every sensor; a whole number of steps [s]', 0.0, 1.0,
           read_only=True),

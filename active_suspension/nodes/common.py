@@ -263,8 +263,9 @@ def diagnostic_array(node: Node, task: str, level, message: str, values):
         The reporting node.
     task : str
         What is reported; the status is named ``'<fully qualified node name>: <task>'``.
-    level : bytes
-        ``DiagnosticStatus.OK``, ``WARN``, ``ERROR`` or ``STALE``.
+    level : bytes or int
+        ``DiagnosticStatus.OK``, ``WARN``, ``ERROR`` or ``STALE`` (or the numbers of
+        :mod:`active_suspension.protocol.status`).
     message : str
         One-line summary.
     values : mapping
@@ -272,12 +273,40 @@ def diagnostic_array(node: Node, task: str, level, message: str, values):
 
     """
     status = DiagnosticStatus(
-        level=level, name=f'{node.get_fully_qualified_name()}: {task}', message=message,
+        level=bytes([level]) if isinstance(level, int) else level,
+        name=f'{node.get_fully_qualified_name()}: {task}', message=message,
         hardware_id=node.get_fully_qualified_name(),
         values=[KeyValue(key=str(key), value=_text(value)) for key, value in values.items()])
     diagnostics = DiagnosticArray(status=[status])
     diagnostics.header.stamp = node.get_clock().now().to_msg()
     return diagnostics
+
+
+class NodeLog:
+    """
+    A node's logger as the protocol objects call it: ``info``, ``warning``, ``error``.
+
+    ``warning(text, throttle=S)`` logs at most once every ``S`` seconds.
+
+    """
+
+    def __init__(self, node: Node):
+        self._logger = node.get_logger()
+
+    def info(self, text):
+        """Log ``text`` at INFO."""
+        self._logger.info(text)
+
+    def warning(self, text, throttle=None):
+        """Log ``text`` at WARN (at most once every ``throttle`` seconds)."""
+        if throttle:
+            self._logger.warning(text, throttle_duration_sec=throttle)
+        else:
+            self._logger.warning(text)
+
+    def error(self, text):
+        """Log ``text`` at ERROR."""
+        self._logger.error(text)
 
 
 def _text(value):

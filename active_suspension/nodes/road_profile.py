@@ -34,13 +34,13 @@ Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X
 
 """
 
-import collections
 import sys
 
 from active_suspension.nodes.common import (
-    changed_values, declare_parameters, diagnostic_array, parameter_values, run_node)
+    changed_values, declare_parameters, diagnostic_array, NodeLog, parameter_values, run_node)
 from active_suspension.nodes.messages import joint_state, queue_depth
 from active_suspension.params import ParameterError
+from active_suspension.protocol.road import RoadClock
 from active_suspension.road import (
     AxleSampler, DistanceIntegrator, profile_from_params, ROAD_PROFILE_PARAMS)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -55,8 +55,23 @@ from sensor_msgs.msg import JointState
 
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
-#: Samples kept to answer a repeated /clock tick with (more than the look-ahead).
-RESEND_MEMORY = 64
+
+
+def road_message(sampler, integrator, t, nanoseconds, standing=False):
+    """
+    Return ``road/profile`` at ``t`` [s] of the drive, stamped ``nanoseconds``.
+
+    The distance and speed come from ``integrator`` (a car ``standing`` has speed zero),
+    the heights and rates under both axles from ``sampler``; the integrator forgets what
+    lies before ``t``. Returns ``(message, distance, speed)``.
+
+    """
+    distance = integrator.distance(t)
+    speed = 0.0 if standing else integrator.speed(t)
+    heights, rates = sampler.sample(distance, speed)
+    integrator.forget_before(t)
+    return (joint_state(AxleSampler.AXLES, nanoseconds, heights.tolist(), rates.tolist()),
+            distance, speed)
 
 
 class RoadProfileNode(Node):
@@ -95,15 +110,12 @@ class RoadProfileNode(Node):
         self.diagnostics_publisher = self.create_publisher(
             DiagnosticArray, '/diagnostics', 10)
         self.samples_published = 0
-        self.resent = 0
-        self._sent = collections.OrderedDict()     # stamp [ns] -> the sample sent
         self._last_sample = None
         self._window_start = (self.get_clock().now().nanoseconds, 0)
-        self._period_ns = int(round(1e9 / self.params['rate_hz']))
-        self._next_sample_ns = None
-        self._last_clock_ns = None
-        self._lookahead = (self.params['lockstep_lookahead']
-                           if self.params['speed_source'] == 'parameter' else 0)
+        self.road_clock = RoadClock(
+            int(round(1e9 / self.params['rate_hz'])),
+            self.params['lockstep_lookahead'] if self.params['speed_source'] == 'parameter'
+            else 0, self.publish_sample, self.profile_publisher.publish, NodeLog(self))
         if use_sim_time:
             # One sample per period of simulated time, taken when /clock reaches it, the
             # first one at the first /clock message (time zero in a lockstep run). Best
@@ -142,53 +154,20 @@ class RoadProfileNode(Node):
 
     def on_clock(self, message):
         """Sample the road when simulated time reaches the next sample time (and ahead)."""
-        nanoseconds = Time.from_msg(message.clock).nanoseconds
-        if self._last_clock_ns is not None and nanoseconds < self._last_clock_ns:
-            self.get_logger().warning(
-                'simulated time went back: no samples until it passes '
-                f'{self._next_sample_ns / 1e9:.9f} s again (restart the node to restart '
-                'the drive)', throttle_duration_sec=5.0)
-            return
-        if nanoseconds == self._last_clock_ns:
-            # The same tick again: a lockstep plant resending a step whose sample it did not
-            # get (or a probe doing so). Answer with the samples sent from that time on, as
-            # sent: the look-ahead ones went out with the first tick too, and a reader matched
-            # only after that burst (discovery is not symmetric) lost them all.
-            for stamp, sent in self._sent.items():
-                if stamp >= nanoseconds:
-                    self.profile_publisher.publish(sent)
-                    self.resent += 1
-            return
-        self._last_clock_ns = nanoseconds
-        if self._next_sample_ns is None or nanoseconds >= self._next_sample_ns:
-            self.publish_sample(nanoseconds)
-            self._next_sample_ns = (nanoseconds // self._period_ns + 1) * self._period_ns
-        # The road ahead (speed from the parameter: known in advance), so a lockstep plant
-        # finds the next step's sample waiting instead of asking for it.
-        horizon = nanoseconds + self._lookahead * self._period_ns
-        while self._next_sample_ns <= horizon:
-            self.publish_sample(self._next_sample_ns)
-            self._next_sample_ns += self._period_ns
+        self.road_clock.tick(Time.from_msg(message.clock).nanoseconds)
 
     def publish_sample(self, nanoseconds):
         """Publish the road under both axles at a time of the node's clock [ns]."""
         t = self._seconds(nanoseconds)
-        distance = self.integrator.distance(t)
-        speed = self.integrator.speed(t) if self._epoch_ns is not None else 0.0
-        heights, rates = self.sampler.sample(distance, speed)
         if self.samples_published == 0:
             # the first rate window starts at the first sample, not at the node's start-up
-            # (a CI run's first status read 133 Hz of 200 while the timer ran on time)
             self._window_start = (self.get_clock().now().nanoseconds, 0)
-        message = joint_state(AxleSampler.AXLES, nanoseconds, heights.tolist(),
-                              rates.tolist())
+        message, distance, speed = road_message(self.sampler, self.integrator, t, nanoseconds,
+                                                standing=self._epoch_ns is None)
         self.profile_publisher.publish(message)
-        self._sent[nanoseconds] = message
-        if len(self._sent) > RESEND_MEMORY:
-            self._sent.popitem(last=False)
-        self.integrator.forget_before(t)
         self.samples_published += 1
         self._last_sample = (t, distance, speed)
+        return message
 
     def on_odometry(self, message):
         """Add the forward speed of an odometry message to the distance integration."""
@@ -246,7 +225,7 @@ class RoadProfileNode(Node):
             'rate_hz [Hz]': self.params['rate_hz'],
             'publish rate [Hz]': rate,
             'samples published': self.samples_published,
-            'samples sent again (repeated ticks)': self.resent,
+            'samples sent again (repeated ticks)': self.road_clock.resent,
             'distance [m]': distance,
             'speed [m/s]': speed,
         }
