@@ -283,8 +283,10 @@ def test_every_node_has_exactly_the_contracts_endpoints(case, tmp_path, monkeypa
                 _expected(node, spec, _settings(spec, sections)), executable
             executor.add_node(node)
     finally:
+        # the spin ends before a node goes: the graph is complete here, and a plant that
+        # started stepping must not publish through a destroyed publisher
         executor.shutdown(timeout_sec=5.0)
+        spinner.join(timeout=5.0)
         for node in nodes.values():
             node.destroy_node()
         rclpy.try_shutdown()
-        spinner.join(timeout=5.0)

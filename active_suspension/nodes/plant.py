@@ -188,6 +188,7 @@ class PlantNode(Node):
             self.watchdog_timer = self.create_timer(WATCHDOG_PERIOD, self.on_watchdog,
                                                     clock=steady)
         else:
+            self.stopping = threading.Event()
             self.step_thread = threading.Thread(
                 target=self.run_realtime, name='realtime_steps', daemon=True)
             self.step_thread.start()
@@ -236,16 +237,14 @@ class PlantNode(Node):
         protocol = self.protocol
         try:
             while protocol.phase is Phase.STARTING:
-                if not self.context.ok():
-                    return
                 if protocol.try_start(time.monotonic()):
                     protocol.phase = Phase.RUNNING
-                else:
-                    time.sleep(WATCHDOG_PERIOD)
+                elif self.stopping.wait(WATCHDOG_PERIOD):
+                    return
             while protocol.phase is Phase.RUNNING:
                 delay = protocol.deadline() - time.monotonic()
-                if delay > 0:
-                    time.sleep(delay)
+                if self.stopping.wait(max(delay, 0.0)):
+                    return
                 protocol.realtime_step(time.monotonic(), self.get_clock().now().nanoseconds)
         except Exception as error:  # noqa: B902 (the context shut down under the thread)
             if self.context.ok():
@@ -254,6 +253,13 @@ class PlantNode(Node):
                     self.finished.set_result(1)
 
     # The end ------------------------------------------------------------------------
+
+    def destroy_node(self):
+        """Stop the realtime thread first: it must not publish through a destroyed node."""
+        if hasattr(self, 'stopping'):
+            self.stopping.set()
+            self.step_thread.join(timeout=1.0)
+        super().destroy_node()
 
     def finished_run(self):
         """End the node once the scenario ended: the last acknowledgements, the report."""
