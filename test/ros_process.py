@@ -9,7 +9,9 @@ Helpers for tests that run the package's nodes as real processes.
 * :class:`ProcessLauncher` starts them with ``--ros-args`` (parameters file, ``-p k:=v``,
   remappings) on a test-private ROS domain, discovery limited to this machine, output
   captured to a file for failure messages, and stops them all (SIGINT, then SIGKILL):
-  create it in a fixture and call :meth:`ProcessLauncher.stop_all` in its finalizer;
+  create it in a fixture and call :meth:`ProcessLauncher.stop_all` in its finalizer.
+  The processes are started and stopped by :mod:`active_suspension.cli.processes`, the
+  code ``suspension bringup`` uses, so the tests run the nodes as bringup does;
 * :class:`GraphProbe` is the test's own side of the graph: a private ``rclpy.Context`` on
   the same domain, one node, an executor spinning in a daemon thread;
 * :func:`wait_for` polls a condition until a timeout.
@@ -21,13 +23,11 @@ The fixtures ``domain_id``, ``launcher`` and ``probe`` that use these are in con
 import itertools
 import os
 from pathlib import Path
-import signal
-import subprocess
-import sys
 import threading
 import time
 
-from active_suspension.cli import bringup
+from active_suspension.cli import processes as node_processes
+from active_suspension.cli.processes import parameter_argument  # noqa: F401 (for the tests)
 from active_suspension.nodes.executor import LeanExecutor
 import rclpy
 from rclpy.duration import Duration
@@ -63,39 +63,12 @@ def find_executable(name, package=PACKAGE):
         When it is nowhere.
 
     """
-    found = bringup.find_executable(name, package)
-    if found:
-        return found
-    raise FileNotFoundError(f'executable {name!r} of {package} not found (ament index, '
-                            f'{Path(sys.prefix, "bin")}, PATH)')
+    return node_processes.require_executable(name, package)
 
 
 def ros_environment(domain_id, log_dir=None):
     """Return a copy of the environment for a node process on ``domain_id``, local only."""
-    environment = dict(os.environ)
-    environment.update({
-        'ROS_DOMAIN_ID': str(domain_id),
-        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-        'PYTHONUNBUFFERED': '1',
-        'RCUTILS_LOGGING_BUFFERED_STREAM': '0',
-    })
-    environment.pop('ROS_STATIC_PEERS', None)
-    if log_dir is not None:
-        environment['ROS_LOG_DIR'] = str(log_dir)
-    return environment
-
-
-def parameter_argument(name, value):
-    """Return the ``name:=value`` text of a ``-p`` argument (YAML value, strings quoted)."""
-    if isinstance(value, bool):
-        text = 'true' if value else 'false'
-    elif isinstance(value, str):
-        text = "'" + value.replace("'", "''") + "'"
-    elif isinstance(value, (list, tuple)):
-        text = '[' + ', '.join(repr(float(v)) for v in value) + ']'
-    else:
-        text = repr(value)
-    return f'{name}:={text}'
+    return node_processes.node_environment(domain_id, log_dir=log_dir)
 
 
 def write_params_file(path, node_name, parameters):
@@ -119,70 +92,22 @@ def write_params_file(path, node_name, parameters):
     return path
 
 
-class RosProcess:
+class RosProcess(node_processes.NodeProcess):
     """
-    One node process, started with ``--ros-args``; output captured to a file.
+    One node process (:class:`~active_suspension.cli.processes.NodeProcess`), for a test.
 
-    Parameters
-    ----------
-    command : list of str
-        The executable and its ``--ros-args`` arguments.
-    environment : dict
-        Its environment (see :func:`ros_environment`).
-    output_path : Path
-        File receiving its stdout and stderr.
+    ``process`` is its ``subprocess.Popen`` (to send it SIGSTOP, SIGKILL);
+    :meth:`describe` is for assertion messages.
 
     """
-
-    def __init__(self, command, environment, output_path):
-        self.command = list(command)
-        self.environment = environment
-        self.output_path = Path(output_path)
-        self.process = None
-
-    def start(self):
-        """Start the process."""
-        with open(self.output_path, 'wb') as output:
-            self.process = subprocess.Popen(
-                self.command, env=self.environment, stdout=output,
-                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                preexec_fn=bringup.die_with_parent)
-        return self
-
-    @property
-    def output(self):
-        """Return everything the process printed so far."""
-        try:
-            return self.output_path.read_text(errors='replace')
-        except FileNotFoundError:
-            return ''
-
-    @property
-    def running(self):
-        """Return True while the process runs."""
-        return self.process is not None and self.process.poll() is None
-
-    def wait(self, timeout):
-        """Wait for the process to exit; return its exit code (raise on timeout)."""
-        return self.process.wait(timeout=timeout)
 
     def stop(self, timeout=5.0):
         """Stop the process like Ctrl-C (SIGINT), then SIGKILL after ``timeout``; return code."""
-        if self.process is None:
-            return None
-        if self.process.poll() is None:
-            self.process.send_signal(signal.SIGINT)
-            try:
-                self.process.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait(timeout=timeout)
-        return self.process.returncode
+        return super().stop(timeout)
 
     def describe(self):
         """Return the command, exit code and output, for an assertion message."""
-        code = self.process.poll() if self.process is not None else None
-        return (f'command: {" ".join(self.command)}\nexit code: {code}\n'
+        return (f'command: {" ".join(self.command)}\nexit code: {self.returncode}\n'
                 f'output:\n{self.output}')
 
 
@@ -208,14 +133,8 @@ class ProcessLauncher:
     def command(self, executable, params_file=None, parameters=None, remappings=None,
                 package=PACKAGE):
         """Return the command line ``ros2 run package executable --ros-args ...`` runs."""
-        command = [find_executable(executable, package), '--ros-args']
-        if params_file is not None:
-            command += ['--params-file', str(params_file)]
-        for name, value in (parameters or {}).items():
-            command += ['-p', parameter_argument(name, value)]
-        for source, target in (remappings or {}).items():
-            command += ['-r', f'{source}:={target}']
-        return command
+        return node_processes.ros_command(find_executable(executable, package),
+                                          params_file, parameters, remappings)
 
     def start(self, executable, params_file=None, parameters=None, remappings=None,
               package=PACKAGE):
@@ -268,9 +187,8 @@ class ProcessLauncher:
         return process.start()
 
     def stop_all(self, timeout=5.0):
-        """Stop every process started (the fixture finalizer)."""
-        for process in reversed(self.processes):
-            process.stop(timeout)
+        """Stop every process started, the last one first (the fixture finalizer)."""
+        node_processes.stop_all(reversed(self.processes), timeout)
 
 
 def wait_for(predicate, timeout, interval=0.005):
@@ -586,3 +504,4 @@ def rtps_ports(domain_id, participants=120):
              'discovery unicast': {base + 10 + 2 * i for i in range(participants)},
              'user unicast': {base + 11 + 2 * i for i in range(participants)}}
     return ports
+

@@ -14,6 +14,8 @@ one is given (``--domain-id`` or the environment), discovery limited to this mac
 run ends when the plant ends the scenario; every process is then stopped (SIGINT, then
 SIGKILL), also on Ctrl-C or when a node dies, and a failing node's output is printed with a
 non-zero exit code. ``--record BAG`` adds the recorder node, when the package has it.
+Processes are started and stopped by :mod:`active_suspension.cli.processes`, as the tests
+start them.
 
 Before anything starts, every section of the file is checked against its node's parameter
 table (the nodes check the same again): a bad file stops bringup with one line naming the
@@ -38,15 +40,16 @@ import math
 import os
 from pathlib import Path
 import random
-import shutil
 import signal
-import subprocess
 import sys
 import tempfile
 import time
 
 from active_suspension import contract
-from active_suspension.contract import PACKAGE, PEAK_LOG
+from active_suspension.cli.processes import (  # noqa: F401 (find_executable: for bench/)
+    find_executable, node_environment, NodeProcess, require_executable, ros_command,
+    stop_all)
+from active_suspension.contract import PEAK_LOG
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
 from active_suspension.scenario import load_scenario
@@ -93,25 +96,6 @@ def add_arguments(parser):
                              'second; 0: no limit)')
 
 
-def find_executable(name, package=PACKAGE):
-    """
-    Return the executable ``ros2 run package name`` would run, or None.
-
-    ``<prefix>/lib/<package>/<name>`` for the prefix the ament index gives (the package
-    installed by colcon), else the console script next to this Python (a venv), else PATH.
-
-    """
-    for prefix in filter(None, os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)):
-        marker = Path(prefix, 'share', 'ament_index', 'resource_index', 'packages', package)
-        candidate = Path(prefix, 'lib', package, name)
-        if marker.exists() and os.access(candidate, os.X_OK):
-            return str(candidate)
-    candidate = Path(sys.prefix, 'bin', name)
-    if os.access(candidate, os.X_OK):
-        return str(candidate)
-    return shutil.which(name)
-
-
 def node_commands(file, lockstep, mode=None, duration=None, record=None):
     """
     Return the command line of every node of the graph, by executable name.
@@ -124,23 +108,19 @@ def node_commands(file, lockstep, mode=None, duration=None, record=None):
     """
     commands = {}
     for name in NODES + (('recorder',) if record else ()):
-        executable = find_executable(name)
-        if executable is None:
-            raise FileNotFoundError(f'executable {name!r} of {PACKAGE} not found (ament '
-                                    f'index, {Path(sys.prefix, "bin")}, PATH)')
-        command = [executable, '--ros-args', '--params-file', str(file)]
+        parameters = {}
         if lockstep and name != 'plant':
-            command += ['-p', 'use_sim_time:=true']
+            parameters['use_sim_time'] = True
         if name == 'controller' and mode is not None:
-            command += ['-p', f'active:={"true" if mode == "active" else "false"}']
+            parameters['active'] = mode == 'active'
         if name == 'plant' and duration is not None:
-            command += ['-p', f'duration:={float(duration)!r}']
+            parameters['duration'] = float(duration)
         if name == 'recorder':
-            command += ['-p', f"bag:='{record}'"]
+            parameters['bag'] = str(record)
         if name == 'plant' and record:
             # the plant waits for the recorder's first report, however slow discovery is
-            command += ['-p', 'wait_for_recorder:=true']
-        commands[name] = command
+            parameters['wait_for_recorder'] = True
+        commands[name] = ros_command(require_executable(name), file, parameters)
     return commands
 
 
@@ -155,34 +135,9 @@ def graph_environment(domain_id=None):
     ephemeral sending ports. test_fault_containment.py measures this.
 
     """
-    environment = dict(os.environ)
     if domain_id is None:
-        domain_id = environment.get('ROS_DOMAIN_ID') or random.randint(101, 232)
-    environment.update({'ROS_DOMAIN_ID': str(domain_id),
-                        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-                        'PYTHONUNBUFFERED': '1', 'RCUTILS_LOGGING_BUFFERED_STREAM': '0'})
-    environment.pop('ROS_STATIC_PEERS', None)
-    return environment
-
-
-#: Linux prctl option: the signal a process gets when its parent dies.
-_PR_SET_PDEATHSIG = 1
-
-
-def die_with_parent(sig=signal.SIGTERM):
-    """
-    Ask the kernel to send ``sig`` to this process when its parent dies (Linux).
-
-    For ``subprocess.Popen(preexec_fn=...)``: a node started by ``suspension bringup`` (or a
-    test) that is killed with SIGKILL, so it cannot stop its nodes, still stops them; its
-    own session keeps Ctrl-C in the terminal for bringup alone. Does nothing elsewhere.
-
-    """
-    try:
-        import ctypes
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0)
-    except (OSError, AttributeError):
-        pass
+        domain_id = os.environ.get('ROS_DOMAIN_ID') or random.randint(101, 232)
+    return node_environment(domain_id)
 
 
 #: Longest wait for the recorder to come up before the nodes start [s] (wall time).
@@ -211,11 +166,9 @@ class Graph:
         """
         order = [name for name in contract.START_ORDER if name in self.commands]
         for name in order:
-            with open(self.log_dir / f'{name}.log', 'wb') as output:
-                self.processes[name] = subprocess.Popen(
-                    self.commands[name], env=self.environment, stdout=output,
-                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    start_new_session=True, preexec_fn=die_with_parent)
+            self.processes[name] = NodeProcess(
+                self.commands[name], self.environment, self.log_dir / f'{name}.log',
+                new_session=True).start()
             if name == 'recorder':
                 deadline = time.monotonic() + RECORDER_START_TIMEOUT
                 while time.monotonic() < deadline and ' to ' not in self.output(name) and \
@@ -299,17 +252,7 @@ class Graph:
 
     def stop(self):
         """Stop every process still running (SIGINT; SIGKILL after STOP_TIMEOUT)."""
-        running = [p for p in self.processes.values() if p.poll() is None]
-        for process in running:
-            process.send_signal(signal.SIGINT)
-            process.send_signal(signal.SIGCONT)   # a paused node takes its SIGINT now
-        deadline = time.monotonic() + STOP_TIMEOUT
-        for process in running:
-            try:
-                process.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        stop_all(self.processes.values(), STOP_TIMEOUT)
         return {name: process.returncode for name, process in self.processes.items()}
 
 
