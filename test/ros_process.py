@@ -12,6 +12,7 @@ Helpers for tests that run the package's nodes as real processes.
   create it in a fixture and call :meth:`ProcessLauncher.stop_all` in its finalizer.
   The processes are started and stopped by :mod:`active_suspension.cli.processes`, the
   code ``suspension bringup`` uses, so the tests run the nodes as bringup does;
+* :func:`processes_on_domain` and :func:`child_pid` find processes in ``/proc``;
 * :class:`GraphProbe` is the test's own side of the graph: a private ``rclpy.Context`` on
   the same domain, one node, an executor spinning in a daemon thread;
 * :func:`wait_for` polls a condition until a timeout.
@@ -505,3 +506,37 @@ def rtps_ports(domain_id, participants=120):
              'user unicast': {base + 11 + 2 * i for i in range(participants)}}
     return ports
 
+
+def processes_on_domain(domain_id):
+    """Return the command lines of the processes whose environment has this domain."""
+    found = []
+    marker = f'ROS_DOMAIN_ID={domain_id}'.encode()
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environment = (entry / 'environ').read_bytes().split(b'\0')
+            command = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
+        except OSError:
+            continue
+        if marker in environment and 'ros-args' in command:
+            found.append(command)
+    return found
+
+
+def child_pid(parent, executable):
+    """Return the pid of the child of ``parent`` running ``executable``, or None."""
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / 'stat').read_text()
+            command = (entry / 'cmdline').read_bytes().split(b'\0')
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(')', 1)[1].split()[1])
+        # A console script's command line is the interpreter, then the script.
+        names = [Path(argument.decode()).name for argument in command[:2]]
+        if ppid == parent and executable in names:
+            return int(entry.name)
+    return None

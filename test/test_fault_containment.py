@@ -27,8 +27,7 @@ import sys
 
 from active_suspension.contract import GRAPH
 import pytest
-from ros_process import private_domain_id, process_sockets, rtps_ports, wait_for
-from test_fault_stall import child_pid
+from ros_process import child_pid, private_domain_id, process_sockets, rtps_ports, wait_for
 
 pytestmark = pytest.mark.slow
 

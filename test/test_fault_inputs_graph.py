@@ -32,15 +32,15 @@ from active_suspension.nodes.messages import estimate_messages, sensor_messages
 from active_suspension.protocol.inputs import MAX_PENDING
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
-from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_checks import (
+    assert_equals_offline, bad_joint_states, latest_status, level_of, stamp, wait_status)
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_process import (
     describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import Imu, JointState
-from test_graph_lockstep import assert_equals_offline
 
 pytestmark = pytest.mark.slow
 
@@ -65,58 +65,6 @@ def paper_model():
     loop = LoopConfig.from_params(plant.dt, plant_params, scenario.params(ESTIMATOR_PARAMS),
                                   scenario.params(CONTROLLER_PARAMS))
     return plant, loop
-
-
-def stamp(message, sec, nanosec=0):
-    message.header.stamp = Time(sec=sec, nanosec=nanosec)
-    return message
-
-
-def bad_joint_states(make):
-    """
-    Return ``(reason, message)`` pairs of bad JointStates built from ``make()``, a valid one.
-
-    One message per way of being bad; every one would be valid but for that.
-
-    """
-    def variant(change):
-        message = make()
-        change(message)
-        return message
-
-    def set_value(field, value):
-        def change(message):
-            values = list(getattr(message, field))
-            values[0] = value
-            setattr(message, field, values)
-        return change
-
-    def renamed(names):
-        def change(message):
-            message.name = names(list(message.name))
-        return change
-
-    def resized(message):
-        message.velocity = list(message.velocity) + [0.0]
-
-    def drop_last(message):
-        message.name = list(message.name)[:-1]
-        for field in ('position', 'velocity', 'effort'):
-            setattr(message, field, list(getattr(message, field))[:-1])
-
-    return [
-        ('non-finite', variant(set_value('position', math.nan))),
-        ('non-finite', variant(set_value('effort', -math.inf))),
-        ('size', variant(resized)),
-        ('size', variant(lambda m: setattr(m, 'position', list(m.position)[:-1]))),
-        ('names', variant(renamed(lambda n: n[:-1] + ['not_a_joint']))),   # unknown
-        ('names', variant(drop_last)),                                      # missing
-        ('names', variant(renamed(lambda n: [n[0]] + n[:-1]))),            # repeated
-        ('range', variant(set_value('velocity', 1e12))),
-        ('stamp', stamp(make(), 1_000_000)),        # 1e6 s ahead
-        ('stamp', stamp(make(), -100)),             # before the start of time
-        ('stamp', stamp(make(), 0)),                # before the last step (sent later on)
-    ]
 
 
 def bad_imus(make):
@@ -156,20 +104,6 @@ def injections():
         'estimate/road_force': bad_joint_states(estimates(0)),
         'estimate/state': bad_joint_states(estimates(1)),
     }
-
-
-def latest_status(diagnostics, node, after=0):
-    """Return (level, message, values) of the newest status of ``node``, or None."""
-    for array in reversed(diagnostics.snapshot()[after:]):
-        for status in array.status:
-            if status.name.startswith(f'/{node}:'):
-                return (status.level, status.message,
-                        {kv.key: kv.value for kv in status.values})
-    return None
-
-
-def level_of(level):
-    return level if isinstance(level, int) else int.from_bytes(level, 'little')
 
 
 def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tmp_path):
@@ -281,18 +215,6 @@ class CommandLog:
                 if received >= start and predicate(effort):
                     return received
         return None
-
-
-def wait_status(diagnostics, node, predicate, timeout, after=0):
-    """
-    Wait for a status of ``node`` meeting predicate; return (test time seen, status).
-
-    Only statuses from the ``after``-th /diagnostics message on count.
-
-    """
-    found = wait_for(lambda: (lambda s: s if s is not None and predicate(s) else None)(
-        latest_status(diagnostics, node, after)), timeout, interval=0.01)
-    return (time.monotonic(), found) if found else (None, latest_status(diagnostics, node))
 
 
 def is_zero(effort):

@@ -25,14 +25,14 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_checks import (
+    assert_equals_offline, bad_joint_states, latest_status, level_of, wait_status)
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_process import (
     describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import JointState
-from test_fault_inputs_graph import bad_joint_states, latest_status, level_of, wait_status
-from test_graph_lockstep import assert_equals_offline
 
 pytestmark = pytest.mark.slow
 

@@ -19,8 +19,7 @@ import time
 
 from active_suspension.cli import bringup as bringup_cli
 import pytest
-from ros_process import private_domain_id, wait_for
-from test_graph_bringup import processes_on_domain
+from ros_process import child_pid, private_domain_id, processes_on_domain, wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -28,24 +27,6 @@ PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
 TIMEOUT = 20.0  # [s] bringup's --timeout in these tests
 MARGIN = 20.0  # [s] for stopping the processes on a loaded machine
-
-
-def child_pid(parent, executable):
-    """Return the pid of the child of ``parent`` running ``executable``, or None."""
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / 'stat').read_text()
-            command = (entry / 'cmdline').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(')', 1)[1].split()[1])
-        # A console script's command line is the interpreter, then the script.
-        names = [Path(argument.decode()).name for argument in command[:2]]
-        if ppid == parent and executable in names:
-            return int(entry.name)
-    return None
 
 
 def start_bringup(tmp_path, domain_id, *extra):

@@ -22,30 +22,13 @@ from active_suspension.nodes import plant as plant_node
 from active_suspension.sim.offline import simulate
 import numpy as np
 import pytest
-from ros_process import private_domain_id, scenario_copy, wait_for
+from ros_process import private_domain_id, processes_on_domain, scenario_copy, wait_for
 
 pytestmark = pytest.mark.slow
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
 RUN_TIMEOUT = 120.0  # [s]
-
-
-def processes_on_domain(domain_id):
-    """Return the command lines of the processes whose environment has this domain."""
-    found = []
-    marker = f'ROS_DOMAIN_ID={domain_id}'.encode()
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            environment = (entry / 'environ').read_bytes().split(b'\0')
-            command = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
-        except OSError:
-            continue
-        if marker in environment and 'ros-args' in command:
-            found.append(command)
-    return found
 
 
 def bringup(*arguments, timeout=RUN_TIMEOUT):

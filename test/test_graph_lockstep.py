@@ -12,10 +12,10 @@ file to 1e-9, passive and active.
 
 from pathlib import Path
 
-from active_suspension.sim.offline import simulate
+from graph_checks import assert_equals_offline
 import numpy as np
 import pytest
-from ros_process import describe_all, scenario_copy, stamp_of, start_graph, TopicRecorder, wait_for
+from ros_process import describe_all, scenario_copy, start_graph, TopicRecorder, wait_for
 from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.slow
@@ -23,7 +23,6 @@ pytestmark = pytest.mark.slow
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 DURATION = 2.0  # [s] of simulated time
 RUN_TIMEOUT = 60.0  # [s] wall time for the whole run
-POINTS = ('front', 'center', 'rear')
 
 
 def run_graph(launcher, probe, scenario, mode, namespace=''):
@@ -38,44 +37,6 @@ def run_graph(launcher, probe, scenario, mode, namespace=''):
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
     return state, processes
-
-
-def assert_equals_offline(messages, scenario, mode, road_force=True):
-    """
-    Assert the graph's ``suspension/state`` equals the offline run; return (error, columns).
-
-    ``road_force``: compare the efforts (true road forces) with the offline ``F_road_*``
-    columns too: the same quantity when the road enters as a force (with the road as a
-    displacement the plant publishes Eq. 2's equivalent force, the offline column is the
-    tire force).
-
-    """
-    offline = simulate(scenario, mode=mode).columns
-    steps = len(offline['t'])
-    assert len(messages) == steps
-    stamps = np.array([stamp_of(m) for m in messages])
-    np.testing.assert_array_equal(stamps, np.round(offline['t'] * 1e9).astype(np.int64))
-    names = list(messages[0].name)
-    wheels = ['wheel_front', 'wheel_rear'] if 'wheel_front' in names else []
-    assert all(list(m.name) == list(POINTS) + wheels + ['pitch'] for m in messages)
-    position = np.array([m.position for m in messages])
-    velocity = np.array([m.velocity for m in messages])
-    effort = np.array([m.effort for m in messages])
-    for k, point in enumerate(POINTS):
-        np.testing.assert_allclose(position[:, k], offline[f'z_{point}'], rtol=0, atol=1e-9,
-                                   err_msg=f'z_{point}')
-        np.testing.assert_allclose(velocity[:, k], offline[f'v_{point}'], rtol=0, atol=1e-9,
-                                   err_msg=f'v_{point}')
-    np.testing.assert_allclose(position[:, -1], offline['pitch'], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(velocity[:, -1], offline['pitch_rate'], rtol=0, atol=1e-12)
-    road = np.column_stack([offline['F_road_front'], offline['F_road_front']
-                            + offline['F_road_rear'], offline['F_road_rear']]
-                           + [offline['F_road_front'], offline['F_road_rear']][:len(wheels)]
-                           + [np.zeros(steps)])
-    if road_force:
-        np.testing.assert_allclose(effort, road, rtol=0, atol=1e-9)
-    return float(np.max(np.abs(position[:, :len(POINTS)] - np.column_stack(
-        [offline[f'z_{p}'] for p in POINTS])))), offline
 
 
 @pytest.mark.parametrize('mode', ['passive', 'active'])

@@ -12,6 +12,7 @@ their stamps and values. The plant node does not exist yet; this stands in for i
 
 """
 
+from pathlib import Path
 import threading
 import time
 
@@ -19,6 +20,7 @@ from active_suspension.report.document import write_report
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.sim.offline import simulate
 from builtin_interfaces.msg import Time as TimeMessage
+from graph_checks import direct_metrics
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -28,9 +30,9 @@ from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from test_report import direct_metrics, REPO
 import yaml
 
+REPO = Path(__file__).resolve().parents[1]
 NAMESPACE = '/car1'
 DISCOVERY_TIMEOUT = 15.0  # [s]
 TICK_TIMEOUT = 2.0  # [s] for road_profile to answer a tick

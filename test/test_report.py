@@ -18,12 +18,12 @@ import subprocess
 import sys
 
 from active_suspension.cli.main import main as suspension_main
-from active_suspension.metrics import (
-    dynamic_tire_load, energy_balance, peak, rms, suspension_travel, vdv, weighted_rms)
+from active_suspension.metrics import dynamic_tire_load
 from active_suspension.report.document import write_report
 from active_suspension.report.runs import load_bag, read_timeseries, ReportError
 from active_suspension.ros.deserialize import MessageDecoder
 from active_suspension.sim.offline import simulate
+from graph_checks import direct_metrics
 from matplotlib import image
 import numpy as np
 import pytest
@@ -115,35 +115,6 @@ def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
                 data = store.serialize_cdr(make(k), types[topic])
                 writer.write(connections[topic], int(stamp) + 1000, data)
     return path
-
-
-def direct_metrics(columns, acceleration=None):
-    """
-    Compute the measures straight from the columns, without the report or the summary.
-
-    ``acceleration``: the centre's acceleration for Wk; by default the central difference of
-    ``v_center``, as a bag gives it. Travel: body minus road (the paper's model, no wheels).
-    Actuator energies: the steps of the simulator's exact work ``W_act_*`` split by sign.
-
-    """
-    fs = 1.0 / (columns['t'][1] - columns['t'][0])
-    if acceleration is None:
-        acceleration = np.gradient(columns['v_center'], 1.0 / fs)
-    result = {name: (peak(columns[name]), rms(columns[name]))
-              for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'pitch')}
-    result['a_w'] = weighted_rms('Wk', acceleration, fs)
-    result['vdv'] = vdv('Wk', acceleration, fs)
-    for axle in AXLES:
-        result[f'travel_{axle}'] = suspension_travel(columns[f'z_{axle}']
-                                                     - columns[f'z_road_{axle}'])
-        steps = np.diff(columns[f'W_act_{axle}'])
-        result[f'actuator_{axle}'] = {
-            'force_peak': peak(columns[f'F_act_{axle}']),
-            'force_rms': rms(columns[f'F_act_{axle}']),
-            'energy_delivered': float(np.sum(steps[steps > 0.0])),
-            'energy_absorbed': float(-np.sum(steps[steps < 0.0]))}
-        result[f'road_{axle}'] = energy_balance(columns[f'P_{axle}'], fs)
-    return result
 
 
 def assert_metrics_equal(metrics, expected, rtol):

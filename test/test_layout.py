@@ -1,0 +1,60 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The layout of the tests: no test module imports another one.
+
+What several test modules share lives in a helpers module (ros_process.py for processes and
+the probe, graph_checks.py for checks of a graph's output, simulated_graph.py for the
+simulated bus), never in a test module: a test module imported by another one runs its
+module-level code twice and its tests are collected under two names' marks.
+
+"""
+
+import ast
+from pathlib import Path
+
+TEST_DIR = Path(__file__).resolve().parent
+
+
+def module_names():
+    """Return the test modules' names (``test_*.py`` in this directory), without ``.py``."""
+    return sorted(path.stem for path in TEST_DIR.glob('test_*.py'))
+
+
+def imported_modules(tree):
+    """Return the top-level names every import of the tree names, anywhere in it."""
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(alias.name.split('.')[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            found.add(node.module.split('.')[0])
+        elif isinstance(node, ast.Call) and node.args and \
+                isinstance(node.args[0], ast.Constant) and \
+                isinstance(node.args[0].value, str) and \
+                getattr(node.func, 'attr', getattr(node.func, 'id', None)) in (
+                    'import_module', '__import__'):
+            found.add(node.args[0].value.split('.')[0])
+    return found
+
+
+def test_imported_modules_finds_every_form_of_import():
+    tree = ast.parse('import test_a\nimport os.path\nfrom test_b import x\n'
+                     'def f():\n    from test_c.sub import y\n'
+                     '    importlib.import_module("test_d")\n    __import__("test_e")\n'
+                     'from . import test_f\n')
+    assert imported_modules(tree) == {'test_a', 'os', 'test_b', 'test_c', 'test_d', 'test_e'}
+
+
+def test_no_test_module_imports_another_test_module():
+    modules = set(module_names())
+    assert 'test_layout' in modules
+    offenders = {}
+    for name in sorted(modules):
+        tree = ast.parse((TEST_DIR / f'{name}.py').read_text(), filename=f'{name}.py')
+        imported = sorted((imported_modules(tree) & modules) - {name})
+        if imported:
+            offenders[name] = imported
+    assert offenders == {}, (
+        'test modules importing test modules (move the shared helpers to a helpers module: '
+        f'ros_process.py, graph_checks.py): {offenders}')
