@@ -13,9 +13,8 @@ one is given (``--domain-id`` or the environment), discovery limited to this mac
 (see :func:`graph_environment` for what that does and does not bind). The
 run ends when the plant ends the scenario; every process is then stopped (SIGINT, then
 SIGKILL), also on Ctrl-C or when a node dies, and a failing node's output is printed with a
-non-zero exit code. ``--record BAG`` adds the recorder node, when the package has it.
-Processes are started and stopped by :mod:`active_suspension.cli.processes`, as the tests
-start them.
+non-zero exit code. ``--record BAG`` adds the recorder node. Processes are started and
+stopped by :mod:`active_suspension.cli.processes`, as the tests start them.
 
 Before anything starts, every section of the file is checked against its node's parameter
 table (the nodes check the same again): a bad file stops bringup with one line naming the
@@ -34,7 +33,6 @@ Plain Python: it never imports rclpy.
 
 """
 
-import importlib.util
 import json
 import math
 import os
@@ -267,10 +265,6 @@ def _peaks(plant_output):
 def run_graph(file, lockstep, mode, args, log_dir):
     """Run the graph once; return (exit code, summary)."""
     record = args.record
-    if record and importlib.util.find_spec('active_suspension.nodes.recorder') is None:
-        print('suspension bringup: the recorder node is not there yet; running without '
-              '--record', file=sys.stderr)
-        record = None
     if record and args.mode == 'both':
         record = f'{record}_{mode}'
     graph = Graph(node_commands(file, lockstep, mode, args.duration, record),

@@ -12,28 +12,20 @@ as a YAML netlist; ``suspension netlist --check NETLIST``: load and compile a ne
 A bad input (scenario, netlist, missing file) ends with one line naming the file, the key
 and the problem, and exit code 2.
 ``suspension demo``: the paper's scenario, with its headline numbers.
+``suspension bringup FILE``: the node graph of a scenario as processes
+(:mod:`active_suspension.cli.bringup`); ``suspension report``: bags or offline runs into
+numbers and figures (:mod:`active_suspension.cli.report`).
 ``suspension readme [--check]``: regenerate (or check) README's parameter tables.
 
 """
 
 import argparse
-import importlib
-import importlib.util
 from pathlib import Path
 import sys
 
+from active_suspension.cli import bringup, report
 from active_suspension.network import NetworkError
 from active_suspension.params import ParameterError
-
-
-#: Subcommands that live in their own module: (name, module, help). A module provides
-#: ``add_arguments(parser)`` and ``run(args) -> exit code``.
-PLUGGED_COMMANDS = (
-    ('bringup', 'active_suspension.cli.bringup',
-     'start the node graph of a scenario as separate processes'),
-    ('report', 'active_suspension.cli.report',
-     'turn bags or offline runs into numbers and figures'),
-)
 
 
 def _package_config(name):
@@ -225,12 +217,12 @@ def build_parser():
     p = sub.add_parser('demo', help="the paper's scenario and its numbers")
     p.add_argument('--out', default='out/demo', help='output directory')
     p.set_defaults(run=cmd_demo)
-    for name, module, text in PLUGGED_COMMANDS:
-        if importlib.util.find_spec(module) is not None:
-            command = importlib.import_module(module)
-            p = sub.add_parser(name, help=text)
-            command.add_arguments(p)
-            p.set_defaults(run=command.run)
+    p = sub.add_parser('bringup', help='start the node graph of a scenario as separate processes')
+    bringup.add_arguments(p)
+    p.set_defaults(run=bringup.run)
+    p = sub.add_parser('report', help='turn bags or offline runs into numbers and figures')
+    report.add_arguments(p)
+    p.set_defaults(run=report.run)
     p = sub.add_parser('readme', help="regenerate README's parameter tables")
     p.add_argument('--file', default='README.md')
     p.add_argument('--check', action='store_true', help='only check; exit 1 when stale')
