@@ -17,6 +17,8 @@ Bad messages at the estimator and controller, without ROS: unit tests and hypoth
 import math
 from pathlib import Path
 
+from active_suspension.control.estimators import ESTIMATORS
+from active_suspension.control.laws import LAWS as REGISTERED_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -425,7 +427,7 @@ LOOPS = {}
 
 
 @CORE_FUZZ
-@given(sensor_steps(), st.sampled_from(['direct', 'observer']), st.booleans())
+@given(sensor_steps(), st.sampled_from(list(ESTIMATORS)), st.booleans())
 def test_fuzz_estimator_step_handling_keeps_the_state_finite(steps, method, lockstep):
     if method not in LOOPS:
         LOOPS[method] = plant_of(estimator={'method': method})[1]
@@ -474,7 +476,7 @@ def estimate_steps(draw, state_names):
 # the random history of many examples, not just one.
 CONTROLLERS = {}
 TAKEN = {}
-LAWS = st.sampled_from(['counter_force', 'skyhook', 'groundhook', 'lqr', 'preview'])
+LAWS = st.sampled_from([law for law in REGISTERED_LAWS if law != 'passive'])
 
 
 @CORE_FUZZ

@@ -26,8 +26,9 @@ from dataclasses import dataclass, field
 
 from active_suspension.control.actuator import Actuator
 from active_suspension.control.delay import delay_steps, DelayLine
-from active_suspension.control.estimators import Estimate, KalmanEstimator
+from active_suspension.control.estimators import Estimate, make_estimator
 from active_suspension.control.laws import make_law
+from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.model.limits import HybridResponse, LimitStepper
 from active_suspension.model.sensors import MEASUREMENTS, noise_levels, sensor_matrices
 from active_suspension.network.model import Response
@@ -49,7 +50,7 @@ class LoopConfig:
     noise: tuple = (0.0,) * len(MEASUREMENTS)
     seed: int = 0
     method: str = 'direct'
-    road_rate: float = 1e5
+    estimator: dict = field(default_factory=dict, compare=False)
     law: str = 'counter_force'
     active: bool = True
     controller: dict = field(default_factory=dict, compare=False)
@@ -86,7 +87,7 @@ class LoopConfig:
             noise=tuple(noise_levels(plant)),
             seed=plant['sensors.seed'],
             method=estimator['method'],
-            road_rate=estimator['observer.road_rate'],
+            estimator=dict(estimator),
             law=controller['law'],
             active=controller['active'],
             controller=dict(controller),
@@ -248,8 +249,8 @@ class EstimatorCore:
     """The estimator's side of one step: a sensor sample in, the delayed estimate out."""
 
     def __init__(self, plant, loop: LoopConfig):
-        self._filter = KalmanEstimator(plant, loop.method, np.asarray(loop.noise, float),
-                                       loop.road_rate)
+        self._filter = make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(),
+                                      plant, np.asarray(loop.noise, float))
         width = len(Estimate.zero(plant.model.nstates).to_vector())
         self._delay = DelayLine(loop.estimator_steps, width)
 
