@@ -3,32 +3,18 @@
 """
 The road_profile node: the road under the front and rear axle, as the car drives.
 
-Publishes ``road/profile`` (sensor_msgs/JointState, names ``front``, ``rear``; position: road
-height under each axle [m]; velocity: its rate dz/dt [m/s]; effort: zeros) at ``rate_hz``,
-stamped with the sample time: on a wall-clock timer, or with ``use_sim_time`` whenever
-``/clock`` reaches the next multiple of the period (one sample per period of simulated time,
-the first at the first ``/clock`` message, so a lockstep run starting at zero gets its
-``t = 0`` sample; a clock jumping several periods gives one sample, at the clock's time;
-with ``speed_source: parameter`` also the samples of the next ``lockstep_lookahead``
-periods, which the speed already determines, so that a lockstep plant does not wait for
-them; a run-time change of ``speed`` then acts from the first sample not yet sent). The
-same tick again (a lockstep plant resending a step whose sample it did not get) is answered
-with the samples sent from that time on again, as they were sent. Health on
-``/diagnostics`` about once a second (wall time).
-
-Distance: the front axle is at ``x(t)``, the rear one at ``x(t) - wheelbase``. With
-``speed_source: parameter``, ``x(t) = initial_distance + speed * t``, ``t`` counted from
-simulated time zero with ``use_sim_time``; on the wall clock from the stamp of the plant's
-first ``suspension/state`` message (``drive_start: plant``, the default: a realtime run
-meets its bump however long the graph took to connect; until then the car stands at
-``initial_distance``), or from the node's start (``drive_start: node``). A run-time change
-of ``speed`` continues from the distance reached. With ``speed_source: odom``, the speed is
-``twist.twist.linear.x`` of ``nav_msgs/Odometry`` on topic ``odom``: the forward speed in
-the vehicle frame (``child_frame_id``), signed, so reversing drives back along the road;
-the lateral component is side slip, not travel along the road, and is ignored. It is
-integrated with the trapezoid rule between message stamps and held after the newest
-message (:class:`~active_suspension.road.DistanceIntegrator`); an unstamped message (stamp
-zero) takes the node's clock at reception; older or non-finite ones are dropped and counted.
+Publishes ``road/profile`` (JointState ``front``, ``rear``: position the road height [m],
+velocity its rate [m/s]) at ``rate_hz``, stamped with the sample time: on a wall-clock
+timer, or with ``use_sim_time`` as :class:`~active_suspension.protocol.road.RoadClock`
+answers each ``/clock`` tick (the road ahead with ``speed_source: parameter``, a repeated
+tick answered again). The front axle is at ``x(t)``, the rear one a wheelbase behind: with
+``speed_source: parameter`` ``x(t) = initial_distance + speed * t``, ``t`` from simulated
+time zero, or on the wall clock from the plant's first ``suspension/state`` (``drive_start:
+plant``) or the node's start (``drive_start: node``); with ``speed_source: odom`` the
+forward speed ``twist.twist.linear.x`` of ``nav_msgs/Odometry`` on ``odom``, signed, is
+integrated between stamps (:class:`~active_suspension.road.DistanceIntegrator`; an
+unstamped message takes the node's clock, older or non-finite ones are dropped and
+counted). Health on ``/diagnostics`` about once a second.
 
 Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X.yaml``.
 

@@ -86,6 +86,7 @@ class StampSynchronizer:
         self._held_since = None  # wall time a complete set began to wait for the next step
         self.released = collections.deque(maxlen=self.max_pending if rate_hz else 1)
         self._again = {}        # released stamp -> the messages of its resend so far
+        self._expected = None   # lockstep: the stamp of the next step, once one went
 
     def _complete(self, entry):
         return len(entry) == len(self.topics)
@@ -123,8 +124,7 @@ class StampSynchronizer:
         entry[topic] = message
         if not self._complete(entry):
             return self._release_held(wall)
-        if self.rate_hz is not None and self.last_stamp is not None and \
-                stamp != self._next(self.last_stamp):
+        if self._expected is not None and stamp != self._expected:
             if self._held_since is None:
                 self._held_since = time.monotonic() if wall is None else wall
             return self._release_held(wall)
@@ -141,14 +141,16 @@ class StampSynchronizer:
             self.dropped += len(stale)
             self.last_stamp = stamp
             self.released.append(stamp)
-            self._again.pop(stamp, None)
+            if self._again:
+                self._again.pop(stamp, None)
             released.append(('new', stamp, entry))
             if self.rate_hz is None:
                 return released
-            stamp = self._next(stamp)
+            stamp = self._expected = self._next(stamp)
             following = self._pending.get(stamp)
             if following is None or not self._complete(following):
-                self._held_since = None if not self._held() else self._held_since
+                if self._held_since is not None and not self._held():
+                    self._held_since = None
                 return released
 
     def _resent(self, topic, stamp, message):
