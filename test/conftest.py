@@ -1,16 +1,63 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Fixtures shared by the multi-process tests.
+What every test gets: its kind as a marker, and the fixtures of the multi-process tests.
 
-``domain_id``: a ROS_DOMAIN_ID private to the test; ``launcher``: starts executables as
-``ros2 run`` would and stops every one of them when the test ends, pass or fail; ``probe``
-(also ``graph``): the test's own rclpy node on that domain, shut down at the end.
+Kinds (markers registered in pytest.ini; ``make test PYTEST_ARGS='-m unit'`` runs one):
+
+* ``unit``: plain Python, no ROS graph (no rclpy init, no node process; a test may run the
+  plain-Python ``suspension`` command);
+* ``protocol``: the step protocol over the in-process simulated bus (simulated_graph.py);
+* ``graph``: real nodes over DDS, what only DDS can show (processes, QoS, discovery,
+  signals, bags);
+* ``packaging``: the package as it is shipped: colcon build and ``ros2 run``, package.xml,
+  the launch file, linters, the layering of modules and tests, README and docs.
+
+:data:`KINDS` gives every test module its kind, in this one place; test_layout.py fails when
+a test module has none. ``slow`` (multi-second tests) stays a marker of its own, set by the
+modules.
+
+Fixtures: ``domain_id``, a ROS_DOMAIN_ID private to the test; ``launcher``, starts
+executables as ``ros2 run`` would and stops every one of them when the test ends, pass or
+fail; ``probe`` (also ``graph``), the test's own rclpy node on that domain, shut down at
+the end.
 
 """
 
 import pytest
 from ros_process import GraphProbe, private_domain_id, ProcessLauncher
+
+#: Every test module (without ``.py``), by kind.
+KINDS = {
+    'unit': (
+        'test_active_laws', 'test_active_offline', 'test_fault_messages', 'test_metrics',
+        'test_metrics_summary', 'test_metrics_weighting', 'test_netlists',
+        'test_network_eigen', 'test_network_energy', 'test_network_equivalence',
+        'test_network_errors', 'test_observer', 'test_paper_quantities',
+        'test_physical_limits', 'test_report', 'test_road_iso8608', 'test_road_profiles',
+        'test_simulate_cli'),
+    'protocol': ('test_protocol_graph', 'test_protocol_plant'),
+    'graph': (
+        'test_contract', 'test_executor', 'test_fault_config', 'test_fault_containment',
+        'test_fault_inputs_graph', 'test_fault_plant', 'test_fault_stall',
+        'test_fault_transport', 'test_graph_bringup', 'test_graph_lockstep',
+        'test_graph_realtime', 'test_graph_runtime', 'test_recorder',
+        'test_road_profile_node'),
+    'packaging': (
+        'test_colcon_build', 'test_copyright', 'test_flake8', 'test_launch_file',
+        'test_layers', 'test_layout', 'test_package_xml', 'test_pep257', 'test_readme',
+        'test_ros2_run'),
+}
+#: The kind of each test module.
+KIND_OF = {module: kind for kind, modules in KINDS.items() for module in modules}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test with the kind of its module (none for a module not in KINDS)."""
+    for item in items:
+        kind = KIND_OF.get(item.path.stem)
+        if kind is not None:
+            item.add_marker(getattr(pytest.mark, kind))
 
 
 @pytest.fixture
