@@ -24,15 +24,17 @@ unanswered step is sent again after 0.1 s.
 import sys
 import time
 
+from active_suspension.contract import GRAPH_DEPTH
 from active_suspension.nodes.common import lean_publisher, lean_subscription
 from active_suspension.nodes.executor import make_executor
 from active_suspension.nodes.messages import clock_message, joint_state, stamp_ns, time_message
-from active_suspension.nodes.messages import LOCKSTEP_QUEUE_DEPTH as QUEUE_DEPTH
 import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+
+QUEUE_DEPTH = GRAPH_DEPTH['lockstep']
 
 NAMES = ('front', 'rear')
 #: The protocol's constants (the paper scenario's and road_profile's defaults).

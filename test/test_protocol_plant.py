@@ -236,8 +236,7 @@ def test_the_run_ends_after_its_steps_and_reports_it():
 
 def test_realtime_steps_with_the_newest_inputs_and_goes_passive_on_stale_commands():
     plant, outbox, log = make_plant(lockstep=False, command_timeout=0.05, steps=100)
-    assert plant.try_start(0.0)
-    plant.phase = Phase.RUNNING
+    assert plant.start_realtime(0.0) and plant.phase is Phase.RUNNING
     clock = 10 ** 9
     plant.command(clock, np.array([5.0, 5.0]), 0.0, clock)
     plant.realtime_step(0.0, clock)

@@ -16,6 +16,7 @@ import functools
 import math
 import sys
 
+from active_suspension.contract import GRAPH_DEPTH, IMU_FRAME, SUSPENSION_JOINTS
 from active_suspension.control.estimators import Estimate
 from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.protocol.stamps import InputError
@@ -25,28 +26,14 @@ import numpy as np
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-#: History depth of the graph's topics in realtime mode (reliable QoS, keep last): a
-#: reader that falls behind loses the oldest messages rather than working through a backlog
-#: (latency).
-QUEUE_DEPTH = 100
-#: The same in lockstep mode: 5 s of steps at 1 kHz, so a subscriber slower than a plant
-#: running faster than real time (a recorder, ``ros2 topic echo``, a test's probe) can lag
-#: that far behind without losing a message (a keep-last writer overwrites what its
-#: readers have not acknowledged).
-LOCKSTEP_QUEUE_DEPTH = 5000
-
 
 def queue_depth(lockstep):
     """Return the history depth of the graph's topics in lockstep or realtime mode."""
-    return LOCKSTEP_QUEUE_DEPTH if lockstep else QUEUE_DEPTH
+    return GRAPH_DEPTH['lockstep' if lockstep else 'realtime']
 
 
-#: Frame of the body IMU (the mass centre).
-IMU_FRAME = 'base_link'
-
-#: Joint names of ``sensors/suspension``: per axle the strut (deflection, rate, strut force),
-#: then the actuator mounted across it (the same stroke; effort = its own force sensor).
-SUSPENSION_NAMES = AXLES + tuple(f'actuator_{axle}' for axle in AXLES)
+#: Joint names of ``sensors/suspension`` (see the contract).
+SUSPENSION_NAMES = SUSPENSION_JOINTS
 
 _INDEX = {name: k for k, name in enumerate(MEASUREMENTS)}
 _IMU = [_INDEX[name] for name in ('pitch', 'pitch_rate', 'accel_z')]

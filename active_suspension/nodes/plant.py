@@ -18,6 +18,7 @@ import sys
 import threading
 import time
 
+from active_suspension.contract import PEAK_LOG
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -29,8 +30,7 @@ from active_suspension.nodes.messages import (
 from active_suspension.params import ParameterError
 from active_suspension.protocol.inputs import header_stamp
 from active_suspension.protocol.plant import (
-    COMMAND, Phase, PlantProtocol, PROGRESS, ROAD, SENSOR_TOPICS, WAITING_LOG_PERIOD,
-    WATCHDOG_PERIOD)
+    COMMAND, Phase, PlantProtocol, PROGRESS, ROAD, SENSOR_TOPICS, WATCHDOG_PERIOD)
 from active_suspension.protocol.stamps import InputError, StampWindow
 from active_suspension.sim.closed_loop import BodyPoints, LoopConfig, PlantCore
 from active_suspension.vehicle import AXLES
@@ -45,13 +45,9 @@ from sensor_msgs.msg import Imu, JointState
 
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
-#: Start of the plant's last log line: the peak |displacement| of every point [m].
-PEAK_LOG = 'peak |z| [m]:'
 #: How long the plant waits at the end for its last messages to be acknowledged [s]: a
 #: lockstep plant may run ahead of a slow subscriber (a recorder), which gets the rest then.
 FINAL_ACK_TIMEOUT = 10.0
-
-__all__ = ['PlantNode', 'main', 'PEAK_LOG', 'WAITING_LOG_PERIOD']
 
 
 def _without_processing(table):
@@ -236,10 +232,8 @@ class PlantNode(Node):
         """Step on the wall clock until the scenario ends (realtime mode, its own thread)."""
         protocol = self.protocol
         try:
-            while protocol.phase is Phase.STARTING:
-                if protocol.try_start(time.monotonic()):
-                    protocol.phase = Phase.RUNNING
-                elif self.stopping.wait(WATCHDOG_PERIOD):
+            while not protocol.start_realtime(time.monotonic()):
+                if self.stopping.wait(WATCHDOG_PERIOD):
                     return
             while protocol.phase is Phase.RUNNING:
                 delay = protocol.deadline() - time.monotonic()

@@ -444,6 +444,12 @@ class PlantProtocol:
 
     # Realtime -------------------------------------------------------------------------
 
+    def start_realtime(self, now):
+        """Realtime: start stepping if the peers are matched; return whether it runs."""
+        if self.phase is Phase.STARTING and self.try_start(now):
+            self.phase = Phase.RUNNING
+        return self.phase is not Phase.STARTING
+
     def deadline(self):
         """Realtime: return the wall time step :attr:`step` is due at."""
         return self.started_at + self.step * self.dt
