@@ -15,14 +15,18 @@ The rclpy glue every node of the package shares.
 * :func:`fetch_parameters` reads another node's parameters through its standard
   ``get_parameters`` service (how the estimator and controller get the plant's vehicle);
 * :func:`run_node` is the standard ``main``: init, spin (in the
-  :class:`~active_suspension.nodes.executor.LeanExecutor`), clean shutdown, and a start-up
+  :class:`~active_suspension.nodes.executor.LeanExecutor`), a stop on SIGINT or SIGTERM
+  within its grace also on a loaded machine, and a start-up
   :class:`~active_suspension.params.ParameterError` logged as one line with exit code 1.
 
 """
 
 import array
+import ctypes
 import math
 import re
+import signal
+import time
 
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import Param, ParameterError, ParamTable
@@ -329,6 +333,86 @@ def rcl_reason(error):
     return text.split('failed to initialize rcl: ', 1)[-1]
 
 
+#: Wall time the node's teardown (destroying the node, shutting rclpy down) may take after
+#: its spin ended, before the process ends as Ctrl-C ends a program [s].
+TEARDOWN_TIMEOUT = 3.0
+#: Longest wait of one spin, so a stop request is seen this soon [s].
+SPIN_PERIOD = 0.1
+
+
+class _StopRequest:
+    """
+    SIGINT and SIGTERM as a request to stop: once the node spins, a flag, never an exception.
+
+    Python's default handler makes Ctrl-C a ``KeyboardInterrupt`` raised wherever Python code
+    runs at that moment, also inside rclpy (a message taken and converted: pybind11 turns it
+    into a ``RuntimeError``, a crash with exit code 1). Installed before ``rclpy.init``, these
+    handlers are the ones rclpy's signal handlers chain to, after they woke every rclpy wait.
+    A signal sets :attr:`requested`, which the spin loop reads, and gives the signal back its
+    default action, so a second Ctrl-C ends the process at once. Before :attr:`spinning` it
+    still raises ``KeyboardInterrupt``, which ends a node's ``__init__`` waiting for a peer.
+
+    """
+
+    def __init__(self):
+        self.requested = False
+        self.spinning = False
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, self._handle)
+
+    def _handle(self, number, frame):
+        self.requested = True
+        signal.signal(number, signal.SIG_DFL)
+        if not self.spinning:
+            raise KeyboardInterrupt
+
+
+class _Timespec(ctypes.Structure):
+    _fields_ = [('tv_sec', ctypes.c_long), ('tv_nsec', ctypes.c_long)]
+
+
+class _Itimerspec(ctypes.Structure):
+    _fields_ = [('it_interval', _Timespec), ('it_value', _Timespec)]
+
+
+class _Sigevent(ctypes.Structure):
+    # Linux: sigev_value, sigev_signo, sigev_notify, then a union padding it to 64 bytes
+    _fields_ = [('sigev_value', ctypes.c_void_p), ('sigev_signo', ctypes.c_int),
+                ('sigev_notify', ctypes.c_int), ('_pad', ctypes.c_int * 12)]
+
+
+def _interrupt_after(seconds):
+    """
+    Make the kernel end this process with SIGINT's default action in ``seconds`` [s].
+
+    A POSIX timer, so it fires even while the main thread is stuck in native code that holds
+    the GIL (where no Python watchdog could run): Fast DDS destroying the node's participant
+    can wait for ever for a discovery callback of a participant that is leaving at the same
+    moment. Returns a function that disarms it and gives SIGINT its previous handler (a
+    no-op where POSIX timers are not available: the teardown is then unbounded).
+
+    """
+    previous = signal.signal(signal.SIGINT, signal.SIG_DFL)
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        timer = ctypes.c_void_p()
+        event = _Sigevent(sigev_signo=signal.SIGINT, sigev_notify=0)   # SIGEV_SIGNAL
+        if libc.timer_create(time.CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer)):
+            timer = None
+        else:
+            whole = int(seconds)
+            deadline = _Itimerspec(it_value=_Timespec(whole, int((seconds - whole) * 1e9)))
+            libc.timer_settime(timer, 0, ctypes.byref(deadline), None)
+    except (OSError, AttributeError):
+        timer = None
+
+    def disarm():
+        if timer is not None:
+            libc.timer_delete(timer)
+        signal.signal(signal.SIGINT, previous)
+    return disarm
+
+
 def run_node(node_class, args=None, node_name=None):
     """
     Run one node until Ctrl-C or shutdown: the body of every node's ``main``.
@@ -353,10 +437,15 @@ def run_node(node_class, args=None, node_name=None):
     Notes
     -----
     A node with a ``finished`` attribute (an ``rclpy.task.Future``) runs until it is done:
-    the plant ends at the end of its scenario.
+    the plant ends at the end of its scenario. SIGINT or SIGTERM (see :class:`_StopRequest`)
+    ends the spin within :data:`SPIN_PERIOD` plus the callbacks of one wake-up, whatever
+    else is pending; the teardown then gets :data:`TEARDOWN_TIMEOUT` before the process
+    ends with SIGINT's default action (exit status -2, what a stop by Ctrl-C gives).
 
     """
+    stop = _StopRequest()
     try:
+        # after _StopRequest: rclpy's handlers wake its waits, then call ours
         rclpy.init(args=args)
     except RuntimeError as error:   # rcl's RCLError: e.g. a params file it cannot read
         rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
@@ -374,25 +463,30 @@ def run_node(node_class, args=None, node_name=None):
     try:
         node = node_class()
         finished = getattr(node, 'finished', None)
-        if finished is None:
-            rclpy.spin(node, executor=executor)
-        else:
-            rclpy.spin_until_future_complete(node, finished, executor=executor)
-            if finished.done() and isinstance(finished.result(), int):
-                code = finished.result()
+        executor.add_node(node)
+        stop.spinning = True
+        while not stop.requested and executor.context.ok() and \
+                not (finished is not None and finished.done()):
+            executor.spin_once(timeout_sec=SPIN_PERIOD)
+        if finished is not None and finished.done() and isinstance(finished.result(), int):
+            code = finished.result()
     except ParameterError as error:
         logger = rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node'))
         logger.error(f'invalid parameters, not starting: {error}')
-        return EXIT_PARAMETER_ERROR
+        code = EXIT_PARAMETER_ERROR
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        # rclpy taking a message while Ctrl-C shuts the context down ("Unable to convert
-        # call argument"): a shutdown, not a failure; anything else is re-raised
-        if node is None or node.context.ok():
+        # rclpy taking a message while the context shuts down or Ctrl-C interrupts it
+        # ("Unable to convert call argument"): a shutdown, not a failure; anything else is
+        # re-raised
+        if not stop.requested and (node is None or node.context.ok()):
             raise
     finally:
+        disarm = _interrupt_after(TEARDOWN_TIMEOUT)
         if node is not None:
+            executor.remove_node(node)
             node.destroy_node()
         rclpy.try_shutdown()
+        disarm()
     return code
