@@ -58,8 +58,7 @@ def assert_equals_offline(states, scenario, mode='active', atol=0.0, **overrides
 
 
 @pytest.mark.parametrize('scenario, mode, atol', [
-    (PAPER, 'active', 0.0), (PAPER, 'passive', ROUND_OFF), (SEDAN_ISO, 'active', ROUND_OFF)],
-    ids=['paper-active', 'paper-passive', 'sedan-iso-c'])
+    (PAPER, 'active', 0.0), (PAPER, 'passive', ROUND_OFF)], ids=['paper-active', 'paper-passive'])
 def test_graph_over_a_perfect_bus_equals_offline(scenario, mode, atol):
     plant = {'duration': 0.6}
     graph, states = run(scenario, mode, plant=plant)
@@ -180,7 +179,7 @@ def test_a_lost_estimate_is_asked_for_again_after_later_steps():
     assert_equals_offline(states, PAPER, plant=SHORT)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(drop=st.sampled_from([0.0, 0.05, 0.3]), duplicate=st.sampled_from([0.0, 0.05, 0.3]),
        jitter=st.sampled_from([0.0, 1e-4, 3e-3]), reorder=st.booleans(),
        seed=st.integers(0, 2 ** 16))

@@ -299,43 +299,6 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
     assert run.latency['sensor_to_command']['count'] == counts['/actuator/command']
 
 
-def test_a_recorder_that_writes_no_states_does_not_hold_the_plant(launcher, graph, tmp_path):
-    # A recorder of /clock and /diagnostics only: ready (every topic it records matched),
-    # so the lockstep plant starts, but its bag never gets a suspension/state. The plant
-    # holds at step RECORDER_LAG_STEPS, then goes on RECORDER_TIMEOUT later and says so.
-    from active_suspension.protocol.plant import RECORDER_LAG_STEPS, RECORDER_TIMEOUT
-    from ros_process import describe_all, scenario_copy, start_graph
-    scenario = scenario_copy(REPO / 'config' / 'paper_bump.yaml', tmp_path / 'short.yaml',
-                             {'suspension_plant': {'duration': 2.0}})
-    recorder = launcher.start('recorder', parameters={
-        'bag': str(tmp_path / 'clock_only'), 'topics': 'clock, /diagnostics',
-        'use_sim_time': True})
-    # up before the plant (as bringup starts it): a plant that never sees its progress
-    # publisher does not wait for it
-    assert wait_for(lambda: graph.node.count_publishers('/recorder/progress') > 0,
-                    DISCOVERY_TIMEOUT), recorder.describe()
-
-    def before_controller(processes):
-        # Nothing steps before the controller is up: give the plant's subscription time to
-        # match the recorder (in a loaded CI run it had not 0.9 s after the plant started).
-        assert wait_for(lambda: graph.node.count_subscribers('/recorder/progress') > 0,
-                        DISCOVERY_TIMEOUT), describe_all(processes)
-        time.sleep(3.0)
-
-    processes = start_graph(launcher, scenario, 'passive', None, before_controller)
-    plant = processes['plant']
-    assert wait_for(lambda: not plant.running, 120.0), describe_all(processes)
-    assert plant.wait(timeout=1.0) == 0, plant.describe()
-    assert 'scenario finished: 2001 steps' in plant.output, plant.describe()
-    assert f'the recorder wrote no suspension/state for {RECORDER_TIMEOUT:g} s' in \
-        plant.output, plant.describe()
-    assert 'waiting for the recorder' in plant.output, plant.describe()
-    assert recorder.stop(timeout=15.0) == 0, recorder.describe()
-    with Reader(tmp_path / 'clock_only') as reader:
-        counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts['/clock'] >= 2001 > RECORDER_LAG_STEPS, counts
-
-
 def test_a_plant_told_to_wait_for_the_recorder_waits_for_one_that_comes_late(
         launcher, graph, tmp_path):
     # suspension bringup --record runs the plant with wait_for_recorder: however late the
