@@ -229,7 +229,8 @@ def test_the_run_ends_after_its_steps_and_reports_it():
         plant.command(k * MS, np.zeros(2), now)
     assert plant.phase is Phase.FINISHED and outbox.done
     assert [kind for kind, _ in outbox.sent].count('step') == 3
-    assert plant.summary(now + 1.0).startswith('scenario finished: 3 steps in 1.000 s')
+    # the wall time of the run ends with its last step (not when the summary is written)
+    assert plant.summary(now + 1.0).startswith('scenario finished: 3 steps in 0.000 s')
     level, message, _ = plant.status(now + 1.0, 'lockstep')
     assert level == OK and message == 'finished'
 

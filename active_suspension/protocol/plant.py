@@ -130,6 +130,7 @@ class PlantProtocol:
         self.deferred = []           # lockstep: (send, argument) once the next sensors are out
         self.waiting_for = None      # lockstep: the command index a step waits for
         self.started_at = None
+        self.finished_at = None      # wall time of the last step
         self.peers_since = None
         self.fallback = False
         self.latest_road = (np.zeros(2), np.zeros(2))
@@ -492,7 +493,8 @@ class PlantProtocol:
 
     def summary(self, now):
         """Return the end-of-run log line: steps, wall time, real-time factor, counts."""
-        elapsed = now - (self.started_at if self.started_at is not None else now)
+        end = self.finished_at if self.finished_at is not None else now
+        elapsed = end - (self.started_at if self.started_at is not None else end)
         return (f'scenario finished: {self.steps} steps in {elapsed:.3f} s wall time '
                 f'(real-time factor {self.steps * self.dt / max(elapsed, 1e-9):.3f}), '
                 f'{self.stale_steps} without a command, {self.late_steps} late, '
