@@ -12,6 +12,7 @@ makes bringup fail with that node's output, and Ctrl-C stops everything.
 import json
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import sys
@@ -76,7 +77,10 @@ def test_a_node_that_fails_fails_bringup_with_its_output(tmp_path):
     domain_id = 100 + private_domain_id()
     result = bringup(scenario, '--domain-id', domain_id, '--log-dir', tmp_path / 'logs')
     assert result.returncode != 0
-    assert 'estimator failed (exit code 1)' in result.stderr, result.stderr
+    # the estimator refuses its delay, and so does the controller, which reads it for the
+    # loop delay: whichever of the two stops first is the one bringup names
+    assert re.search(r'(estimator|controller) failed \(exit code 1\)', result.stderr), \
+        result.stderr
     assert 'bump_estimator.processing_delay: 0.0005 s is not a whole number' in result.stderr
     assert processes_on_domain(domain_id) == []
 

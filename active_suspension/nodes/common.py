@@ -236,18 +236,22 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0):
     client = node.create_client(GetParameters, f'{peer}/get_parameters')
     names = [param.name for param in table]
     try:
-        while not client.wait_for_service(timeout_sec=log_period):
-            if not node.context.ok():
-                raise ExternalShutdownException()
-            node.get_logger().info(f'waiting for {client.srv_name} (the {peer} node)')
         while True:
+            while not client.wait_for_service(timeout_sec=log_period):
+                if not node.context.ok():
+                    raise ExternalShutdownException()
+                node.get_logger().info(f'waiting for {client.srv_name} (the {peer} node)')
             future = client.call_async(GetParameters.Request(names=names))
             rclpy.spin_until_future_complete(node, future, timeout_sec=log_period)
             if not node.context.ok():
                 raise ExternalShutdownException()
             if future.done():
                 break
-            node.get_logger().info(f'no answer from {client.srv_name} yet')
+            # No answer: ask again with a new client, matched afresh (a restarted node once
+            # waited for ever with one whose replies never arrived)
+            node.get_logger().info(f'no answer from {client.srv_name} yet: asking again')
+            node.destroy_client(client)
+            client = node.create_client(GetParameters, f'{peer}/get_parameters')
     finally:
         node.destroy_client(client)
     values = future.result().values
