@@ -112,9 +112,9 @@ class PlantProtocol:
         self.lockstep = bool(lockstep)
         self.sensor_steps, self.actuator_steps = int(sensor_steps), int(actuator_steps)
         self.command_timeout = float(command_timeout)
-        self.window = window
-        self.lockstep_ahead_ns = max(window.max_ahead_ns,
-                                     step_time_ns(LOCKSTEP_AHEAD_STEPS, rate_hz))
+        # lockstep: ahead of the step by input_max_ahead, and at least LOCKSTEP_AHEAD_STEPS
+        self.window = window if not lockstep else StampWindow(max(
+            window.max_ahead_ns, step_time_ns(LOCKSTEP_AHEAD_STEPS, rate_hz)) * 1e-9)
         self.graph, self.outbox, self.log = graph, outbox, log
         self.wait_for_recorder = bool(wait_for_recorder)
         self.created = now
@@ -166,9 +166,7 @@ class PlantProtocol:
         # pipelined sensor sets may be ahead), realtime against the clock.
         try:
             if self.lockstep:
-                if stamp > self.step_stamp + self.lockstep_ahead_ns:
-                    raise InputError(f'stamp {stamp * 1e-9:.6f} s is ahead of the plant '
-                                     f'({self.step_stamp * 1e-9:.6f} s)', 'stamp')
+                self.window.check(stamp, self.step_stamp, who="the plant's step")
             else:
                 self.window.check(stamp, clock_ns, clock_ns, who='the plant')
         except InputError as error:
