@@ -291,6 +291,8 @@ class PhysicalLimits:
         self.nominal = (0,) * len(self.components)
         self._modes = {}
         self.Ad, self.B0 = plant.discrete.Ad, plant.discrete.B0
+        self.B_act = self.B0[:, plant.actuator_columns]
+        self.actuator_columns = plant.actuator_columns
         nominal = self.mode(self.nominal)
         G = np.array([g[0][0] for g in nominal.guards])
         self.guard_x, self.guard_u, self.guard_0 = G[:, :n], G[:, n:n + m], G[:, -1]
@@ -364,13 +366,23 @@ class LimitStepper:
         self.max_excess = np.zeros(count)            # largest stop excess at a step end [m]
         self.hybrid_steps = 0
 
-    def step(self, x, u):
-        """Return the state at the end of the step from ``x`` under the input ``u`` held."""
+    def step(self, x, u, forcing=None):
+        """
+        Return the state at the end of the step from ``x`` under the input ``u`` held.
+
+        ``forcing`` is the road's part of the linear step (``B0 u`` of the road columns when
+        None; see :mod:`active_suspension.model.road_input`).
+
+        """
         limits = self.limits
         if self.mode == limits.nominal:
             gu = limits.guard_u @ u + limits.guard_0
             if min((limits.guard_x @ x + gu).tolist()) >= 0.0:
-                x_next = limits.Ad @ x + limits.B0 @ u
+                if forcing is None:
+                    x_next = limits.Ad @ x + limits.B0 @ u
+                else:
+                    x_next = limits.Ad @ x + limits.B_act @ u[limits.actuator_columns] \
+                        + forcing
                 if min((limits.guard_x @ x_next + gu).tolist()) >= 0.0:
                     self.step_index += 1
                     return x_next

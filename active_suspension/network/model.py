@@ -246,6 +246,21 @@ class DiscreteStateSpace:
         t = np.arange(steps) * self.dt
         return Response(t, x, u, self.continuous, self)
 
+    def forced_response(self, forcing, u, x0=None, block=32):
+        """
+        Response of ``x[k+1] = Ad x[k] + forcing[k]``, with ``u`` the inputs at the samples.
+
+        For inputs that are not held over a step (a road known between its samples), whose
+        exact contribution to each step ``forcing`` already holds; ``u`` is what the
+        outputs, powers and energies at the samples use.
+
+        """
+        forcing = np.asarray(forcing, dtype=float)
+        x0 = np.zeros(self.Ad.shape[0]) if x0 is None else np.asarray(x0, dtype=float)
+        x = _blocked_recurrence(self.Ad, forcing, x0, block)
+        return Response(np.arange(len(forcing)) * self.dt, x, np.asarray(u, dtype=float),
+                        self.continuous, self)
+
     def step_work_matrices(self):
         """
         Per element, the matrix ``W`` with ``w[k]^T W w[k]`` the energy it absorbs over step k.

@@ -115,6 +115,8 @@ class PlantCore:
         self.plant, self.loop = plant, loop
         discrete = plant.discrete
         self._Ad, self._B0 = discrete.Ad, discrete.B0
+        self._B_act = discrete.B0[:, plant.actuator_columns]
+        self._forcing = np.zeros(self._Ad.shape[0])
         self._H = sensor_matrices(plant)
         self._noise = np.asarray(loop.noise, dtype=float)
         self._rng = np.random.default_rng(loop.seed)
@@ -136,9 +138,13 @@ class PlantCore:
             self._accel_limits = v_center @ limits.B_limits     # IMU row of the limit forces
             self._accel = MEASUREMENTS.index('accel_z')
 
-    def sense(self, road_height, road_rate):
+    def sense(self, road_height, road_rate, forcing=None):
         """
         Sample the sensors at this step (road at ``t[k]``); return the delayed sample.
+
+        ``forcing`` is the road's part of the step (a row of
+        :class:`~active_suspension.model.road_input.RoadInput`); without it the road
+        sampled at ``t[k]`` is held over the step.
 
         Returns
         -------
@@ -147,6 +153,7 @@ class PlantCore:
 
         """
         self.input = self.plant.inputs(road_height, road_rate, np.zeros(2))
+        self._forcing = self._B0 @ self.input if forcing is None else forcing
         H = self._H
         self.truth = H.H_x @ self.state + H.H_prev @ self.previous + H.H_now @ self.input
         stepper = self.stepper
@@ -170,9 +177,9 @@ class PlantCore:
         force = self._actuator.step(np.asarray(command, dtype=float))
         self.input[self.plant.actuator_columns] = force
         if self.stepper is None:
-            self.state = self._Ad @ self.state + self._B0 @ self.input
+            self.state = self._Ad @ self.state + self._B_act @ force + self._forcing
         else:
-            self.state = self.stepper.step(self.state, self.input)
+            self.state = self.stepper.step(self.state, self.input, self._forcing)
         self.previous = self.input
         self.step_index += 1
         return force
@@ -280,7 +287,7 @@ class ControllerCore:
         return self._delay.push(self._law.command(estimate))
 
 
-def run_closed_loop(plant, road_height, road_rate, loop: LoopConfig, speed=None):
+def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
     """
     Simulate the plant with the active system in the loop.
 
@@ -288,8 +295,9 @@ def run_closed_loop(plant, road_height, road_rate, loop: LoopConfig, speed=None)
     ----------
     plant : VehiclePlant
         The vehicle, compiled and discretised.
-    road_height, road_rate : ndarray, shape (T, 2)
-        The road under (front, rear) at the samples.
+    road : RoadInput
+        The road under (front, rear): samples and the forcing of each step
+        (:mod:`active_suspension.model.road_input`).
     loop : LoopConfig
         Delays, actuator, noise, estimator and law.
     speed : float, optional
@@ -304,7 +312,7 @@ def run_closed_loop(plant, road_height, road_rate, loop: LoopConfig, speed=None)
         ``rate_limited`` (shape (T, 2), bool) whether each actuator limit acted in step k.
 
     """
-    steps = road_height.shape[0]
+    steps = road.steps
     plant_core = PlantCore(plant, loop, record=True)
     estimator = EstimatorCore(plant, loop)
     controller = ControllerCore(plant, loop, speed)
@@ -315,7 +323,7 @@ def run_closed_loop(plant, road_height, road_rate, loop: LoopConfig, speed=None)
     actuator = plant_core._actuator
     for k in range(steps):
         x[k] = plant_core.state
-        sample = plant_core.sense(road_height[k], road_rate[k])
+        sample = plant_core.sense(road.height[k], road.rate[k], road.forcing[k])
         plant_core.actuate(controller.step(estimator.step(sample)))
         u[k] = plant_core.previous
         saturated[k] = actuator.saturated

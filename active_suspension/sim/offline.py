@@ -23,14 +23,15 @@ from active_suspension.metrics.summary import (COLUMNS, LIMIT_COLUMNS, summarize
 from active_suspension.model.limits import HybridResponse, LimitStepper, static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.road_input import RoadInput, sampled_road_input
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
 from active_suspension.vehicle import AXLES
 import numpy as np
 
-__all__ = ['check_consistency', 'compare', 'limited_response', 'road_under_axles', 'Run',
-           'simulate', 'state_columns', 'static_axle_loads']
+__all__ = ['check_consistency', 'compare', 'limited_response', 'plant_road', 'road_under_axles',
+           'Run', 'simulate', 'state_columns', 'static_axle_loads']
 
 
 @dataclass
@@ -82,6 +83,12 @@ def road_under_axles(road_params, duration, dt):
     sampler = AxleSampler(profile_from_params(road_params), road_params['wheelbase'])
     height, rate = sampler.sample(distance, speed)
     return t, height.T, rate.T
+
+
+def plant_road(plant: VehiclePlant, road_params, duration) -> RoadInput:
+    """Return the road of a run of ``plant`` (validated road_profile parameters)."""
+    t, height, rate = road_under_axles(road_params, duration, plant.dt)
+    return sampled_road_input(plant, t, height, rate)
 
 
 def check_consistency(scenario: Scenario, road_params, plant_params):
@@ -137,18 +144,18 @@ def simulate(scenario, mode='passive', overrides=None):
                                       controller_params, source=str(scenario.path))
     except DelayError as error:
         raise ScenarioError(str(error)) from None
-    t, height, rate = road_under_axles(road_params, plant_params['duration'], plant.dt)
+    road = plant_road(plant, road_params, plant_params['duration'])
+    t, height = road.t, road.height
     if mode == 'passive':
-        actuator = np.zeros_like(height)
-        response = plant.discrete.simulate(plant.inputs(height, rate, actuator))
+        response = passive_response(plant, road)
         if plant.limits is not None:
-            response = limited_response(plant, response)
+            response = limited_response(plant, response, road.forcing)
         counts = {'steps': len(t), 'actuator': None}
         if isinstance(response, HybridResponse):
             counts.update(response.counts)
     else:
         loop = dataclasses.replace(loop, active=True)
-        response = run_closed_loop(plant, height, rate, loop, speed=road_params['speed'])
+        response = run_closed_loop(plant, road, loop, speed=road_params['speed'])
         counts = response.counts
     columns = state_columns(plant, response, height)
     if np.isfinite(loop.max_force) or np.isfinite(loop.max_rate):
@@ -163,7 +170,13 @@ def simulate(scenario, mode='passive', overrides=None):
     return Run(mode, columns, summary)
 
 
-def limited_response(plant: VehiclePlant, response):
+def passive_response(plant: VehiclePlant, road: RoadInput):
+    """Return the response of ``plant`` to ``road`` with zero actuator force (no limits)."""
+    u = plant.inputs(road.height, road.rate, np.zeros_like(road.height))
+    return plant.discrete.forced_response(road.forcing, u)
+
+
+def limited_response(plant: VehiclePlant, response, forcing=None):
     """
     Redo a linear response of ``plant`` with its physical limits, from the first step one acts.
 
@@ -186,7 +199,7 @@ def limited_response(plant: VehiclePlant, response):
         x = x.copy()
         state = x[first]
         for k in range(first, steps):
-            state = stepper.step(state, u[k])
+            state = stepper.step(state, u[k], None if forcing is None else forcing[k])
             if k + 1 < steps:
                 x[k + 1] = state
     return HybridResponse(response.t, x, u, plant.model, plant.discrete, limits, stepper)
