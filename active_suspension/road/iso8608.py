@@ -15,7 +15,7 @@ four times more). A class spans a factor two either side of its mean: class A is
 
 """
 
-from active_suspension.road.profiles import _distance_array, _on_interval, RoadProfile
+from active_suspension.road.profiles import _distance_array, _on_interval, _points, RoadProfile
 import numpy as np
 
 #: Reference spatial frequency n0 of ISO 8608 [cycles/m].
@@ -139,6 +139,10 @@ class Iso8608Road(RoadProfile):
     def sample(self, distance):
         """Return height and slope; see :meth:`RoadProfile.sample`."""
         return self._evaluate(distance, with_slope=True)
+
+    def breakpoints(self, low, high):
+        """Its start (the slope jumps from zero); see :meth:`RoadProfile.breakpoints`."""
+        return _points([self.start_distance], [0.0], low, high)
 
     def height(self, distance):
         """Road height [m] at ``distance`` [m] (without computing the slope)."""

@@ -7,6 +7,13 @@ Every profile maps distance ``x`` [m] (a float or a numpy array of any shape) to
 height ``z(x)`` [m] and to its slope ``dz/dx`` [m/m], element by element. The rate the wheel
 sees is ``dz/dt = dz/dx * speed``. Plain numpy, no ROS.
 
+Between its *breakpoints* a profile is smooth (analytic); :meth:`RoadProfile.breakpoints`
+lists them with the jump of the height at each: the edges of a pulse or step (a jump), the
+kinks of a trapezoid, of a tabulated road and where a sine, an ISO road or a haversine
+starts (no jump; the slope or a higher derivative changes). The plant integrates the road
+exactly between breakpoints and splits its steps at them
+(:mod:`active_suspension.model.road_input`).
+
 Profiles that start at ``start_distance`` are zero before it. Intervals are half-open,
 ``[start, end)``. Distances within :data:`EDGE_TOLERANCE` of an edge are treated as exactly on
 it, so that a distance computed as ``10 m/s * 0.1 s = 1.0000000000000002`` meets an edge at
@@ -52,6 +59,25 @@ class RoadProfile:
         """Road height [m] at ``distance`` [m]."""
         return self.sample(distance)[0]
 
+    def breakpoints(self, low, high):
+        """
+        Return the breakpoints in ``[low, high]`` and the jump of the height at each.
+
+        Returns
+        -------
+        positions : ndarray
+            Sorted distances [m] where the profile is not smooth.
+        jumps : ndarray
+            ``z(x+) - z(x-)`` at each [m] (0 at a kink).
+
+        Notes
+        -----
+        The default is a smooth profile: none. A profile type with edges or kinks lists them
+        (a registered type that does not is integrated as if it were smooth).
+
+        """
+        return _points([], [], low, high)
+
     def slope(self, distance):
         """Slope ``dz/dx`` [m/m] of the road at ``distance`` [m]."""
         return self.sample(distance)[1]
@@ -59,6 +85,14 @@ class RoadProfile:
     def __call__(self, distance):
         """Road height [m] at ``distance`` [m]; the same as :meth:`height`."""
         return self.height(distance)
+
+
+def _points(positions, jumps, low, high):
+    positions = np.asarray(positions, dtype=float)
+    jumps = np.asarray(jumps, dtype=float)
+    keep = (positions >= low - EDGE_TOLERANCE) & (positions <= high + EDGE_TOLERANCE)
+    order = np.argsort(positions[keep], kind='stable')
+    return positions[keep][order], jumps[keep][order]
 
 
 def _distance_array(distance):
@@ -112,6 +146,11 @@ class Pulse(RoadProfile):
         on = _on_interval(distance, self.start_distance, self.start_distance + self.length)
         return np.where(on, self.amplitude, 0.0), np.zeros_like(distance)
 
+    def breakpoints(self, low, high):
+        """Both edges: up by the amplitude, then down; see :meth:`RoadProfile.breakpoints`."""
+        return _points([self.start_distance, self.start_distance + self.length],
+                       [self.amplitude, -self.amplitude], low, high)
+
 
 class Haversine(RoadProfile):
     """
@@ -150,6 +189,11 @@ class Haversine(RoadProfile):
         height = np.where(on, 0.5 * self.amplitude * (1.0 - np.cos(angle)), 0.0)
         slope = np.where(on, self.amplitude * np.pi / self.length * np.sin(angle), 0.0)
         return height, slope
+
+    def breakpoints(self, low, high):
+        """Its start and end (the curvature jumps); see :meth:`RoadProfile.breakpoints`."""
+        return _points([self.start_distance, self.start_distance + self.length], [0.0, 0.0],
+                       low, high)
 
 
 def pothole(depth, length, start_distance):
@@ -225,6 +269,14 @@ class Trapezoid(RoadProfile):
         slope = np.select([rising, falling], [gradient, -gradient], 0.0)
         return height, slope
 
+    def breakpoints(self, low, high):
+        """Its four kinks; see :meth:`RoadProfile.breakpoints`."""
+        start = self.start_distance
+        top = start + self.ramp_length
+        kinks = sorted({start, top, top + self.plateau_length,
+                        top + self.plateau_length + self.ramp_length})
+        return _points(kinks, np.zeros(len(kinks)), low, high)
+
 
 class Step(RoadProfile):
     """
@@ -246,6 +298,10 @@ class Step(RoadProfile):
         distance = _distance_array(distance)
         on = _on_interval(distance, self.start_distance)
         return np.where(on, self.step_height, 0.0), np.zeros_like(distance)
+
+    def breakpoints(self, low, high):
+        """Its edge; see :meth:`RoadProfile.breakpoints`."""
+        return _points([self.start_distance], [self.step_height], low, high)
 
 
 class Sine(RoadProfile):
@@ -278,6 +334,10 @@ class Sine(RoadProfile):
         height = np.where(on, self.amplitude * np.sin(angle), 0.0)
         slope = np.where(on, self.amplitude * wavenumber * np.cos(angle), 0.0)
         return height, slope
+
+    def breakpoints(self, low, high):
+        """Its start (the slope jumps); see :meth:`RoadProfile.breakpoints`."""
+        return _points([self.start_distance], [0.0], low, high)
 
 
 class Chirp(RoadProfile):
@@ -330,6 +390,13 @@ class Chirp(RoadProfile):
         slope = np.where(on, self.amplitude * 2.0 * np.pi * frequency * np.cos(phase), 0.0)
         return height, slope
 
+    def breakpoints(self, low, high):
+        """Its start, and its end where the height may jump back to zero."""
+        n0, n1, length = self.start_frequency, self.end_frequency, self.length
+        end_height = self.amplitude * np.sin(2.0 * np.pi * (n0 + 0.5 * (n1 - n0)) * length)
+        return _points([self.start_distance, self.start_distance + length],
+                       [0.0, -end_height], low, high)
+
 
 class Tabulated(RoadProfile):
     """
@@ -372,6 +439,13 @@ class Tabulated(RoadProfile):
             0.0)
         return height, slope
 
+    def breakpoints(self, low, high):
+        """Every point (a kink); see :meth:`RoadProfile.breakpoints`."""
+        first = max(0, int(np.searchsorted(self.distances, low - EDGE_TOLERANCE)))
+        last = int(np.searchsorted(self.distances, high + EDGE_TOLERANCE, side='right'))
+        points = self.distances[first:last]
+        return points.copy(), np.zeros(len(points))
+
 
 class Composite(RoadProfile):
     """
@@ -412,3 +486,37 @@ class Composite(RoadProfile):
                 height[on] = segment_height
                 slope[on] = segment_slope
         return height, slope
+
+    def breakpoints(self, low, high):
+        """
+        Each segment's breakpoints inside it, and every joint with the height it leaves.
+
+        The jump at a joint is the next segment's height at its start minus the left limit
+        of the one before (its height at the joint less its own jump there).
+
+        """
+        positions, jumps = [], []
+        ends = [start for start, _ in self.segments[1:]] + [np.inf]
+        previous = None
+        for (start, profile), end in zip(self.segments, ends):
+            local_end = min(end, high + EDGE_TOLERANCE) - start
+            inner, inner_jumps = profile.breakpoints(max(low - start, 0.0) - EDGE_TOLERANCE,
+                                                     local_end)
+            inside = (inner > EDGE_TOLERANCE) & (inner < end - start - EDGE_TOLERANCE)
+            positions += list(inner[inside] + start)
+            jumps += list(inner_jumps[inside])
+            before = 0.0
+            if previous is not None:
+                before = _left_limit(*previous, start)
+            positions.append(start)
+            jumps.append(float(profile.height(0.0)) - before)
+            previous = (start, profile)
+        return _points(positions, jumps, low, high)
+
+
+def _left_limit(start, profile, position):
+    """Height of segment ``profile`` (starting at ``start``) just before ``position``."""
+    local = position - start
+    height = float(profile.height(local))
+    points, jumps = profile.breakpoints(local - EDGE_TOLERANCE, local + EDGE_TOLERANCE)
+    return height - float(np.sum(jumps))

@@ -23,7 +23,7 @@ from active_suspension.metrics.summary import (COLUMNS, LIMIT_COLUMNS, summarize
 from active_suspension.model.limits import HybridResponse, LimitStepper, static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
-from active_suspension.model.road_input import RoadInput, sampled_road_input
+from active_suspension.model.road_input import road_input, RoadInput
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
@@ -87,8 +87,9 @@ def road_under_axles(road_params, duration, dt):
 
 def plant_road(plant: VehiclePlant, road_params, duration) -> RoadInput:
     """Return the road of a run of ``plant`` (validated road_profile parameters)."""
-    t, height, rate = road_under_axles(road_params, duration, plant.dt)
-    return sampled_road_input(plant, t, height, rate)
+    profile = profile_from_params(road_params)
+    return road_input(plant, profile, road_params['speed'], road_params['wheelbase'],
+                      road_params['initial_distance'], duration)
 
 
 def check_consistency(scenario: Scenario, road_params, plant_params):

@@ -1,0 +1,174 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The plant is exact to the continuous road, whatever the step.
+
+References are computed here from Newton's laws of the half car (heave and pitch of the
+body, the wheels' vertical motion) with scipy's ``solve_ivp`` at tight tolerances,
+integrated piece by piece between the road's edges, a height jump through a damper applied
+as the impulse it is; not from the package's network model.
+"""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from active_suspension.scenario import load_scenario
+from active_suspension.sim.offline import simulate
+
+pytestmark = pytest.mark.unit
+
+PAPER = 'config/paper_bump.yaml'
+SEDAN = 'config/sedan_bump.yaml'
+
+#: The issue's geometry at 15 m/s: the pulse edges fall between 1 kHz samples.
+GEOMETRY = {
+    'road_profile': {'speed': 15.0, 'wheelbase': 3.5,
+                     'pulse.amplitude': 0.05, 'pulse.length': 1.0,
+                     'pulse.start_distance': 1.0},
+    'suspension_plant': {'duration': 2.0, 'vehicle.mass': 1200.0, 'vehicle.inertia': 2000.0,
+                         'vehicle.a_front': 1.2, 'vehicle.a_rear': 2.3,
+                         'vehicle.k_front': 25000.0, 'vehicle.k_rear': 30000.0,
+                         'vehicle.b_front': 1500.0, 'vehicle.b_rear': 1800.0},
+}
+
+
+def _scenario(path, overrides):
+    scenario = load_scenario(path)
+    for node, values in overrides.items():
+        section = scenario.sections.setdefault(node, {})
+        for key, value in values.items():
+            section[key] = value
+    return scenario
+
+
+def _params(scenario):
+    from active_suspension.model.parameters import PLANT_PARAMS
+    from active_suspension.road import ROAD_PROFILE_PARAMS
+    return scenario.params(ROAD_PROFILE_PARAMS), scenario.params(PLANT_PARAMS)
+
+
+def newton(road, plant, t_eval):
+    """
+    The half car from Newton's laws; returns z_front, z_rear at ``t_eval``.
+
+    Body: heave z_c and pitch theta (rear up), ``z_f = z_c - a_f theta``,
+    ``z_r = z_c + a_r theta``. Per axle, the suspension (k, b) between the body point and
+    the wheel (or the road without a wheel); the wheel on its tire (k_t, b_t) on the road.
+    Road force mode (the paper's Eq. 2): the force ``K z_road`` acts on the first mass
+    instead of the road moving. Displacement mode: the road moves the spring and damper's
+    lower end; a height jump ``h`` through a damper ``b`` is an impulse ``b h`` on the mass
+    above it.
+    """
+    from active_suspension.road import profile_from_params
+    v = plant['vehicle.mass']
+    m, inertia = v, plant['vehicle.inertia']
+    a = {'front': plant['vehicle.a_front'], 'rear': plant['vehicle.a_rear']}
+    k = {x: plant[f'vehicle.k_{x}'] for x in a}
+    b = {x: plant[f'vehicle.b_{x}'] for x in a}
+    mw = {x: plant[f'vehicle.wheel_mass_{x}'] for x in a}
+    kt = {x: plant[f'vehicle.k_tire_{x}'] for x in a}
+    bt = {x: plant[f'vehicle.b_tire_{x}'] for x in a}
+    wheels = all(mw[x] > 0 for x in a)
+    force_mode = plant['road_input'] == 'force'
+    profile = profile_from_params(road)
+    speed, base, d0 = road['speed'], road['wheelbase'], road['initial_distance']
+    offset = {'front': 0.0, 'rear': base}
+
+    def road_at(axle, t):
+        return profile.sample(np.asarray(d0 + speed * t - offset[axle]))
+
+    # y = [z_c, th, w_c, w_th, (z_wf, v_wf, z_wr, v_wr)]
+    def rhs(t, y):
+        zc, th, vc, om = y[:4]
+        force = {}
+        for i, axle in enumerate(a):
+            sign = -1.0 if axle == 'front' else 1.0
+            zb = zc + sign * a[axle] * th
+            vb = vc + sign * a[axle] * om
+            zr, slope = road_at(axle, t)
+            vr = slope * speed
+            if wheels:
+                zw, vw = y[4 + 2 * i], y[5 + 2 * i]
+                force[axle] = -k[axle] * (zb - zw) - b[axle] * (vb - vw)
+            elif force_mode:
+                force[axle] = -k[axle] * zb - b[axle] * vb + k[axle] * zr
+            else:
+                force[axle] = -k[axle] * (zb - zr) - b[axle] * (vb - vr)
+        dy = [vc, om, (force['front'] + force['rear']) / m,
+              (a['rear'] * force['rear'] - a['front'] * force['front']) / inertia]
+        if wheels:
+            for i, axle in enumerate(a):
+                zw, vw = y[4 + 2 * i], y[5 + 2 * i]
+                zr, slope = road_at(axle, t)
+                vr = slope * speed
+                if force_mode:
+                    tire = -kt[axle] * zw - bt[axle] * vw + kt[axle] * zr
+                else:
+                    tire = kt[axle] * (zr - zw) + bt[axle] * (vr - vw)
+                dy += [vw, (tire - force[axle]) / mw[axle]]
+        return dy
+
+    events = []
+    for axle in a:
+        span = (d0 - offset[axle], d0 - offset[axle] + speed * t_eval[-1])
+        for position, jump in zip(*profile.breakpoints(*span)):
+            events.append(((position - d0 + offset[axle]) / speed, axle, jump))
+    events = sorted(e for e in events if 0.0 < e[0] < t_eval[-1])
+    y = np.zeros(8 if wheels else 4)
+    out = np.zeros((len(t_eval), len(y)))
+    start = 0.0
+    for end, axle, jump in events + [(t_eval[-1], None, 0.0)]:
+        inside = (t_eval >= start) & (t_eval <= end)
+        if end > start:
+            sol = solve_ivp(rhs, (start, end), y, method='DOP853', rtol=1e-12, atol=1e-15,
+                            t_eval=t_eval[inside], max_step=2e-3)
+            out[inside] = sol.y.T
+            y = solve_ivp(rhs, (start, end), y, method='DOP853', rtol=1e-12, atol=1e-15,
+                          max_step=2e-3).y[:, -1]
+        if axle is not None and jump != 0.0 and not force_mode:
+            sign = -1.0 if axle == 'front' else 1.0
+            if wheels:      # the tire damper's impulse on the wheel
+                i = 0 if axle == 'front' else 1
+                y[5 + 2 * i] += bt[axle] * jump / mw[axle]
+            else:           # the suspension damper's impulse on the body point
+                impulse = b[axle] * jump
+                y[2] += impulse / m
+                y[3] += sign * a[axle] * impulse / inertia
+        start = end
+    zc, th = out[:, 0], out[:, 1]
+    return zc - a['front'] * th, zc + a['rear'] * th
+
+
+def _check_against_newton(path, overrides, tolerance=1e-6):
+    scenario = _scenario(path, overrides)
+    run = simulate(scenario, 'passive')
+    road, plant = _params(scenario)
+    z_front, z_rear = newton(road, plant, run.columns['t'])
+    for name, reference in (('z_front', z_front), ('z_rear', z_rear)):
+        peak = np.max(np.abs(reference))
+        error = np.max(np.abs(run.columns[name] - reference))
+        assert error <= tolerance * peak, (name, error / peak)
+    return run
+
+
+def test_the_15_m_s_geometry_matches_newton_with_edges_between_samples():
+    """The issue's case: 67 ms instead of 66.67 ms of road force, before exact edges."""
+    _check_against_newton(PAPER, GEOMETRY)
+
+
+def test_the_sedan_over_a_haversine_as_a_displacement_with_wheels():
+    _check_against_newton(SEDAN, {
+        'road_profile': {'profile': 'haversine', 'speed': 13.0, 'haversine.amplitude': 0.05,
+                         'haversine.length': 1.7, 'haversine.start_distance': 1.03},
+        'suspension_plant': {'road_input': 'displacement', 'duration': 1.5,
+                             'vehicle.b_tire_front': 150.0, 'vehicle.b_tire_rear': 150.0}})
+
+
+def test_the_rectangular_pulse_as_a_displacement_moves_the_car():
+    """Before exact edges the car did not move at all (the pulse's slope is zero)."""
+    run = _check_against_newton(SEDAN, {
+        'road_profile': {'speed': 13.0, 'pulse.start_distance': 1.03},
+        'suspension_plant': {'road_input': 'displacement', 'duration': 1.5,
+                             'vehicle.b_tire_front': 150.0, 'vehicle.b_tire_rear': 150.0}})
+    assert np.max(np.abs(run.columns['z_front'])) > 5e-3
