@@ -7,6 +7,8 @@ The ``suspension`` command line.
 write ``DIR/timeseries.csv`` and ``DIR/summary.json`` (``both``: ``DIR/passive``,
 ``DIR/active`` and the ratios in ``DIR/summary.json``).
 ``suspension sweep FILE --out DIR``: the active system's benefit against the loop delay.
+``suspension study FILE --vary NODE.KEY=VALUES... --out DIR``: a design study, a table of
+every point's measures (:mod:`active_suspension.cli.study`).
 ``suspension netlist FILE --body coupled|star|levers [--out F]``: write the scenario's vehicle
 as a YAML netlist; ``suspension netlist --check NETLIST``: load and compile a netlist file.
 A bad input (scenario, netlist, missing file) ends with one line naming the file, the key
@@ -23,7 +25,7 @@ import argparse
 from pathlib import Path
 import sys
 
-from active_suspension.cli import bringup, report
+from active_suspension.cli import bringup, report, study
 from active_suspension.network import NetworkError
 from active_suspension.params import ParameterError
 
@@ -94,27 +96,6 @@ def cmd_simulate(args):
         factors = ', '.join(f'{p} {1 / ratios["peak_abs"]["z_" + p]:.1f}x'
                             for p in ('front', 'center', 'rear'))
         print(f'active peak |z| smaller by: {factors} -> {out / "summary.json"}')
-    return 0
-
-
-def cmd_sweep(args):
-    """Sweep the loop delay; print and write the improvement factors."""
-    from active_suspension.sim.sweep import delay_sweep, POINTS
-    delays = [k * args.step for k in range(1, int(round(args.max / args.step)) + 1)]
-    rows = delay_sweep(args.file, delays)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    lines = ['loop_delay [s],' + ','.join(f'passive/active {p}' for p in POINTS)]
-    best = None
-    for delay, factors in rows:
-        lines.append(f'{delay:.6g},' + ','.join(f'{factors[p]:.6g}' for p in POINTS))
-        if min(factors.values()) >= args.factor:
-            best = delay
-    (out / 'sweep.csv').write_text('\n'.join(lines) + '\n')
-    for line in lines:
-        print(line)
-    print(f'largest loop delay with every peak |z| {args.factor:g}x smaller: '
-          f'{best if best is None else f"{best * 1e3:.0f} ms"} -> {out / "sweep.csv"}')
     return 0
 
 
@@ -206,7 +187,11 @@ def build_parser():
     p.add_argument('--max', type=float, default=0.1, help='largest loop delay [s]')
     p.add_argument('--factor', type=float, default=10.0, help='improvement to look for')
     p.add_argument('--out', required=True, help='output directory')
-    p.set_defaults(run=cmd_sweep)
+    study.add_cluster_arguments(p)
+    p.set_defaults(run=study.run_sweep)
+    p = sub.add_parser('study', help='a design study: a scenario and what varies, on Dask')
+    study.add_arguments(p)
+    p.set_defaults(run=study.run)
     p = sub.add_parser('netlist', help="write a scenario's vehicle as a YAML netlist")
     p.add_argument('file', help='scenario (ROS 2 parameters file)')
     p.add_argument('--body', choices=['coupled', 'star', 'levers'], default='coupled')

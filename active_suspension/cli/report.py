@@ -7,6 +7,8 @@ INPUT is a rosbag2 bag (MCAP or sqlite3; the recorder's or ``ros2 bag record``'s
 offline run directory of ``suspension simulate`` (``--mode both`` directories give both
 runs), or a delay sweep (``sweep.csv`` of ``suspension sweep``, or its directory). Writes
 ``DIR/report.md``, ``DIR/metrics.json`` and the figures, and prints the headline numbers.
+A study directory of ``suspension study``, given alone, gives the study's report
+(:mod:`active_suspension.study.document`): ``DIR/report.md`` and ``DIR/figures/``.
 
 """
 
@@ -16,7 +18,8 @@ import sys
 def add_arguments(parser):
     """Add the arguments of ``suspension report``."""
     parser.add_argument('inputs', nargs='+', metavar='INPUT',
-                        help='bag directory, offline run directory or sweep.csv')
+                        help='bag directory, offline run directory, sweep.csv or a study '
+                             'directory')
     parser.add_argument('--out', required=True, help='output directory')
     parser.add_argument('--namespace', help='vehicle namespace in a bag of several (/car1)')
     parser.add_argument('--wheelbase', type=float,
@@ -27,7 +30,14 @@ def run(args):
     """Write the report; return the exit code (2 for an input that cannot be reported)."""
     from active_suspension.report.document import write_report
     from active_suspension.report.runs import ReportError
+    from active_suspension.study.results import is_study
     try:
+        if any(is_study(path) for path in args.inputs):
+            if len(args.inputs) > 1:
+                raise ReportError('a study directory is reported on its own: '
+                                  + ', '.join(args.inputs))
+            from active_suspension.cli.study import report_study
+            return report_study(args.inputs[0], args.out)
         report = write_report(args.inputs, args.out, namespace=args.namespace,
                               wheelbase=args.wheelbase)
     except ReportError as error:

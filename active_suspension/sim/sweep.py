@@ -4,21 +4,29 @@
 How the active system's benefit depends on the loop delay.
 
 Each function takes a scenario (:class:`~active_suspension.scenario.Scenario`) or its file,
-read once; every point is an offline run of it with the loop delay overridden.
+read once; every point is an offline run of it with the loop delay overridden, the points
+of a sweep one batch (:func:`~active_suspension.sim.batch.simulate_batch`). ``suspension
+sweep`` runs the same points as a study (:mod:`active_suspension.cli.study`).
 
 """
 
 from active_suspension.scenario import load_scenario, Scenario
-from active_suspension.sim.offline import compare, simulate
+from active_suspension.sim.batch import simulate_batch
+from active_suspension.sim.offline import simulate
 
 POINTS = ('z_front', 'z_center', 'z_rear')
 
 
-def _loop_delay_overrides(delay):
+def loop_delay_overrides(delay):
     """Put the whole loop delay at the actuator (only the sum matters to counter_force)."""
     return {'suspension_plant': {'sensor_delay': 0.0, 'actuator_delay': float(delay)},
             'bump_estimator': {'processing_delay': 0.0},
             'suspension_controller': {'processing_delay': 0.0}}
+
+
+def improvement_factors(passive_peaks, active_peaks):
+    """Return passive / active peak |z| per point of :data:`POINTS` (from ``peak_abs``)."""
+    return {point: 1.0 / (active_peaks[point] / passive_peaks[point]) for point in POINTS}
 
 
 def _scenario(scenario):
@@ -37,16 +45,17 @@ def improvement(scenario, delay, passive=None):
     """
     scenario = _scenario(scenario)
     passive = passive or simulate(scenario, 'passive')
-    active = simulate(scenario, 'active', _loop_delay_overrides(delay))
-    ratios = compare(passive, active)['peak_abs']
-    return {point: 1.0 / ratios[point] for point in POINTS}
+    active = simulate(scenario, 'active', loop_delay_overrides(delay))
+    return improvement_factors(passive.summary['peak_abs'], active.summary['peak_abs'])
 
 
 def delay_sweep(scenario, delays):
     """Improvement factors per loop delay: a list of (delay, {point: factor})."""
     scenario = _scenario(scenario)
     passive = simulate(scenario, 'passive')
-    return [(d, improvement(scenario, d, passive)) for d in delays]
+    runs = simulate_batch(scenario, [loop_delay_overrides(d) for d in delays], 'active')
+    return [(d, improvement_factors(passive.summary['peak_abs'], run.summary['peak_abs']))
+            for d, run in zip(delays, runs)]
 
 
 def largest_delay_for(scenario, factor, dt, max_delay):

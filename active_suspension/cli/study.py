@@ -1,0 +1,174 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``suspension study``: a scenario file and what varies, run on Dask, one table out.
+
+``suspension study FILE --vary NODE.KEY=VALUES... --out DIR`` (or ``--study STUDY.yaml``):
+every point checked first (one line and exit code 2 for a bad one), then computed in
+batches on a local Dask cluster (``--workers N``; ``--scheduler tcp://HOST:8786`` for a
+running one), each batch written to ``DIR`` as it completes; run again, it computes only
+what is missing. Then ``DIR/results.parquet``, ``results.csv``, the figures and
+``report.md``. ``suspension sweep`` is a study of the loop delay
+(:func:`run_sweep`).
+
+"""
+
+from pathlib import Path
+
+#: Exit code of a study stopped by Ctrl-C (128 + SIGINT), its finished batches written.
+INTERRUPTED = 130
+
+
+def add_cluster_arguments(parser):
+    """Add the arguments that say where a study's batches run."""
+    parser.add_argument('--scheduler', metavar='ADDRESS',
+                        help='a running Dask scheduler (tcp://HOST:8786) instead of a local '
+                             'cluster')
+    parser.add_argument('--workers', type=int, metavar='N',
+                        help='worker processes of the local Dask cluster (default: one per '
+                             'core, or this process for a study of a few seconds; 0: this '
+                             'process)')
+    parser.add_argument('--batch-size', type=int, metavar='N',
+                        help='points per batch (default: batches of about 0.5 s of compute)')
+    parser.add_argument('--no-progress', action='store_true', help='no progress bar')
+
+
+def add_arguments(parser):
+    """Add the arguments of ``suspension study``."""
+    from active_suspension.study.spec import SAMPLERS
+    parser.add_argument('scenario', nargs='?',
+                        help="scenario (ROS 2 parameters file); default: the study file's")
+    parser.add_argument('--study', metavar='FILE',
+                        help='study file (YAML): scenario, vary, sample')
+    parser.add_argument('--vary', action='append', default=[], metavar='NODE.KEY=VALUES',
+                        help='a parameter and its values: a,b,c | start:stop:step | a..b '
+                             '(integers) | low:high (sampled, with --sample); repeatable')
+    parser.add_argument('--sample', type=int, metavar='N',
+                        help='samples of the low:high intervals')
+    parser.add_argument('--sampler', choices=SAMPLERS, help='default: sobol')
+    parser.add_argument('--seed', type=int, help='seed of the sampler (default 0)')
+    parser.add_argument('--out', required=True, help='study directory')
+    parser.add_argument('--keep-timeseries', action='store_true',
+                        help="also write each point's time series (DIR/timeseries/)")
+    parser.add_argument('--no-figures', action='store_true', help='no figures, no report.md')
+    add_cluster_arguments(parser)
+
+
+def spec_from_arguments(args):
+    """Return the :class:`~active_suspension.study.spec.StudySpec` of the command line."""
+    from active_suspension.study.spec import load_study_file, make_spec, StudyError
+    given = load_study_file(args.study) if args.study else {'vary': {}}
+    vary = dict(given['vary'])         # --vary over the study file's
+    seen = set()
+    for text in args.vary:
+        key, equals, values = text.partition('=')
+        key = key.strip()
+        if not equals or not key:
+            raise StudyError(f'study: --vary {text}: expected NODE.KEY=VALUES')
+        if key in seen:
+            raise StudyError(f'study: {key}: given twice')
+        seen.add(key)
+        vary[key] = values
+    scenario = args.scenario or given.get('scenario')
+    if scenario is None:
+        raise StudyError('study: no scenario file (give FILE, or scenario: in the study file)')
+    options = {name: getattr(args, name) if getattr(args, name) is not None
+               else given.get(name, default)
+               for name, default in (('sample', 0), ('sampler', 'sobol'), ('seed', 0))}
+    return make_spec(scenario, list(vary.items()), **options)
+
+
+def _check_cluster(args):
+    from active_suspension.study.spec import StudyError
+    if args.scheduler and args.workers is not None:
+        raise StudyError('study: --scheduler and --workers: give one (the workers of a '
+                         'scheduler are its own)')
+    for name in ('workers', 'batch_size'):
+        value = getattr(args, name)
+        if value is not None and value < (0 if name == 'workers' else 1):
+            raise StudyError(f'study: --{name.replace("_", "-")}: {value} is too small')
+
+
+def _run(scenario, points, varied, out, description, args, keep_timeseries=False):
+    from active_suspension.study.runner import run_study
+    return run_study(scenario, points, varied, out, description, scheduler=args.scheduler,
+                     workers=args.workers, batch_size=args.batch_size,
+                     keep_timeseries=keep_timeseries, progress=not args.no_progress)
+
+
+def run(args):
+    """Run ``suspension study``; return the exit code."""
+    from active_suspension.study.runner import StudyInterrupted
+    from active_suspension.study.spec import load
+    spec = spec_from_arguments(args)
+    _check_cluster(args)
+    scenario, points = load(spec)
+    try:
+        table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
+                     args.keep_timeseries)
+    except StudyInterrupted:
+        return INTERRUPTED
+    if not args.no_figures:
+        from active_suspension.study.document import write_study_report
+        report = write_study_report(args.out, args.out)
+        for line in report.headline:
+            print(line)
+        print(f'report: {report.markdown_path} ({len(report.figures)} figures)')
+    print(f'{table.num_rows} points -> {Path(args.out) / "results.parquet"}')
+    return 0
+
+
+def run_sweep(args):
+    """
+    ``suspension sweep``: the loop delay as a study; print and write the improvement factors.
+
+    The study (``OUT/study``) has the passive run of the file and one active run per loop
+    delay, the whole delay at the actuator (:func:`~active_suspension.sim.sweep.
+    loop_delay_overrides`); ``OUT/sweep.csv`` holds passive / active peak |z| per point.
+
+    """
+    from active_suspension.scenario import load_scenario
+    from active_suspension.sim.sweep import improvement_factors, loop_delay_overrides, POINTS
+    from active_suspension.study.runner import StudyInterrupted
+    from active_suspension.study.spec import build_points, LAW_KEY
+    _check_cluster(args)
+    delays = [k * args.step for k in range(1, int(round(args.max / args.step)) + 1)]
+    scenario = load_scenario(args.file)
+    values = [{LAW_KEY: 'passive'}] + [
+        {f'{node}.{name}': value for node, section in loop_delay_overrides(delay).items()
+         for name, value in section.items()} for delay in delays]
+    points = build_points(scenario, values)
+    varied = list(dict.fromkeys(key for point in values for key in point))
+    out = Path(args.out)
+    description = {'scenario': str(args.file), 'sweep': 'loop delay',
+                   'loop_delays': delays, 'points': len(points)}
+    try:
+        table = _run(scenario, points, varied, out / 'study', description, args)
+    except StudyInterrupted:
+        return INTERRUPTED
+    peaks = [{p: table[f'peak_abs.{p}'][k].as_py() for p in POINTS}
+             for k in range(table.num_rows)]
+    lines = ['loop_delay [s],' + ','.join(f'passive/active {p}' for p in POINTS)]
+    best = None
+    for delay, active in zip(delays, peaks[1:]):
+        factors = improvement_factors(peaks[0], active)
+        lines.append(f'{delay:.6g},' + ','.join(f'{factors[p]:.6g}' for p in POINTS))
+        if min(factors.values()) >= args.factor:
+            best = delay
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'sweep.csv').write_text('\n'.join(lines) + '\n')
+    for line in lines:
+        print(line)
+    print(f'largest loop delay with every peak |z| {args.factor:g}x smaller: '
+          f'{best if best is None else f"{best * 1e3:.0f} ms"} -> {out / "sweep.csv"}')
+    return 0
+
+
+def report_study(directory, out):
+    """``suspension report STUDY_DIR``: the report of a study; return the exit code."""
+    from active_suspension.study.document import write_study_report
+    report = write_study_report(directory, out)
+    for line in report.headline:
+        print(line)
+    print(f'report: {report.markdown_path} ({len(report.figures)} figures)')
+    return 0

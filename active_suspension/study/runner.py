@@ -1,0 +1,342 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+A study's points in batches on Dask, each batch written as it completes.
+
+The points not yet in the study directory are grouped by what a batch shares (mode, law,
+estimator; :attr:`~active_suspension.study.spec.Point.group`) and cut into batches worth
+about :data:`BATCH_SECONDS` of compute: the cost per point-step is guessed at first and
+measured from every finished batch. One batch is one Dask task,
+:func:`compute_batch`, which runs
+:func:`~active_suspension.sim.batch.simulate_batch` and returns the summaries as rows; the
+client writes each batch file as its result comes in (:class:`~.results.StudyStore`), so a
+study stopped anywhere keeps every batch that finished, and a worker that dies has its
+tasks run again by Dask on another.
+
+Where the batches run: a ``dask.distributed`` cluster at a scheduler's address, or a
+local one started here (``LocalCluster``, one single-threaded worker process per core, or
+``workers``); with ``workers=0``, and by default when the points to compute are guessed at
+under :data:`IN_PROCESS_SECONDS` of compute in all (less than starting a cluster takes),
+in this process.
+
+"""
+
+from collections import deque
+from dataclasses import dataclass
+import logging
+import math
+import os
+import sys
+import time
+from typing import List, Optional
+import uuid
+
+from active_suspension.study.results import StudyStore, summary_row
+
+#: Compute per batch the batches are cut for [s] (the issue's 0.1-1 s).
+BATCH_SECONDS = 0.5
+#: A study guessed to need less compute than this [s] runs in this process by default.
+IN_PROCESS_SECONDS = 2.0
+#: First guess of the compute per step of one point, by mode [s], until batches are timed.
+FIRST_GUESS = {'passive': 2e-5, 'active': 2e-4}
+#: Largest batch [points].
+MAX_BATCH = 4096
+
+
+@dataclass
+class BatchResult:
+    """What a batch sends back: its points' keys, summary rows, time series, compute time."""
+
+    keys: List[str]
+    rows: List[dict]
+    timeseries: Optional[list]
+    seconds: float
+    point_steps: int
+
+
+def compute_batch(scenario, points, keep_timeseries=False):
+    """
+    Run one batch (on a worker): every point of ``points`` (one mode) of ``scenario``.
+
+    Returns
+    -------
+    BatchResult
+
+    """
+    from active_suspension.sim.batch import simulate_batch
+    start = time.perf_counter()
+    runs = simulate_batch(scenario, [point.overrides for point in points], points[0].mode)
+    seconds = time.perf_counter() - start
+    return BatchResult([point.key for point in points],
+                       [summary_row(run.summary) for run in runs],
+                       [run.columns for run in runs] if keep_timeseries else None,
+                       seconds, sum(point.steps for point in points))
+
+
+class Batcher:
+    """
+    Cuts the points to compute into batches of about ``seconds`` of compute each.
+
+    Parameters
+    ----------
+    points : list of Point
+        To compute, in table order; grouped by ``Point.group``, groups in order of their
+        first point.
+    seconds : float
+        Target compute per batch [s].
+    size : int, optional
+        Points per batch, instead of the timed size.
+
+    """
+
+    def __init__(self, points, seconds=BATCH_SECONDS, size=None):
+        self.groups = {}
+        for point in points:
+            self.groups.setdefault(point.group, deque()).append(point)
+        self.seconds, self.size = seconds, size
+        self.per_step = dict(FIRST_GUESS)
+        self.remaining = len(points)
+
+    def next_batch(self, parallel=1):
+        """Return the next batch (a list of points of one group), or None when none is left."""
+        while self.groups:
+            group, queue = next(iter(self.groups.items()))
+            if queue:
+                break
+            del self.groups[group]
+        else:
+            return None
+        size = self.size
+        if size is None:
+            cost = self.per_step.get(queue[0].mode, FIRST_GUESS['active']) * queue[0].steps
+            size = max(1, min(MAX_BATCH, int(self.seconds / max(cost, 1e-9))))
+            size = min(size, max(1, math.ceil(self.remaining / (2 * parallel))))
+        batch = [queue.popleft() for _ in range(min(size, len(queue)))]
+        self.remaining -= len(batch)
+        return batch
+
+    def observe(self, mode, result):
+        """Take the compute time of a finished batch into the cost per point-step."""
+        if result.point_steps and result.seconds > 0.0:
+            measured = result.seconds / result.point_steps
+            self.per_step[mode] = 0.5 * self.per_step.get(mode, measured) + 0.5 * measured
+
+    def guess_seconds(self, points):
+        """Return the compute the points are guessed to need [s]."""
+        return sum(self.per_step[point.mode] * point.steps for point in points)
+
+
+def cores():
+    """Return the cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:      # not on Linux
+        return os.cpu_count() or 1
+
+
+class StudyInterrupted(Exception):
+    """The study stopped before its end (Ctrl-C); what finished is written."""
+
+
+def unique_points(points):
+    """Return the points to compute: one per key (points with the same scenario run once)."""
+    seen, unique = set(), []
+    for point in points:
+        if point.key not in seen:
+            seen.add(point.key)
+            unique.append(point)
+    return unique
+
+
+def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=None,
+               keep_timeseries=False, progress=None, log=print):
+    """
+    Compute ``todo`` (points not in ``store``), writing each batch as it completes.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    todo : list of Point
+        One per key.
+    store : StudyStore
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://HOST:8786``).
+    workers : int, optional
+        Workers of the local cluster; 0: in this process; None: one per core, or in this
+        process for a study guessed under :data:`IN_PROCESS_SECONDS`.
+    batch_size : int, optional
+        Points per batch instead of the timed size.
+    keep_timeseries : bool
+        Also write each point's time series.
+    progress : callable, optional
+        Called with the number of points of each batch written.
+    log : callable
+        For the lines that say where the study runs.
+
+    Returns
+    -------
+    int
+        Batches computed.
+
+    Raises
+    ------
+    StudyInterrupted
+        On KeyboardInterrupt; every batch that finished before is written.
+
+    """
+    batcher = Batcher(todo, size=batch_size)
+    if scheduler is None and (workers == 0 or (workers is None and
+                                               batcher.guess_seconds(todo) < IN_PROCESS_SECONDS)):
+        log('study: in this process')
+        return _in_process(scenario, batcher, store, keep_timeseries, progress)
+    return _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, progress,
+                    log)
+
+
+def _write(store, batcher, batch, result, progress):
+    store.write_batch(result.keys, result.rows, result.timeseries)
+    batcher.observe(batch[0].mode, result)
+    if progress is not None:
+        progress(len(result.keys))
+
+
+def _in_process(scenario, batcher, store, keep_timeseries, progress):
+    count = 0
+    try:
+        while True:
+            batch = batcher.next_batch()
+            if batch is None:
+                return count
+            _write(store, batcher, batch, compute_batch(scenario, batch, keep_timeseries),
+                   progress)
+            count += 1
+    except KeyboardInterrupt:
+        raise StudyInterrupted() from None
+
+
+def _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, progress, log):
+    from dask.distributed import as_completed, Client, LocalCluster
+    cluster = None
+    try:
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1,
+                                   processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+    except KeyboardInterrupt:
+        if cluster is not None:
+            cluster.close()
+        raise StudyInterrupted() from None
+    try:
+        parallel = max(1, sum(client.nthreads().values()))
+        log(f'study: on {"a local Dask cluster" if cluster else client.scheduler.address}, '
+            f'{len(client.nthreads())} workers, {parallel} threads')
+        return _submit_all(client, as_completed, scenario, batcher, store, parallel,
+                           keep_timeseries, progress)
+    except KeyboardInterrupt:
+        raise StudyInterrupted() from None
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _submit_all(client, as_completed, scenario, batcher, store, parallel, keep_timeseries,
+                progress):
+    """Keep two batches per thread in flight; write each result as it comes."""
+    pending = as_completed()
+    batches = {}
+    count = 0
+
+    def submit():
+        batch = batcher.next_batch(parallel)
+        if batch is not None:
+            future = client.submit(compute_batch, scenario, batch, keep_timeseries,
+                                   key=f'study-batch-{batch[0].key}-{uuid.uuid4().hex[:8]}',
+                                   pure=False)
+            batches[future.key] = batch
+            pending.add(future)
+
+    try:
+        for _ in range(2 * parallel):
+            submit()
+        for future in pending:
+            result = future.result()
+            batch = batches.pop(future.key)
+            future.release()
+            _write(store, batcher, batch, result, progress)
+            count += 1
+            submit()
+        return count
+    finally:
+        for future in list(pending.futures):
+            future.cancel()
+
+
+def run_study(scenario, points, varied, directory, description, scheduler=None, workers=None,
+              batch_size=None, keep_timeseries=False, progress=True, log=print):
+    """
+    Run a study into ``directory``: the points not done yet, then the table of all.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    points : list of Point
+        Every point of the study (:func:`~active_suspension.study.spec.build_points`).
+    varied : list of str
+        The varied keys, the table's parameter columns.
+    directory : path
+        The study directory (:class:`~active_suspension.study.results.StudyStore`); its
+        finished batches count as done.
+    description : dict
+        Written as ``study.json``.
+    scheduler, workers, batch_size, keep_timeseries
+        As for :func:`run_points`.
+    progress : bool
+        Show a progress bar (tqdm, on standard error): points done, points per second,
+        time left.
+    log : callable
+        Takes the lines that say what runs: ``study: N points, D done before, T to
+        compute``, where, and the end.
+
+    Returns
+    -------
+    pyarrow.Table
+        The table (also written as ``results.parquet`` and ``results.csv``).
+
+    Raises
+    ------
+    StudyInterrupted
+        Stopped by Ctrl-C; the finished batches are written, the table is not.
+
+    """
+    store = StudyStore(directory)
+    store.prepare({**description, 'varied': list(varied), 'points': len(points)})
+    done = store.done()
+    todo = unique_points([point for point in points if point.key not in done])
+    log(f'study: {len(points)} points, {sum(p.key in done for p in points)} done before, '
+        f'{len(todo)} to compute')
+    start = time.perf_counter()
+    batches = 0
+    if todo:
+        from tqdm import tqdm
+        bar = tqdm(total=len(todo), unit='point', desc='study', file=sys.stderr,
+                   disable=not progress, mininterval=0.5, smoothing=0.1)
+        try:
+            batches = run_points(scenario, todo, store, scheduler, workers, batch_size,
+                                 keep_timeseries, bar.update, log)
+        except StudyInterrupted:
+            bar.close()
+            log(f'study: interrupted: {len(store.done() & {p.key for p in todo})} of '
+                f'{len(todo)} points computed and written to {store.batches}; the same '
+                'command again computes the rest')
+            raise
+        bar.close()
+    elapsed = time.perf_counter() - start
+    table = store.assemble(points, varied)
+    rate = f', {len(todo) / elapsed:.3g} points/s' if todo and elapsed > 0 else ''
+    log(f'study: computed {len(todo)} points in {batches} batches in {elapsed:.1f} s{rate} '
+        f'-> {store.directory / "results.parquet"}, {store.directory / "results.csv"}')
+    return table
