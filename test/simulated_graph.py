@@ -39,6 +39,7 @@ from active_suspension.road import (
     AxleSampler, DistanceIntegrator, profile_from_params, ROAD_PROFILE_PARAMS)
 from active_suspension.scenario import load_scenario
 from active_suspension.sim.closed_loop import LoopConfig, PlantCore
+from active_suspension.sim.offline import plant_road
 import numpy as np
 
 
@@ -379,7 +380,10 @@ def build_graph(scenario, mode='active', faults=None, seed=0, plant=None, contro
         core, steps, plant_params['rate_hz'], True, loop.sensor_steps, loop.actuator_steps,
         plant_params['command_timeout'],
         StampWindow(plant_params['input_max_ahead'], plant_params['input_max_age']),
-        _GraphView(bus, 'plant'), outbox, logs['plant'], wait_for_recorder=wait_for_recorder)
+        _GraphView(bus, 'plant'), outbox, logs['plant'], wait_for_recorder=wait_for_recorder,
+        road_table=(plant_road(vehicle, road_params, plant_params['duration'])
+                    if plant_params['road_model'] == 'profile'
+                    and road_params['speed_source'] == 'parameter' else None))
     subscribe('plant', 'road/profile', lambda m: take_road(graph.plant, m, bus.now))
     subscribe('plant', 'actuator/command', lambda m: take_command(graph.plant, m, bus.now))
     subscribe('plant', 'recorder/progress',

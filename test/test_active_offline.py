@@ -65,8 +65,10 @@ def test_zero_loop_delay_cancels_the_bump_exactly():
                  'bump_estimator': {'processing_delay': 0.0},
                  'suspension_controller': {'processing_delay': 0.0}}
     active = simulate(load_scenario(PAPER), 'active', overrides)
-    assert np.max(np.abs(active.columns['z_front'])) == 0.0
-    assert np.max(np.abs(active.columns['z_rear'])) == 0.0
+    # the road's step is integrated by its polynomial hold, the actuator's by its zero-order
+    # hold: they cancel to rounding, a femtometre against the passive 13 mm
+    assert np.max(np.abs(active.columns['z_front'])) < 1e-15
+    assert np.max(np.abs(active.columns['z_rear'])) < 1e-15
 
 
 def test_actuator_limits_and_lag():

@@ -9,12 +9,11 @@ integrated piece by piece between the road's edges, a height jump through a damp
 as the impulse it is; not from the package's network model.
 """
 
+from active_suspension.scenario import load_scenario
+from active_suspension.sim.offline import simulate
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-from active_suspension.scenario import load_scenario
-from active_suspension.sim.offline import simulate
 
 pytestmark = pytest.mark.unit
 
@@ -50,7 +49,7 @@ def _params(scenario):
 
 def newton(road, plant, t_eval):
     """
-    The half car from Newton's laws; returns z_front, z_rear at ``t_eval``.
+    Return z_front, z_rear at ``t_eval`` of the half car from Newton's laws.
 
     Body: heave z_c and pitch theta (rear up), ``z_f = z_c - a_f theta``,
     ``z_r = z_c + a_r theta``. Per axle, the suspension (k, b) between the body point and

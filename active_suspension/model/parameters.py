@@ -50,6 +50,13 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           "only when the step's road sample and actuator command have arrived "
           "(deterministic, equal to the offline simulator); 'realtime' steps on the wall "
           'clock at rate_hz', choices=CLOCK_MODES, read_only=True),
+    Param('road_model', str, 'profile',
+          "How the plant knows the road between its samples: 'profile' evaluates the "
+          "road_profile node's configured profile itself, exactly between samples (lockstep "
+          'with speed_source parameter; the road/profile samples are checked against it); '
+          "'samples' holds each road/profile sample over its step (a road from odometry or "
+          'another source; realtime always does)', choices=('profile', 'samples'),
+          read_only=True),
     Param('wait_for_recorder', bool, False,
           'Lockstep: before the first step, wait (at most 30 s of wall time) for the first '
           "recorder/progress report of the package's recorder, so its bag holds the run "

@@ -175,7 +175,7 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
             if force_mode else None)
 
     def model_input(where):
-        """The model's road inputs at axle distances ``where`` (..., 2, nodes)."""
+        """Return the model's road inputs at axle distances ``where`` (..., 2, nodes)."""
         values_height, values_slope = profile.sample(where)
         return values_height * gain[:, None] if force_mode else values_slope * speed
 
@@ -213,7 +213,7 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
 
 
 def _split_step(hold, model_input, where, speed, dt, events, tolerance, force_mode):
-    """The road's part of one step with breakpoints inside, integrated piece by piece."""
+    """Return the road's part of one step with breakpoints inside, piece by piece."""
     events.sort()
     cuts = []
     for sigma, axle, jump in events:

@@ -254,7 +254,20 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0):
             client = node.create_client(GetParameters, f'{peer}/get_parameters')
     finally:
         node.destroy_client(client)
-    values = future.result().values
+    return answered_parameters(future.result().values, table, peer)
+
+
+def answered_parameters(values, table: ParamTable, peer: str):
+    """
+    Return a ``get_parameters`` answer (values in the table's order) as a checked dict.
+
+    Raises
+    ------
+    ParameterError
+        Too few values, or values the table refuses (the peer runs another version).
+
+    """
+    names = [param.name for param in table]
     if len(values) != len(names):
         raise ParameterError(f'{peer}: answered {len(values)} of {len(names)} parameters')
     return table.validate({name: _python_value(parameter_value_to_python(value))

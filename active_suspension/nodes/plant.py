@@ -14,6 +14,7 @@ Run: ``ros2 run active_suspension plant --ros-args --params-file config/X.yaml``
 """
 
 import dataclasses
+from pathlib import Path
 import sys
 import threading
 import time
@@ -23,7 +24,8 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
-    declare_parameters, diagnostic_array, lean_publisher, lean_subscription, NodeLog, run_node)
+    answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
+    lean_subscription, NodeLog, run_node)
 from active_suspension.nodes.messages import (
     clock_message, command_values, joint_state, joint_values, queue_depth, sensor_messages,
     stamp_ns, truth_road_force, VALUE_LIMIT)
@@ -32,10 +34,14 @@ from active_suspension.protocol.inputs import header_stamp
 from active_suspension.protocol.plant import (
     COMMAND, Phase, PlantProtocol, PROGRESS, ROAD, SENSOR_TOPICS, WATCHDOG_PERIOD)
 from active_suspension.protocol.stamps import InputError, StampWindow
+from active_suspension.road import ROAD_PROFILE_PARAMS
+from active_suspension.scenario import Scenario
 from active_suspension.sim.closed_loop import BodyPoints, LoopConfig, PlantCore
+from active_suspension.sim.offline import check_consistency, plant_road
 from active_suspension.vehicle import AXLES
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
+from rcl_interfaces.srv import GetParameters
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
@@ -178,6 +184,16 @@ class PlantNode(Node):
             p['command_timeout'], StampWindow(p['input_max_ahead'], p['input_max_age']),
             graph=self, outbox=self.outbox, log=NodeLog(self),
             wait_for_recorder=p['wait_for_recorder'], now=time.monotonic())
+        self.plant = plant
+        self.road_client = self.road_request = None
+        if p['road_model'] == 'profile':
+            if lockstep:
+                self.protocol.road_pending = True
+                self.road_timer = self.create_timer(0.2, self.ask_road, clock=Clock(
+                    clock_type=ClockType.STEADY_TIME))
+            else:
+                self.get_logger().info('realtime: each road/profile sample is held over its '
+                                       'step (exact between samples only in lockstep)')
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if lockstep:
@@ -194,6 +210,53 @@ class PlantNode(Node):
             f'{p["clock_mode"]} plant at {p["rate_hz"]:g} Hz for {p["duration"]:g} s '
             f'({steps} steps), loop delays: sensor {loop.sensor_steps}, actuator '
             f'{loop.actuator_steps} steps')
+
+    def ask_road(self):
+        """
+        Lockstep, road_model profile: ask road_profile for its parameters (again after 5 s).
+
+        The answer gives the run's road from road_profile's configured profile, exact
+        between samples as the offline simulator computes it; a road from odometry is held
+        from its samples, said in one line.
+
+        """
+        now = time.monotonic()
+        if self.road_request is not None:
+            future, asked = self.road_request
+            if future.done() or now - asked < 5.0:
+                return
+            self.destroy_client(self.road_client)       # no answer: a new client
+            self.road_client = None
+        if self.road_client is None:
+            self.road_client = self.create_client(GetParameters, 'road_profile/get_parameters')
+        if not self.road_client.service_is_ready():
+            return
+        request = GetParameters.Request(names=[param.name for param in ROAD_PROFILE_PARAMS])
+        future = self.road_client.call_async(request)
+        future.add_done_callback(self.on_road_parameters)
+        self.road_request = (future, now)
+
+    def on_road_parameters(self, future):
+        """Build the configured road from road_profile's answer."""
+        if not self.protocol.road_pending:
+            return
+        self.road_timer.cancel()
+        try:
+            road = answered_parameters(future.result().values, ROAD_PROFILE_PARAMS,
+                                       'road_profile')
+            if road['speed_source'] != 'parameter':
+                self.get_logger().warning(
+                    f"road_profile.speed_source is {road['speed_source']!r}: the road is "
+                    'known only at its samples, each held over its step')
+                self.protocol.set_road_table(None)
+                return
+            check_consistency(Scenario(Path(self.get_fully_qualified_name()), {}), road,
+                              self.params)
+            self.protocol.set_road_table(plant_road(self.plant, road, self.params['duration']))
+        except (ParameterError, ValueError) as error:
+            self.get_logger().error(f'the configured road cannot be used: {error}')
+            if not self.finished.done():
+                self.finished.set_result(2)
 
     # The protocol's view of the graph ------------------------------------------------
 

@@ -10,6 +10,10 @@ from active_suspension.protocol.status import ERROR, OK, WARN
 import numpy as np
 
 #: Wall time after which an unanswered clock tick or sensor set is sent again [s].
+#: Largest difference [m] between a road/profile sample and the configured road (the same
+#: profile evaluated by two nodes agrees to rounding, far below a micrometre).
+ROAD_CHECK_TOLERANCE = 1e-9
+
 RESEND_PERIOD = 0.1
 #: Wall-time period of the lockstep watchdog (:meth:`PlantProtocol.tick`) [s].
 WATCHDOG_PERIOD = 0.02
@@ -106,8 +110,15 @@ class PlantProtocol:
 
     def __init__(self, core, steps, rate_hz, lockstep, sensor_steps, actuator_steps,
                  command_timeout, window: StampWindow, graph, outbox, log,
-                 wait_for_recorder=False, now=0.0):
+                 wait_for_recorder=False, now=0.0, road_table=None):
         self.core, self.steps, self.rate_hz = core, int(steps), float(rate_hz)
+        # lockstep: the road of each step from the configured profile (a RoadInput), the
+        # road/profile samples its check
+        self.road_table = road_table
+        #: lockstep: whether the configured road is still to come (its parameters asked of
+        #: the road_profile node); the first step waits for it
+        self.road_pending = False
+        self.road_mismatches = 0
         self.dt = 1.0 / self.rate_hz
         self.lockstep = bool(lockstep)
         self.sensor_steps, self.actuator_steps = int(sensor_steps), int(actuator_steps)
@@ -239,6 +250,8 @@ class PlantProtocol:
     def missing_peers(self, now):
         """Return what the plant still waits for before its first step (texts)."""
         graph, missing = self.graph, []
+        if self.road_pending:
+            missing.append("road_profile's parameters (the configured road)")
         if graph.publisher_count(ROAD) == 0:
             missing.append('a road/profile publisher')
         if graph.publisher_count(COMMAND) == 0:
@@ -373,7 +386,7 @@ class PlantProtocol:
                 if road is None:
                     self._wait(Phase.ROAD, now)
                     return
-                sample = self.core.sense(*road)
+                sample = self._sense(k, road)
                 if k + self.sensor_steps < self.steps:
                     self._send_sensors(k + self.sensor_steps, sample)
                 self.sensed = True
@@ -448,6 +461,27 @@ class PlantProtocol:
         if self.phase is Phase.STARTING and self.try_start(now):
             self.phase = Phase.RUNNING
         return self.phase is not Phase.STARTING
+
+    def set_road_table(self, table):
+        """Take the configured road (a RoadInput, or None to hold the samples)."""
+        self.road_table = table
+        self.road_pending = False
+
+    def _sense(self, k, road):
+        table = self.road_table
+        if table is None:
+            return self.core.sense(*road)
+        heights, _ = road
+        expected = table.height[k]
+        if np.max(np.abs(np.asarray(heights) - expected)) > ROAD_CHECK_TOLERANCE:
+            if not self.road_mismatches:
+                self.log.warning(
+                    f'road/profile gives {np.asarray(heights)[0]:.9g} m under the front axle '
+                    f'at step {k}, the configured road {expected[0]:.9g} m: the plant '
+                    'follows the configured road (another road source? set road_model '
+                    'samples)')
+            self.road_mismatches += 1
+        return self.core.sense(table.height[k], table.rate[k], table.forcing[k])
 
     def deadline(self):
         """Realtime: return the wall time step :attr:`step` is due at."""
@@ -529,6 +563,8 @@ class PlantProtocol:
             level, message = WARN, ', '.join(conflicts) + ': conflict'
         elif any(self.rejected.values()):
             level, message = WARN, f'{self.phase.value}, messages dropped'
+        elif self.road_mismatches:
+            level, message = WARN, 'road/profile differs from the configured road'
         elif not self.lockstep and self.phase is Phase.RUNNING and rate < 0.9 * self.rate_hz:
             level, message = WARN, 'running below rate_hz'
         values = {
@@ -544,6 +580,7 @@ class PlantProtocol:
             'fallbacks to zero force': self.fallbacks,
             'commands older than command_timeout': self.late_commands,
             'resends': self.resends,
+            'road samples unlike the configured road': self.road_mismatches,
         }
         if self.lockstep:
             values['steps held for the recorder'] = self.recorder_holds
