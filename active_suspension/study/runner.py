@@ -156,9 +156,11 @@ def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=N
     Parameters
     ----------
     scenario : Scenario
+        The study's scenario file, loaded (sent with every batch).
     todo : list of Point
         One per key.
     store : StudyStore
+        Where each finished batch is written.
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://HOST:8786``).
     workers : int, optional
@@ -283,6 +285,7 @@ def run_study(scenario, points, varied, directory, description, scheduler=None, 
     Parameters
     ----------
     scenario : Scenario
+        The study's scenario file, loaded.
     points : list of Point
         Every point of the study (:func:`~active_suspension.study.spec.build_points`).
     varied : list of str
