@@ -17,6 +17,8 @@ from pathlib import Path
 
 #: Exit code of a study stopped by Ctrl-C (128 + SIGINT), its finished batches written.
 INTERRUPTED = 130
+#: Exit code of a study the cluster failed (a lost scheduler), its finished batches written.
+STOPPED = 3
 
 
 def add_cluster_arguments(parser):
@@ -90,24 +92,28 @@ def _check_cluster(args):
 
 
 def _run(scenario, points, varied, out, description, args, keep_timeseries=False):
-    from active_suspension.study.runner import run_study
-    return run_study(scenario, points, varied, out, description, scheduler=args.scheduler,
-                     workers=args.workers, batch_size=args.batch_size,
-                     keep_timeseries=keep_timeseries, progress=not args.no_progress)
+    """Run the study; return its table, or the exit code of a study that did not finish."""
+    from active_suspension.study.runner import run_study, StudyInterrupted, StudyStopped
+    try:
+        return run_study(scenario, points, varied, out, description, scheduler=args.scheduler,
+                         workers=args.workers, batch_size=args.batch_size,
+                         keep_timeseries=keep_timeseries, progress=not args.no_progress)
+    except StudyInterrupted:
+        return INTERRUPTED
+    except StudyStopped:
+        return STOPPED
 
 
 def run(args):
     """Run ``suspension study``; return the exit code."""
-    from active_suspension.study.runner import StudyInterrupted
     from active_suspension.study.spec import load
     spec = spec_from_arguments(args)
     _check_cluster(args)
     scenario, points = load(spec)
-    try:
-        table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
-                     args.keep_timeseries)
-    except StudyInterrupted:
-        return INTERRUPTED
+    table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
+                 args.keep_timeseries)
+    if isinstance(table, int):
+        return table
     if not args.no_figures:
         from active_suspension.study.document import write_study_report
         report = write_study_report(args.out, args.out)
@@ -129,7 +135,6 @@ def run_sweep(args):
     """
     from active_suspension.scenario import load_scenario
     from active_suspension.sim.sweep import improvement_factors, loop_delay_overrides, POINTS
-    from active_suspension.study.runner import StudyInterrupted
     from active_suspension.study.spec import build_points, LAW_KEY
     _check_cluster(args)
     delays = [k * args.step for k in range(1, int(round(args.max / args.step)) + 1)]
@@ -142,10 +147,9 @@ def run_sweep(args):
     out = Path(args.out)
     description = {'scenario': str(args.file), 'sweep': 'loop delay',
                    'loop_delays': delays, 'points': len(points)}
-    try:
-        table = _run(scenario, points, varied, out / 'study', description, args)
-    except StudyInterrupted:
-        return INTERRUPTED
+    table = _run(scenario, points, varied, out / 'study', description, args)
+    if isinstance(table, int):
+        return table
     peaks = [{p: table[f'peak_abs.{p}'][k].as_py() for p in POINTS}
              for k in range(table.num_rows)]
     lines = ['loop_delay [s],' + ','.join(f'passive/active {p}' for p in POINTS)]

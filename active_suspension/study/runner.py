@@ -41,6 +41,8 @@ IN_PROCESS_SECONDS = 2.0
 FIRST_GUESS = {'passive': 2e-5, 'active': 2e-4}
 #: Largest batch [points].
 MAX_BATCH = 4096
+#: How long to try to reach a scheduler given by its address [s].
+CONNECT_TIMEOUT = 30.0
 
 
 @dataclass
@@ -138,6 +140,10 @@ class StudyInterrupted(Exception):
     """The study stopped before its end (Ctrl-C); what finished is written."""
 
 
+class StudyStopped(Exception):
+    """The cluster failed the study (a lost scheduler, a batch that killed its workers)."""
+
+
 def unique_points(points):
     """Return the points to compute: one per key (points with the same scenario run once)."""
     seen, unique = set(), []
@@ -184,6 +190,9 @@ def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=N
     ------
     StudyInterrupted
         On KeyboardInterrupt; every batch that finished before is written.
+    StudyStopped
+        When the cluster fails: the scheduler is lost or cannot be reached, or Dask gave up
+        on a batch whose workers died (``KilledWorker``); what finished is written.
 
     """
     batcher = Batcher(todo, size=batch_size)
@@ -216,9 +225,17 @@ def _in_process(scenario, batcher, store, keep_timeseries, progress):
         raise StudyInterrupted() from None
 
 
+def _cluster_failures():
+    """Return the exceptions that mean the cluster, not a batch's own code, failed."""
+    from concurrent.futures import CancelledError
+    from distributed.scheduler import KilledWorker
+    return (KilledWorker, CancelledError, OSError, TimeoutError)
+
+
 def _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, progress, log):
     from dask.distributed import as_completed, Client, LocalCluster
-    cluster = None
+    failures = _cluster_failures()
+    cluster = client = None
     try:
         if scheduler is None:
             cluster = LocalCluster(n_workers=workers or cores(), threads_per_worker=1,
@@ -226,12 +243,7 @@ def _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, prog
                                    silence_logs=logging.ERROR)
             client = Client(cluster)
         else:
-            client = Client(scheduler)
-    except KeyboardInterrupt:
-        if cluster is not None:
-            cluster.close()
-        raise StudyInterrupted() from None
-    try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
         parallel = max(1, sum(client.nthreads().values()))
         log(f'study: on {"a local Dask cluster" if cluster else client.scheduler.address}, '
             f'{len(client.nthreads())} workers, {parallel} threads')
@@ -239,8 +251,11 @@ def _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, prog
                            keep_timeseries, progress)
     except KeyboardInterrupt:
         raise StudyInterrupted() from None
+    except failures as error:
+        raise StudyStopped(f'{type(error).__name__}: {error}'.rstrip(': ')) from None
     finally:
-        client.close()
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
 
@@ -313,6 +328,8 @@ def run_study(scenario, points, varied, directory, description, scheduler=None, 
     ------
     StudyInterrupted
         Stopped by Ctrl-C; the finished batches are written, the table is not.
+    StudyStopped
+        The cluster failed; likewise.
 
     """
     store = StudyStore(directory)
@@ -330,11 +347,12 @@ def run_study(scenario, points, varied, directory, description, scheduler=None, 
         try:
             batches = run_points(scenario, todo, store, scheduler, workers, batch_size,
                                  keep_timeseries, bar.update, log)
-        except StudyInterrupted:
+        except (StudyInterrupted, StudyStopped) as error:
             bar.close()
-            log(f'study: interrupted: {len(store.done() & {p.key for p in todo})} of '
-                f'{len(todo)} points computed and written to {store.batches}; the same '
-                'command again computes the rest')
+            why = f'stopped: {error}' if isinstance(error, StudyStopped) else 'interrupted'
+            log(f'study: {why}: {len(store.done() & {p.key for p in todo})} of {len(todo)} '
+                f'points computed and written to {store.batches}; the same command again '
+                'computes the rest')
             raise
         bar.close()
     elapsed = time.perf_counter() - start
