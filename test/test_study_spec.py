@@ -176,3 +176,10 @@ def test_load_checks_every_point(tmp_path):
     with pytest.raises(StudyError, match=r'rate_hz=1000.0, suspension_plant.actuator_delay='
                        r'0.0025: .*actuator_delay: 0.0025 s is not a whole number of steps'):
         load(spec)
+
+
+def test_a_value_is_checked_whatever_point_came_before():
+    scenario = load_scenario(PAPER)
+    with pytest.raises(StudyError, match='active=1: .*expected true or false, got 1'):
+        build_points(scenario, [{'suspension_controller.active': True},
+                                {'suspension_controller.active': 1}])      # True == 1

@@ -470,16 +470,28 @@ def mode_of(controller):
     return 'passive' if controller['law'] == 'passive' or not controller['active'] else 'active'
 
 
+def section_digest(params):
+    """Return the hash of one validated section (parameter -> value)."""
+    text = json.dumps(params, sort_keys=True, separators=(',', ':'))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def point_key(sections, mode):
     """Return the hash of a full scenario: its validated sections (node -> params) and mode."""
-    text = json.dumps({'mode': mode, 'sections': sections}, sort_keys=True,
-                      separators=(',', ':'))
+    return _key({node: section_digest(params) for node, params in sections.items()}, mode)
+
+
+def _key(digests, mode):
+    text = ';'.join([f'mode={mode}'] + [f'{node}={digests[node]}' for node in sorted(digests)])
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
 def build_points(scenario: Scenario, values_list):
     """
     Check every point of a study against the parameter tables; return the :class:`Point` s.
+
+    A section is validated once per distinct set of values it is given, and the delays once
+    per distinct plant, estimator and controller (100,000 points of a grid in seconds).
 
     Parameters
     ----------
@@ -495,8 +507,7 @@ def build_points(scenario: Scenario, values_list):
         Naming the point, the key and the problem, for the first point that would not run.
 
     """
-    base = {node: scenario.raw(node) for node in SECTIONS}
-    validated = {node: _validate(scenario, node, base[node], None) for node in SECTIONS}
+    checker = _Checker(scenario)
     shown_keys = list(dict.fromkeys(key for values in values_list for key in values))
     points = []
     for index, values in enumerate(values_list):
@@ -504,17 +515,14 @@ def build_points(scenario: Scenario, values_list):
         for key, value in values.items():
             node, _, name = key.partition('.')
             overrides.setdefault(node, {})[name] = value
-        sections = dict(validated)
-        for node, changed in overrides.items():
-            sections[node] = _validate(scenario, node, {**base[node], **changed}, values)
-        _check_point(scenario, sections, values)
+        sections, digests = checker.point(overrides, values)
         plant, controller = sections['suspension_plant'], sections['suspension_controller']
         mode = mode_of(controller)
         steps = int(round(plant['duration'] * plant['rate_hz'])) + 1
         shown = {key: sections[key.split('.', 1)[0]][key.split('.', 1)[1]]
                  for key in shown_keys}
         group = (mode, controller['law'], sections['bump_estimator']['method'])
-        points.append(Point(index, shown, overrides, mode, point_key(sections, mode), steps,
+        points.append(Point(index, shown, overrides, mode, _key(digests, mode), steps,
                             group if mode == 'active' else (mode,)))
     return points
 
@@ -525,21 +533,49 @@ def _where(values):
     return 'study point ' + ', '.join(f'{key}={value}' for key, value in values.items())
 
 
-def _validate(scenario, node, raw, values):
-    try:
-        return SECTIONS[node].validate(raw, source=str(scenario.path))
-    except ParameterError as error:
-        raise StudyError(f'{_where(values)}: {error}') from None
+class _Checker:
+    """Validates the sections of points and their agreement, each distinct one once."""
 
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.base = {node: scenario.raw(node) for node in SECTIONS}
+        self.sections = {}      # (node, values as JSON) -> (validated, digest)
+        self.checked = set()    # digests of (plant, estimator, controller) checked, and roads
+        self.plain = {node: self.section(node, {}, None) for node in SECTIONS}
 
-def _check_point(scenario, sections, values):
-    plant = sections['suspension_plant']
-    try:
-        check_consistency(scenario, sections['road_profile'], plant)
-        LoopConfig.from_params(1.0 / plant['rate_hz'], plant, sections['bump_estimator'],
-                               sections['suspension_controller'], source=str(scenario.path))
-    except (ParameterError, DelayError) as error:
-        raise StudyError(f'{_where(values)}: {error}') from None
+    def section(self, node, changed, values):
+        key = (node, tuple(sorted((name, type(v).__name__, tuple(v) if isinstance(v, list)
+                                   else v) for name, v in changed.items())))
+        if key not in self.sections:
+            try:
+                params = SECTIONS[node].validate({**self.base[node], **changed},
+                                                 source=str(self.scenario.path))
+            except ParameterError as error:
+                raise StudyError(f'{_where(values)}: {error}') from None
+            self.sections[key] = (params, section_digest(params))
+        return self.sections[key]
+
+    def point(self, overrides, values):
+        """Return (sections, digests) of a point, or raise naming the point."""
+        found = dict(self.plain)
+        for node, changed in overrides.items():
+            found[node] = self.section(node, changed, values)
+        sections = {node: entry[0] for node, entry in found.items()}
+        digests = {node: entry[1] for node, entry in found.items()}
+        road, plant = sections['road_profile'], sections['suspension_plant']
+        loop = (digests['suspension_plant'], digests['bump_estimator'],
+                digests['suspension_controller'])
+        agreement = (road['wheelbase'], road['speed_source'], digests['suspension_plant'])
+        if loop not in self.checked or agreement not in self.checked:
+            try:
+                check_consistency(self.scenario, road, plant)
+                LoopConfig.from_params(1.0 / plant['rate_hz'], plant, sections['bump_estimator'],
+                                       sections['suspension_controller'],
+                                       source=str(self.scenario.path))
+            except (ParameterError, DelayError) as error:
+                raise StudyError(f'{_where(values)}: {error}') from None
+            self.checked.update((loop, agreement))
+        return sections, digests
 
 
 def load(spec: StudySpec):
