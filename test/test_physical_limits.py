@@ -16,7 +16,7 @@ from pathlib import Path
 from active_suspension.model.limits import GRAVITY, static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig
-from active_suspension.road import ROAD_PROFILE_PARAMS
+from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, ScenarioError
 from active_suspension.sim.offline import road_under_axles, simulate
 import numpy as np
@@ -31,7 +31,7 @@ SEDAN_ISO = REPO / 'config' / 'sedan_iso_c.yaml'
 AXLES = ('front', 'rear')
 
 #: Displacement agreement with the reference [m]. The reference integrates each 1 ms step
-#: with DOP853 at rtol 1e-11 and stops at every switch (its events located to about
+#: (split at the road's breakpoints) with DOP853 at rtol 1e-13 and stops at every switch (its events located to about
 #: 1e-12 s); the engine is exact per mode (matrix exponential) and locates switches to
 #: 1e-9 s, where the limit forces are continuous (an error dt in a switch time moves the
 #: state by about (dF/dt) dt^2 / m, 1e-15 m here). Seen: 2e-12 m to 1e-11 m over 600
@@ -61,9 +61,9 @@ class Reference:
     ``w_f, w_r``; heave ``z_c = (a_r z_f + a_f z_r) / l``, pitch ``(z_r - z_f) / l``.
     The strut force on the body ``S = -k d - b d' + stop(d)`` with ``d = z - w`` (the
     wheel gets ``-S``), the tire force on the wheel ``max(0, F_s + k_t (r - w)) - F_s``,
-    gravity cancelled by the static loads. The road ``r`` is the engine's: its velocity
-    sampled and held over each step, so the reference restarts at every step and at every
-    switch (terminal events).
+    gravity cancelled by the static loads. The road ``r`` is the continuous profile under
+    each axle, its rate integrated with the state; the reference restarts at every step,
+    at every breakpoint of the road and at every switch (terminal events).
 
     """
 
@@ -72,7 +72,14 @@ class Reference:
         config = PlantConfig.from_params(params)
         self.vehicle, self.limits, self.dt = config.vehicle, config.limits, config.dt
         road = loaded.params(ROAD_PROFILE_PARAMS)
-        _, _, self.rate = road_under_axles(road, params['duration'], self.dt)
+        profile = profile_from_params(road)
+        speed, base, start = road['speed'], road['wheelbase'], road['initial_distance']
+        self.road_rate = lambda t: profile.slope(
+            np.array([start + speed * t, start + speed * t - base])) * speed
+        self.breaks = sorted(
+            (position - start + offset) / speed for offset in (0.0, base)
+            for position in profile.breakpoints(start - offset,
+                                                start - offset + speed * params['duration'])[0])
         v = self.vehicle
         self.loads = static_axle_loads(v)
         self.l, self.a_f, self.a_r = v.wheelbase, v.a_front, v.a_rear
@@ -102,7 +109,7 @@ class Reference:
     def rhs(self, t, y, road_start, road_rate, t0):
         """``y = [z_f, z_r, w_f, w_r, r_f, r_r, v_f, v_r, vw_f, vw_r]``."""
         z, w, v, vw = y[0:2], y[2:4], y[6:8], y[8:10]
-        r = road_start + road_rate * (t - t0)
+        r, road_rate = y[4:6], self.road_rate(t)
         strut = [-self.k[i] * (z[i] - w[i]) - self.b[i] * (v[i] - vw[i])
                  + self.stop(z[i] - w[i]) for i in range(2)]
         mass, inertia = self.vehicle.mass, self.vehicle.pitch_inertia
@@ -114,8 +121,7 @@ class Reference:
 
     def guards(self, t, y, road_start, road_rate, t0):
         """Functions whose zeros are the switches: tire force, the stops' margins."""
-        z, w = y[0:2], y[2:4]
-        r = road_start + road_rate * (t - t0)
+        z, w, r = y[0:2], y[2:4], y[4:6]
         values = []
         for i in range(2):
             if self.limits.tire_contact:
@@ -142,26 +148,25 @@ class Reference:
             events.append(event)
         for k in range(steps):
             out[k] = y
-            t0, t1 = k * self.dt, (k + 1) * self.dt
-            road_rate = self.rate[k]
-            y[4:6] = road
+            t0, t_end = k * self.dt, (k + 1) * self.dt
             t = t0
-            while t < t1:
-                solution = solve_ivp(self.rhs, (t, t1), y, method='DOP853', rtol=1e-11,
-                                     atol=1e-14, args=(road, road_rate, t0), events=events)
-                y = solution.y[:, -1].copy()
-                if solution.status == 1:        # an event: restart just past it
-                    switches += 1
+            for t1 in [b for b in self.breaks if t0 < b < t_end] + [t_end]:
+                while t < t1:
+                    solution = solve_ivp(self.rhs, (t, t1), y, method='DOP853', rtol=1e-13,
+                                         atol=1e-16, args=(road, road, t0), events=events)
+                    y = solution.y[:, -1].copy()
+                    if solution.status != 1:
+                        t = t1
+                        continue
+                    switches += 1               # an event: restart just past it
                     t = solution.t[-1]
                     if t1 - t < 1e-12:
-                        break
+                        t = t1
+                        continue
                     # step over the zero so the event is not found again at the start
                     nudge = min(1e-12, t1 - t)
-                    y = y + nudge * self.rhs(t, y, road, road_rate, t0)
+                    y = y + nudge * self.rhs(t, y, road, road, t0)
                     t += nudge
-                else:
-                    t = t1
-            road = road + road_rate * self.dt
         return out, switches
 
 
@@ -199,8 +204,8 @@ def test_hybrid_engine_matches_an_independent_integration(case):
         assert limits['bump_stops']['front']['compression_engagements'] >= 1
     # total tire force: the engine's column against the reference's (max(0, .))
     for i, axle in enumerate(AXLES):
-        road = np.cumsum(np.concatenate([[0.0], reference.rate[:-1, i]])) * reference.dt
-        force = reference.static[i] + reference.k_t[i] * (road[:len(w)] - truth[:, 2 + i])
+        road = truth[:, 4 + i]                  # the reference's road under the axle
+        force = reference.static[i] + reference.k_t[i] * (road - truth[:, 2 + i])
         if reference.limits.tire_contact:
             force = np.maximum(0.0, force)
         engine = reference.static[i] + run.columns[f'tire_load_{axle}']

@@ -33,6 +33,10 @@ SWITCH_TIME_TOLERANCE = 1e-9
 #: At most this many switches in one step (a guard against a chattering model).
 MAX_SWITCHES_PER_STEP = 64
 
+#: Derivatives of the road inputs carried in a mode's state (the road's polynomial hold
+#: over a step is a cubic: :mod:`active_suspension.model.road_input`).
+ROAD_DERIVATIVES = 3
+
 
 def static_axle_loads(vehicle):
     """
@@ -138,7 +142,14 @@ def guard_value(guard, z):
 
 
 class _Mode:
-    """One mode's exact linear model over ``z = [x; u; 1]`` and its guards."""
+    """
+    One mode's exact linear model over ``z = [x; u; 1; q]`` and its guards.
+
+    ``q`` holds the first three time derivatives of the road inputs (per axle): the road
+    columns of ``u`` follow them (a chain of integrators), so a mode integrates the
+    road's polynomial hold over a step exactly; the actuator force stays held.
+
+    """
 
     def __init__(self, limits, key):
         n, m, size = limits.n, limits.m, limits.size
@@ -174,6 +185,8 @@ class _Mode:
         F[:n, :n] = limits.A
         F[:n, n:n + m] = limits.B
         F[:n] += limits.B_limits @ K
+        for row, column in limits.chain:
+            F[row, column] = 1.0
         self.F = F
         # F = D Fb D^-1 with D a diagonal of powers of two (exact): the states' units
         # (N, m, m/s) make F badly scaled; balanced, its exponential needs few squarings.
@@ -188,12 +201,12 @@ class _Mode:
         return expm(self._balanced * tau) * self._outer
 
     def transition(self, tau):
-        """Return the rows ``[:n]`` of ``expm(F tau)``: ``x(tau) = Phi z(0)``."""
+        """Return ``expm(F tau)``: ``z(tau) = Phi z(0)``."""
         if tau == self._dt:
             if self._full is None:
-                self._full = self.exponential(tau)[:self._n]
+                self._full = self.exponential(tau)
             return self._full
-        return self.exponential(tau)[:self._n]
+        return self.exponential(tau)
 
     def violated(self, z):
         """Return the guards that do not hold at ``z`` (value < 0)."""
@@ -230,7 +243,18 @@ class PhysicalLimits:
         self.config = cfg = plant.config.limits
         self.dt = plant.dt
         self.n, self.m = n, m = model.nstates, model.ninputs
-        self.size = n + m + 1
+        self.one = n + m                        # the index of the constant 1 in z
+        roads = list(plant.road_columns)
+        self.road_columns = roads
+        self.size = n + m + 1 + ROAD_DERIVATIVES * len(roads)
+        #: (row, column) of F's chain: d u_road / dt = q1, d q1 / dt = q2, d q2 / dt = q3
+        self.chain = []
+        for a, column in enumerate(roads):
+            previous = n + column
+            for d in range(ROAD_DERIVATIVES):
+                index = self.one + 1 + d * len(roads) + a
+                self.chain.append((previous, index))
+                previous = index
         self.A, self.B = model.A, model.B
         self.static_loads = static_axle_loads(vehicle)
         self.components = [('contact', a) for a in AXLES
@@ -277,16 +301,15 @@ class PhysicalLimits:
                 if plant.config.road_input == 'force':
                     spring[n + plant.road_columns[k]] += 1.0
                     tire[n + plant.road_columns[k]] += 1.0
-                spring[-1] += static
-                tire[-1] += static
+                spring[self.one] += static
+                tire[self.one] += static
                 rows['tire'], rows['geometric'] = tire, spring
             j = MEASUREMENTS.index(f'deflection_{axle}')
-            deflection = np.concatenate([H.H_x[j], H.H_now[j] + H.H_prev[j], [0.0]])
+            deflection = self._over_z(np.concatenate([H.H_x[j], H.H_now[j] + H.H_prev[j]]))
             rows['deflection'] = deflection               # positive in extension
-            rows['compression_margin'] = deflection + np.eye(1, self.size, self.size - 1)[0] \
-                * cfg.travel_compression
-            rows['extension_margin'] = -deflection + np.eye(1, self.size, self.size - 1)[0] \
-                * cfg.travel_extension
+            one = np.eye(1, self.size, self.one)[0]
+            rows['compression_margin'] = deflection + one * cfg.travel_compression
+            rows['extension_margin'] = -deflection + one * cfg.travel_extension
             self.rows[axle] = rows
         self.nominal = (0,) * len(self.components)
         self._modes = {}
@@ -295,11 +318,22 @@ class PhysicalLimits:
         self.actuator_columns = plant.actuator_columns
         nominal = self.mode(self.nominal)
         G = np.array([g[0][0] for g in nominal.guards])
-        self.guard_x, self.guard_u, self.guard_0 = G[:, :n], G[:, n:n + m], G[:, -1]
+        self.guard_x, self.guard_u = G[:, :n], G[:, n:n + m]
+        self.guard_0 = G[:, self.one]
+        if np.any(G[:, self.one + 1:]):
+            raise RuntimeError('a guard depends on the derivatives of the road')
 
     def _over_z(self, row):
-        """Extend a row over the plant's ``[x; u]`` to a row over ``z = [x; u; 1]``."""
-        return np.concatenate([row, [0.0]])
+        """Extend a row over the plant's ``[x; u]`` to a row over ``z = [x; u; 1; q]``."""
+        return np.concatenate([row, np.zeros(self.size - len(row))])
+
+    def z_of(self, x, u, derivatives=None):
+        """Return ``z = [x; u; 1; q]`` (``q`` the road's derivatives, zero by default)."""
+        z = np.zeros(self.size)
+        z[:self.n], z[self.n:self.one], z[self.one] = x, u, 1.0
+        if derivatives is not None:
+            z[self.one + 1:] = derivatives
+        return z
 
     def mode(self, key):
         """Return the (cached) model of mode ``key``."""
@@ -322,8 +356,8 @@ class PhysicalLimits:
         out = []
         for rows in (s.across, s.through):
             rows = rows[:, self._order]
-            out.append(np.concatenate([rows[:, :n_m], np.zeros((len(rows), 1))], axis=1)
-                       + rows[:, n_m:] @ K)
+            out.append(np.concatenate([rows[:, :n_m], np.zeros((len(rows), self.size - n_m))],
+                                      axis=1) + rows[:, n_m:] @ K)
         return out
 
     def nominal_holds(self, x, u):
@@ -360,18 +394,20 @@ class LimitStepper:
         self.record = record
         self.segments = []
         self.switches = []
+        self.jumps = []           # (step, z before, jumps): a displacement road's height jumps
         count = len(limits.components)
         self.time_in_mode = np.zeros((count, 3))      # per component: state (0), 1, -1 [s]
         self.entries = np.zeros((count, 3), dtype=int)
         self.max_excess = np.zeros(count)            # largest stop excess at a step end [m]
         self.hybrid_steps = 0
 
-    def step(self, x, u, forcing=None):
+    def step(self, x, u, forcing=None, pieces=None):
         """
-        Return the state at the end of the step from ``x`` under the input ``u`` held.
+        Return the state at the end of the step from ``x``, the actuator force in ``u`` held.
 
-        ``forcing`` is the road's part of the linear step (``B0 u`` of the road columns when
-        None; see :mod:`active_suspension.model.road_input`).
+        ``forcing`` is the road's part of the linear step and ``pieces`` the road over the
+        step (:meth:`~active_suspension.model.road_input.RoadInput.step_pieces`); without
+        them the road in ``u`` is held over the step.
 
         """
         limits = self.limits
@@ -383,52 +419,73 @@ class LimitStepper:
                 else:
                     x_next = limits.Ad @ x + limits.B_act @ u[limits.actuator_columns] \
                         + forcing
+                if pieces is not None:
+                    u_end = np.array(u, dtype=float)
+                    u_end[limits.road_columns] = np.sum(pieces[-1][2], axis=-1)
+                    gu = limits.guard_u @ u_end + limits.guard_0
                 if min((limits.guard_x @ x_next + gu).tolist()) >= 0.0:
                     self.step_index += 1
                     return x_next
-        x_next = self._hybrid(x, u)
+        x_next = self._hybrid(x, u, pieces)
         self.step_index += 1
         return x_next
 
-    def _hybrid(self, x, u):
+    def _hybrid(self, x, u, pieces):
         limits = self.limits
-        n = limits.n
-        tail = np.concatenate([u, [1.0]])
-        z = np.concatenate([x, tail])
+        n, roads = limits.n, limits.road_columns
+        if pieces is None:
+            held = np.zeros((len(roads), ROAD_DERIVATIVES + 1))
+            held[:, 0] = np.asarray(u)[roads]
+            pieces = [(0.0, limits.dt, held, np.zeros(len(roads)))]
+        z = limits.z_of(x, u)
         self.hybrid_steps += 1
-        start, remaining = 0.0, limits.dt
-        self._settle(z, start)
-        switches = 0
-        while True:
-            mode = limits.mode(self.mode)
-            full = remaining == limits.dt
-            x_end = mode.transition(limits.dt if full else remaining) @ z
-            z_end = np.concatenate([x_end, tail])
-            violated = mode.violated(z_end)
-            if not violated:
-                self._segment(mode, start, remaining, z)
-                z = z_end
-                break
-            tau, z_hit, guard = min((self._locate(mode, z, remaining, g, z_end) + (g,)
-                                     for g in violated), key=lambda item: item[0])
-            self._segment(mode, start, tau, z)
-            start += tau
-            remaining = limits.dt - start
-            z = z_hit
-            self._switch(guard[1], guard[2], start)
+        B_road = limits.B[:, roads]
+        for start, length, coefficients, jumps in pieces:
+            z[n + np.asarray(roads)] = coefficients[:, 0]
+            factorial = 1.0
+            for d in range(1, ROAD_DERIVATIVES + 1):
+                factorial *= d
+                first = limits.one + 1 + (d - 1) * len(roads)
+                z[first:first + len(roads)] = factorial * coefficients[:, d] / length ** d
             self._settle(z, start)
-            switches += 1
-            if switches > MAX_SWITCHES_PER_STEP:
-                raise RuntimeError(f'more than {MAX_SWITCHES_PER_STEP} limit switches in '
-                                   f'step {self.step_index}: the limits chatter')
-            if remaining <= SWITCH_TIME_TOLERANCE * 1e-3:
-                break
+            z = self._integrate(z, start, length)
+            if np.any(jumps):
+                if self.record:
+                    self.jumps.append((self.step_index, z.copy(), np.array(jumps, float)))
+                z[:n] += B_road @ jumps
         for i, (kind, axle) in enumerate(limits.components):
             if kind == 'stop' and self.mode[i] != 0:
                 margin = 'compression_margin' if self.mode[i] == 1 else 'extension_margin'
                 excess = -float(limits.rows[axle][margin] @ z)
                 self.max_excess[i] = max(self.max_excess[i], excess)
         return z[:n]
+
+    def _integrate(self, z, start, length):
+        """Integrate ``z`` over ``[start, start + length]`` of the step, mode by mode."""
+        limits = self.limits
+        offset, remaining = 0.0, length
+        switches = 0
+        while True:
+            mode = limits.mode(self.mode)
+            z_end = mode.transition(remaining) @ z
+            violated = mode.violated(z_end)
+            if not violated:
+                self._segment(mode, start + offset, remaining, z)
+                return z_end
+            tau, z_hit, guard = min((self._locate(mode, z, remaining, g, z_end) + (g,)
+                                     for g in violated), key=lambda item: item[0])
+            self._segment(mode, start + offset, tau, z)
+            offset += tau
+            remaining = length - offset
+            z = z_hit
+            self._switch(guard[1], guard[2], start + offset)
+            self._settle(z, start + offset)
+            switches += 1
+            if switches > MAX_SWITCHES_PER_STEP:
+                raise RuntimeError(f'more than {MAX_SWITCHES_PER_STEP} limit switches in '
+                                   f'step {self.step_index}: the limits chatter')
+            if remaining <= SWITCH_TIME_TOLERANCE * 1e-3:
+                return z
 
     def _segment(self, mode, start, length, z):
         for i, state in enumerate(mode.key):
@@ -464,11 +521,10 @@ class LimitStepper:
         fails (so the new mode's guard holds there).
 
         """
-        tail = z[self.limits.n:]
         tol = SWITCH_TIME_TOLERANCE
 
         def at(tau):
-            zt = np.concatenate([mode.transition(tau) @ z, tail])
+            zt = mode.transition(tau) @ z
             return guard_value(guard, zt), zt
 
         a, fa = 0.0, guard_value(guard, z)
@@ -535,11 +591,15 @@ class HybridResponse(Response):
 
     """
 
-    def __init__(self, t, x, u, model, discrete, limits, stepper: LimitStepper, counts=None):
+    def __init__(self, t, x, u, model, discrete, limits, stepper: LimitStepper, counts=None,
+                 linear_work=None):
         super().__init__(t, x, u, model, discrete)
+        self._linear_work = linear_work
         self.limits, self.stepper = limits, stepper
         self.counts = dict(counts or stepper.counts())
-        self._z = np.concatenate([x, u, np.ones((len(t), 1))], axis=1)
+        self._z = np.zeros((len(t), limits.size))
+        self._z[:, :limits.n], self._z[:, limits.n:limits.one] = x, u
+        self._z[:, limits.one] = 1.0
         self._work_cache = {}
 
     def mode_samples(self):
@@ -591,9 +651,8 @@ class HybridResponse(Response):
         size = limits.size
         nodes, weights = np.polynomial.legendre.leggauss(8)
         basis = np.zeros((len(nodes), size, size))
-        basis[:, limits.n:, limits.n:] = np.eye(size - limits.n)
         for i, s in enumerate(0.5 * length * (nodes + 1.0)):
-            basis[i, :limits.n] = mode.transition(s)
+            basis[i] = mode.transition(s)
         weights = 0.5 * length * weights
         result = {}
         for name in list(self.model.signals) + list(limits.element_names):
@@ -610,8 +669,11 @@ class HybridResponse(Response):
         if getattr(self, '_steps', None) is not None:
             return self._steps
         w = np.concatenate([self.x, self.u], axis=1)[:-1]
-        per_step = {name: np.einsum('ki,ij,kj->k', w, W, w)
-                    for name, W in self.discrete.step_work_matrices().items()}
+        if self._linear_work is not None:       # the road between samples (road_input)
+            per_step = {name: np.array(values) for name, values in self._linear_work.items()}
+        else:
+            per_step = {name: np.einsum('ki,ij,kj->k', w, W, w)
+                        for name, W in self.discrete.step_work_matrices().items()}
         for name in self.limits.element_names:
             per_step[name] = np.zeros(len(w))
         hybrid = {}
@@ -624,6 +686,26 @@ class HybridResponse(Response):
             for key, length, z in segments:
                 for name, W in self._segment_work(key, length).items():
                     per_step[name][step] += z @ W @ z
+        limits = self.limits
+        n = limits.n
+        for step, z, jumps in self.stepper.jumps:
+            if step >= len(w):
+                continue
+            state = z[:n].copy()
+            for axle, jump in enumerate(jumps):
+                if jump == 0.0:
+                    continue
+                # the finite part of the impulse's work (road_input.road_work)
+                column = limits.road_columns[axle]
+                after = state + limits.B[:, column] * jump
+                inputs = z[n:limits.one].copy()
+                inputs[column] = 0.0
+                mean = np.concatenate([0.5 * (state + after), inputs])
+                for name, signal in self.model.signals.items():
+                    a, f = signal.across @ mean, signal.through @ mean
+                    per_step[name][step] += jump * float(np.sum(
+                        a * signal.through[:, n + column] + signal.across[:, n + column] * f))
+                state = after
         self._steps = per_step
         return per_step
 

@@ -13,8 +13,9 @@ with the actuator force held over the step (zero-order hold, as a real actuator 
 
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from active_suspension.network.model import Response
 import numpy as np
 
 
@@ -31,6 +32,16 @@ class RoadInput:
         Road height [m] and rate [m/s] under (front, rear) at ``t[k]+``.
     forcing : ndarray, shape (T, n)
         The road's part of ``x[k+1]`` (last row zero: no step follows it).
+    coefficients : ndarray, shape (T, 2, 4), optional
+        The model's road inputs over step k (per axle) as ``sum_j c_j (s / dt)^j``,
+        ``0 <= s < dt``: the polynomial hold (:class:`RoadHold`). None for a road held
+        from its samples (then ``c_0`` is the sample and the rest zero).
+    end_jumps : ndarray, shape (T, 2), optional
+        Height jumps at the end of step k (``t[k+1]``) that move the states (a
+        displacement road; zero in force mode, where only the force jumps).
+    pieces : dict, optional
+        Steps with breakpoints inside: step -> list of ``(start, length, coefficients
+        (2, 4) over the piece, jumps (2,) at its end)``.
 
     """
 
@@ -38,11 +49,39 @@ class RoadInput:
     height: np.ndarray
     rate: np.ndarray
     forcing: np.ndarray
+    coefficients: np.ndarray = None
+    end_jumps: np.ndarray = None
+    pieces: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        """Fill the polynomial of a road held from its samples."""
+        if self.coefficients is None:
+            self.coefficients = np.zeros((len(self.t), 2, HOLD_DEGREE + 1))
+        if self.end_jumps is None:
+            self.end_jumps = np.zeros((len(self.t), 2))
 
     @property
     def steps(self):
         """Number of samples ``T``."""
         return len(self.t)
+
+    def step_pieces(self, k, dt):
+        """Return the pieces of step k: ``[(start, length, coefficients, jumps at end)]``."""
+        found = self.pieces.get(k)
+        if found is not None:
+            return found
+        return [(0.0, dt, self.coefficients[k], self.end_jumps[k])]
+
+    def end_inputs(self):
+        """Return the road inputs (T, 2) at the end of every step, before a jump there."""
+        ends = np.sum(self.coefficients, axis=-1)
+        for k, pieces in self.pieces.items():
+            ends[k] = np.sum(pieces[-1][2], axis=-1)
+        return ends
+
+    def end_input(self, k, dt):
+        """Return the road inputs (2,) at the end of step k, before a jump there."""
+        return np.sum(self.step_pieces(k, dt)[-1][2], axis=-1)
 
 
 def sampled_road_input(plant, t, height, rate):
@@ -58,9 +97,13 @@ def sampled_road_input(plant, t, height, rate):
     """
     height = np.asarray(height, dtype=float)
     rate = np.asarray(rate, dtype=float)
-    forcing = plant.inputs(height, rate, np.zeros_like(height)) @ plant.discrete.B0.T
+    u = plant.inputs(height, rate, np.zeros_like(height))
+    forcing = u @ plant.discrete.B0.T
     forcing[-1] = 0.0
-    return RoadInput(np.asarray(t, dtype=float), height, rate, forcing)
+    coefficients = np.zeros((len(height), 2, HOLD_DEGREE + 1))
+    coefficients[:, :, 0] = u[:, plant.road_columns]
+    coefficients[-1] = 0.0
+    return RoadInput(np.asarray(t, dtype=float), height, rate, forcing, coefficients)
 
 
 #: Nodes of the polynomial hold on [0, 1]: the road input over a step (or over a piece of a
@@ -95,23 +138,34 @@ class RoadHold:
         self.n = model.nstates
         self._A = model.A
         self.B = model.B[:, plant.road_columns]
+        self.B_act = model.B[:, plant.actuator_columns]
+        self.road_columns = list(plant.road_columns)
         self.width = self.B.shape[1]
         self._cache = {}
 
     def matrices(self, length):
-        """Return ``(E, [G_0, .., G_3])`` for an interval of ``length`` [s]."""
+        """
+        Return ``(E, G_act, [G_0, .., G_3])`` for an interval of ``length`` [s].
+
+        ``G_act = int_0^L expm(A (L - s)) B_act ds`` holds the actuator force.
+
+        """
         key = float(length)
         found = self._cache.get(key)
         if found is not None:
             return found
         from scipy.linalg import matrix_balance
         n, w, p = self.n, self.width, HOLD_DEGREE + 1
-        size = n + p * w
+        a = self.B_act.shape[1]
+        chain = n + a
+        size = chain + p * w
         block = np.zeros((size, size))
         block[:n, :n] = self._A
-        block[:n, n:n + w] = self.B
+        block[:n, n:chain] = self.B_act
+        block[:n, chain:chain + w] = self.B
         for j in range(p - 1):
-            block[n + j * w:n + (j + 1) * w, n + (j + 1) * w:n + (j + 2) * w] = np.eye(w)
+            block[chain + j * w:chain + (j + 1) * w,
+                  chain + (j + 1) * w:chain + (j + 2) * w] = np.eye(w)
         balanced, (scale, _) = matrix_balance(block * key, permute=False, separate=True)
         phi = self._expm(balanced) * (scale[:, None] / scale[None, :])
         E = phi[:n, :n]
@@ -120,8 +174,8 @@ class RoadHold:
         for j in range(p):
             factorial *= max(j, 1)
             # phi[:n, chain j] = int expm(A (L - s)) B s^j / j! ds
-            G.append(phi[:n, n + j * w:n + (j + 1) * w] * (factorial / key ** j))
-        found = self._cache[key] = (E, G)
+            G.append(phi[:n, chain + j * w:chain + (j + 1) * w] * (factorial / key ** j))
+        found = self._cache[key] = (E, phi[:n, n:chain], G)
         if len(self._cache) > 4096:
             self._cache.clear()
         return found
@@ -168,8 +222,9 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
     starts = initial_distance - np.array([0.0, wheelbase])           # per axle at t = 0
     distances = initial_distance + speed * t
     axle_distances = np.stack([distances, distances - wheelbase], axis=1)       # (T, 2)
-    height, slope = profile.sample(axle_distances)
-    rate = slope * speed
+    offsets = speed * dt * np.concatenate([[0.0], HOLD_NODES])              # (5,) [m]
+    heights, slopes = profile.sample_offsets(axle_distances, offsets)      # (T, 2, 5)
+    height, rate = heights[:, :, 0], slopes[:, :, 0] * speed
     force_mode = plant.config.road_input == 'force'
     gain = (np.array([plant.vehicle.road_stiffness(a) for a in ('front', 'rear')])
             if force_mode else None)
@@ -180,15 +235,16 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
         return values_height * gain[:, None] if force_mode else values_slope * speed
 
     hold = RoadHold(plant)
-    E, G = hold.matrices(dt)
+    E, _, G = hold.matrices(dt)
     n = plant.model.nstates
-    offsets = speed * dt * HOLD_NODES                               # (4,) [m]
-    nodes = axle_distances[:-1, :, None] + offsets                  # (T-1, 2, 4)
-    values = model_input(nodes)
+    values = (heights[:-1, :, 1:] * gain[:, None] if force_mode
+              else slopes[:-1, :, 1:] * speed)                      # (T-1, 2, 4)
     coefficients = values @ _VANDERMONDE_INVERSE.T                  # (T-1, 2, 4)
+    coefficients = np.concatenate([coefficients, np.zeros((1, 2, HOLD_DEGREE + 1))])
+    end_jumps = np.zeros((steps, 2))
     forcing = np.zeros((steps, n))
     for j, G_j in enumerate(G):
-        forcing[:-1] += coefficients[:, :, j] @ G_j.T
+        forcing[:-1] += coefficients[:-1, :, j] @ G_j.T
     tolerance = EDGE_TOLERANCE / speed
     interior = {}
     span = speed * dt * (steps - 1)
@@ -202,18 +258,32 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
                 k, sigma = k + 1, 0.0
             if sigma < tolerance:
                 if not force_mode and jump != 0.0 and 1 <= k < steps:
-                    forcing[k - 1] += hold.B[:, axle] * jump        # at the end of step k-1
+                    end_jumps[k - 1, axle] += jump                  # at the end of step k-1
                 continue
             if 0 <= k < steps - 1:
                 interior.setdefault(k, []).append((sigma, axle, jump))
+    pieces = {}
     for k, events in interior.items():
-        forcing[k] = _split_step(hold, model_input, axle_distances[k], speed, dt, events,
-                                 tolerance, force_mode)
-    return RoadInput(t, height, rate, forcing)
+        pieces[k] = _split_step(model_input, axle_distances[k], speed, dt, events, tolerance,
+                                force_mode)
+        pieces[k][-1] = pieces[k][-1][:3] + (end_jumps[k],)
+    for k in np.flatnonzero(np.any(end_jumps != 0.0, axis=1)):
+        if k not in pieces:
+            forcing[k] += hold.B @ end_jumps[k]
+    for k, step in pieces.items():
+        x = np.zeros(n)
+        for _, length, piece, jumps in step:
+            E_piece, _, G_piece = hold.matrices(length)
+            x = E_piece @ x
+            for j, G_j in enumerate(G_piece):
+                x += G_j @ piece[:, j]
+            x += hold.B @ jumps
+        forcing[k] = x
+    return RoadInput(t, height, rate, forcing, coefficients, end_jumps, pieces)
 
 
-def _split_step(hold, model_input, where, speed, dt, events, tolerance, force_mode):
-    """Return the road's part of one step with breakpoints inside, piece by piece."""
+def _split_step(model_input, where, speed, dt, events, tolerance, force_mode):
+    """Return the pieces of one step with breakpoints inside (see :class:`RoadInput`)."""
     events.sort()
     cuts = []
     for sigma, axle, jump in events:
@@ -221,19 +291,165 @@ def _split_step(hold, model_input, where, speed, dt, events, tolerance, force_mo
             cuts[-1][1].append((axle, jump))
         else:
             cuts.append((sigma, [(axle, jump)]))
-    x = np.zeros(hold.n)
+    pieces = []
     start = 0.0
     for end, jumps in cuts + [(dt, [])]:
         length = end - start
-        if length > 0.0:
-            E, G = hold.matrices(length)
-            nodes = where[:, None] + speed * (start + length * HOLD_NODES)      # (2, 4)
-            coefficients = model_input(nodes) @ _VANDERMONDE_INVERSE.T          # (2, 4)
-            x = E @ x
-            for j, G_j in enumerate(G):
-                x += G_j @ coefficients[:, j]
+        impulse = np.zeros(2)
         if not force_mode:
             for axle, jump in jumps:
-                x += hold.B[:, axle] * jump
+                impulse[axle] += jump
+        if length > 0.0:
+            nodes = where[:, None] + speed * (start + length * HOLD_NODES)      # (2, 4)
+            coefficients = model_input(nodes) @ _VANDERMONDE_INVERSE.T          # (2, 4)
+            pieces.append((start, length, coefficients, impulse))
+        elif pieces:
+            pieces[-1] = pieces[-1][:3] + (pieces[-1][3] + impulse,)
         start = end
-    return x
+    return pieces
+
+
+#: Gauss-Legendre rule of the work over a step (or a piece of one): the integrand is the
+#: product of two signals each a polynomial of the hold times exponentials of the plant's
+#: modes, so over a step (mode frequency w, w dt << 1) the 8-point rule is exact to
+#: rounding (its error is of order (w dt)^16); the energy balance of a run checks it.
+_WORK_NODES, _WORK_WEIGHTS = np.polynomial.legendre.leggauss(8)
+
+
+def road_work(plant, road: RoadInput, x, u):
+    """
+    Return the energy each element absorbs over each step [J], exactly.
+
+    Parameters
+    ----------
+    plant : VehiclePlant
+    road : RoadInput
+    x, u : ndarray, shape (T, n), (T, m)
+        States at ``t[k]+`` and the inputs at the samples (the actuator columns hold the
+        force of step k).
+
+    Returns
+    -------
+    dict of str -> ndarray, shape (T - 1,)
+        Per element. Over a step the road follows its polynomial hold and the actuator
+        force is held; the state follows from ``x[k]`` exactly. At a height jump of a
+        displacement road (an impulse of the road's velocity source) an element absorbs
+        ``jump * (a(w) f_r + a_r f(w))`` with ``w`` the mean of the states either side,
+        the finite part: an ideal jump through a damper would dissipate without bound
+        (``b jump^2 / duration``), a term left out of the road's work and the
+        dissipation alike, so the balance still closes.
+
+    """
+    hold = RoadHold(plant)
+    model = plant.model
+    n, dt = model.nstates, plant.dt
+    road_columns = np.asarray(plant.road_columns)
+    actuator = np.asarray(u)[:, plant.actuator_columns]
+    signals = model.signals
+    steps = len(x) - 1
+    work = {name: np.zeros(steps) for name in signals}
+    split = np.zeros(steps, dtype=bool)
+    for k in road.pieces:
+        if k < steps:
+            split[k] = True
+    whole = np.flatnonzero(~split)
+    if whole.size:
+        _whole_step_work(hold, model, road, x, u, actuator, whole, dt, work)
+    for k in np.flatnonzero(split):
+        state = x[k].copy()
+        for start, length, coefficients, jumps in road.step_pieces(k, dt):
+            inputs = np.array(u[k], dtype=float)
+            for name, value in _piece_work(hold, model, state, inputs, actuator[k],
+                                           coefficients, length, road_columns).items():
+                work[name][k] += value
+            E, G_act, G = hold.matrices(length)
+            state = E @ state + G_act @ actuator[k]
+            for j, G_j in enumerate(G):
+                state = state + G_j @ coefficients[:, j]
+            inputs[road_columns] = np.sum(coefficients, axis=-1)
+            state = _jump_work(hold, model, state, inputs, jumps, road_columns, work, k)
+    for k in np.flatnonzero(np.any(road.end_jumps[:steps] != 0.0, axis=1) & ~split):
+        inputs = np.array(u[k], dtype=float)
+        inputs[road_columns] = road.end_input(k, dt)
+        before = x[k + 1] - hold.B @ road.end_jumps[k]
+        _jump_work(hold, model, before, inputs, road.end_jumps[k], road_columns, work, k)
+    return work
+
+
+def _whole_step_work(hold, model, road, x, u, actuator, rows, dt, work):
+    """Add the work over the steps ``rows`` (no breakpoint inside), vectorised."""
+    road_columns = hold.road_columns
+    c = road.coefficients[rows]                                 # (R, 2, 4)
+    times = 0.5 * dt * (_WORK_NODES + 1.0)
+    weights = 0.5 * dt * _WORK_WEIGHTS
+    for s, weight in zip(times, weights):
+        E, G_act, G = hold.matrices(s)
+        scale = (s / dt) ** np.arange(HOLD_DEGREE + 1)          # (s/dt)^j
+        state = x[rows] @ E.T + actuator[rows] @ G_act.T
+        for j, G_j in enumerate(G):
+            state += (c[:, :, j] * scale[j]) @ G_j.T
+        inputs = np.array(u[rows], dtype=float)
+        inputs[:, road_columns] = c @ scale
+        w = np.concatenate([state, inputs], axis=1)
+        for name, signal in model.signals.items():
+            power = np.sum((w @ signal.across.T) * (w @ signal.through.T), axis=1)
+            work[name][rows] += weight * power
+
+
+def _piece_work(hold, model, state, inputs, force, coefficients, length, road_columns):
+    """Return the work per element over one piece of a step, from ``state`` at its start."""
+    result = dict.fromkeys(model.signals, 0.0)
+    times = 0.5 * length * (_WORK_NODES + 1.0)
+    weights = 0.5 * length * _WORK_WEIGHTS
+    for s, weight in zip(times, weights):
+        E, G_act, G = hold.matrices(s)
+        scale = (s / length) ** np.arange(HOLD_DEGREE + 1)
+        x = E @ state + G_act @ force
+        for j, G_j in enumerate(G):
+            x = x + G_j @ (coefficients[:, j] * scale[j])
+        u = inputs.copy()
+        u[road_columns] = coefficients @ scale
+        w = np.concatenate([x, u])
+        for name, signal in model.signals.items():
+            result[name] += weight * float(np.sum((signal.across @ w) * (signal.through @ w)))
+    return result
+
+
+def _jump_work(hold, model, before, inputs, jumps, road_columns, work, k):
+    """Add the finite part of the work of the height jumps at one instant; return after."""
+    n = model.nstates
+    state = before
+    for axle, jump in enumerate(jumps):
+        if jump == 0.0:
+            continue
+        after = state + hold.B[:, axle] * jump
+        u = inputs.copy()
+        u[road_columns[axle]] = 0.0
+        w = np.concatenate([0.5 * (state + after), u])
+        column = n + road_columns[axle]
+        for name, signal in model.signals.items():
+            a, f = signal.across @ w, signal.through @ w
+            work[name][k] += jump * float(np.sum(a * signal.through[:, column]
+                                                 + signal.across[:, column] * f))
+        state = after
+    return state
+
+
+class RoadResponse(Response):
+    """A :class:`~active_suspension.network.model.Response` whose work follows the road."""
+
+    def __init__(self, t, x, u, plant, road: RoadInput):
+        super().__init__(t, x, u, plant.model, plant.discrete)
+        self.plant, self.road = plant, road
+        self._steps = None
+
+    def step_work(self):
+        """Return the energy each element absorbs over each step [J] (:func:`road_work`)."""
+        if self._steps is None:
+            self._steps = road_work(self.plant, self.road, self.x, self.u)
+        return self._steps
+
+    def work(self):
+        """Energy absorbed by every element from ``t[0]`` to each sample [J], exactly."""
+        return {name: np.concatenate([[0.0], np.cumsum(values)])
+                for name, values in self.step_work().items()}

@@ -481,7 +481,8 @@ class PlantProtocol:
                     'follows the configured road (another road source? set road_model '
                     'samples)')
             self.road_mismatches += 1
-        return self.core.sense(table.height[k], table.rate[k], table.forcing[k])
+        return self.core.sense(table.height[k], table.rate[k], table.forcing[k],
+                               table.step_pieces(k, self.dt))
 
     def deadline(self):
         """Realtime: return the wall time step :attr:`step` is due at."""

@@ -144,6 +144,44 @@ class Iso8608Road(RoadProfile):
         """Its start (the slope jumps from zero); see :meth:`RoadProfile.breakpoints`."""
         return _points([self.start_distance], [0.0], low, high)
 
+    def sample_offsets(self, distance, offsets):
+        """
+        Return height and slope at ``distance[..., None] + offsets``, from one set of phases.
+
+        ``cos(k (x + d) + phi) = Re(e^(i (k x + phi)) e^(i k d))``: the phasors at ``x`` (as
+        many cosines and sines as :meth:`sample` takes) times each offset's rotation, one
+        complex matrix product per chunk; equal to :meth:`sample` at the shifted distances
+        to rounding. A shifted point before :attr:`start_distance` is flat.
+
+        """
+        distance = _distance_array(distance)
+        offsets = np.asarray(offsets, dtype=float)
+        flat = distance.ravel()
+        shape = (flat.size, offsets.size)
+        height = np.zeros(shape)
+        slope = np.zeros(shape)
+        turn = np.multiply.outer(self._wavenumbers, offsets)                       # (N, Q)
+        cos_turn, sin_turn = np.cos(turn), np.sin(turn)
+        # cos(a + b) = cos a cos b - sin a sin b, sin(a + b) = sin a cos b + cos a sin b
+        height_cos, height_sin = (cos_turn.T * self.amplitudes).T, (sin_turn.T * self.amplitudes).T
+        slope_cos = (cos_turn.T * self._slope_amplitudes).T
+        slope_sin = (sin_turn.T * self._slope_amplitudes).T
+        on = _on_interval(flat[:, None] + offsets, self.start_distance)
+        rows = np.flatnonzero(np.any(on, axis=1))
+        chunk = max(1, _CHUNK_ELEMENTS // self.frequency_count)
+        for first in range(0, rows.size, chunk):
+            index = rows[first:first + chunk]
+            angle = np.multiply.outer(flat[index] - self.start_distance, self._wavenumbers)
+            angle += self.phases
+            cosine = np.cos(angle)
+            sine = np.sin(angle, out=angle)
+            height[index] = cosine @ height_cos - sine @ height_sin - self._height_at_start
+            slope[index] = -(sine @ slope_cos + cosine @ slope_sin)
+        height[~on] = 0.0
+        slope[~on] = 0.0
+        return height.reshape(distance.shape + offsets.shape), \
+            slope.reshape(distance.shape + offsets.shape)
+
     def height(self, distance):
         """Road height [m] at ``distance`` [m] (without computing the slope)."""
         return self._evaluate(distance, with_slope=False)[0]

@@ -59,6 +59,31 @@ class RoadProfile:
         """Road height [m] at ``distance`` [m]."""
         return self.sample(distance)[0]
 
+    def sample_offsets(self, distance, offsets):
+        """
+        Return height and slope at ``distance[..., None] + offsets``.
+
+        Parameters
+        ----------
+        distance : array_like
+            Distances [m], any shape.
+        offsets : array_like, shape (Q,)
+            Offsets [m] from each distance.
+
+        Returns
+        -------
+        height, slope : numpy.ndarray
+            Shape ``distance.shape + (Q,)``.
+
+        Notes
+        -----
+        The plant's polynomial hold evaluates the road a few times in each step with this;
+        a profile may compute it faster than by :meth:`sample` (a sum of sinusoids, from
+        its phases at ``distance``), to rounding.
+
+        """
+        return self.sample(_distance_array(distance)[..., None] + np.asarray(offsets, float))
+
     def breakpoints(self, low, high):
         """
         Return the breakpoints in ``[low, high]`` and the jump of the height at each.

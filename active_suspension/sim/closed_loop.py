@@ -30,6 +30,7 @@ from active_suspension.control.estimators import Estimate, make_estimator
 from active_suspension.control.laws import make_law
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.model.limits import HybridResponse, LimitStepper
+from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import MEASUREMENTS, noise_levels, sensor_matrices
 from active_suspension.network.model import Response
 from active_suspension.vehicle import AXLES
@@ -138,12 +139,12 @@ class PlantCore:
             self._accel_limits = v_center @ limits.B_limits     # IMU row of the limit forces
             self._accel = MEASUREMENTS.index('accel_z')
 
-    def sense(self, road_height, road_rate, forcing=None):
+    def sense(self, road_height, road_rate, forcing=None, pieces=None):
         """
         Sample the sensors at this step (road at ``t[k]``); return the delayed sample.
 
-        ``forcing`` is the road's part of the step (a row of
-        :class:`~active_suspension.model.road_input.RoadInput`); without it the road
+        ``forcing`` is the road's part of the step and ``pieces`` the road over it (of a
+        :class:`~active_suspension.model.road_input.RoadInput`); without them the road
         sampled at ``t[k]`` is held over the step.
 
         Returns
@@ -154,11 +155,12 @@ class PlantCore:
         """
         self.input = self.plant.inputs(road_height, road_rate, np.zeros(2))
         self._forcing = self._B0 @ self.input if forcing is None else forcing
+        self._pieces = pieces
         H = self._H
         self.truth = H.H_x @ self.state + H.H_prev @ self.previous + H.H_now @ self.input
         stepper = self.stepper
         if stepper is not None and stepper.mode != stepper.limits.nominal:
-            z = np.concatenate([self.state, self.previous, [1.0]])
+            z = stepper.limits.z_of(self.state, self.previous)
             self.truth[self._accel] += self._accel_limits @ stepper.limits.limit_forces(
                 stepper.mode, z)
         sample = self.truth + self._rng.standard_normal(len(MEASUREMENTS)) * self._noise
@@ -179,7 +181,7 @@ class PlantCore:
         if self.stepper is None:
             self.state = self._Ad @ self.state + self._B_act @ force + self._forcing
         else:
-            self.state = self.stepper.step(self.state, self.input, self._forcing)
+            self.state = self.stepper.step(self.state, self.input, self._forcing, self._pieces)
         self.previous = self.input
         self.step_index += 1
         return force
@@ -323,17 +325,19 @@ def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
     actuator = plant_core._actuator
     for k in range(steps):
         x[k] = plant_core.state
-        sample = plant_core.sense(road.height[k], road.rate[k], road.forcing[k])
+        sample = plant_core.sense(road.height[k], road.rate[k], road.forcing[k],
+                                  road.step_pieces(k, plant.dt))
         plant_core.actuate(controller.step(estimator.step(sample)))
         u[k] = plant_core.previous
         saturated[k] = actuator.saturated
         rate_limited[k] = actuator.rate_limited
     t = np.arange(steps) * plant.dt
+    linear = RoadResponse(t, x, u, plant, road)
     if plant_core.stepper is None:
-        response = Response(t, x, u, plant.model, plant.discrete)
+        response = linear
     else:
         response = HybridResponse(t, x, u, plant.model, plant.discrete, plant.limits,
-                                  plant_core.stepper)
+                                  plant_core.stepper, linear_work=linear.step_work())
     response.counts = plant_core.limit_counts()
     response.saturated, response.rate_limited = saturated, rate_limited
     return response

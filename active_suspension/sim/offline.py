@@ -23,7 +23,7 @@ from active_suspension.metrics.summary import (COLUMNS, LIMIT_COLUMNS, summarize
 from active_suspension.model.limits import HybridResponse, LimitStepper, static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
-from active_suspension.model.road_input import road_input, RoadInput
+from active_suspension.model.road_input import road_input, RoadInput, RoadResponse
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
@@ -150,7 +150,7 @@ def simulate(scenario, mode='passive', overrides=None):
     if mode == 'passive':
         response = passive_response(plant, road)
         if plant.limits is not None:
-            response = limited_response(plant, response, road.forcing)
+            response = limited_response(plant, response, road)
         counts = {'steps': len(t), 'actuator': None}
         if isinstance(response, HybridResponse):
             counts.update(response.counts)
@@ -174,10 +174,11 @@ def simulate(scenario, mode='passive', overrides=None):
 def passive_response(plant: VehiclePlant, road: RoadInput):
     """Return the response of ``plant`` to ``road`` with zero actuator force (no limits)."""
     u = plant.inputs(road.height, road.rate, np.zeros_like(road.height))
-    return plant.discrete.forced_response(road.forcing, u)
+    response = plant.discrete.forced_response(road.forcing, u)
+    return RoadResponse(response.t, response.x, u, plant, road)
 
 
-def limited_response(plant: VehiclePlant, response, forcing=None):
+def limited_response(plant: VehiclePlant, response, road=None):
     """
     Redo a linear response of ``plant`` with its physical limits, from the first step one acts.
 
@@ -193,17 +194,23 @@ def limited_response(plant: VehiclePlant, response, forcing=None):
     x, u = response.x, response.u
     steps = len(x)
     bad = ~limits.nominal_holds(x, u)
-    bad[:-1] |= ~limits.nominal_holds(x[1:], u[:-1])
+    u_end = u[:-1].copy()
+    if road is not None:
+        u_end[:, plant.road_columns] = road.end_inputs()[:-1]
+    bad[:-1] |= ~limits.nominal_holds(x[1:], u_end)
     first = int(np.argmax(bad)) if np.any(bad) else steps
     stepper = LimitStepper(limits, record=True, step_index=first)
     if first < steps:
         x = x.copy()
         state = x[first]
         for k in range(first, steps):
-            state = stepper.step(state, u[k], None if forcing is None else forcing[k])
+            state = (stepper.step(state, u[k]) if road is None else
+                     stepper.step(state, u[k], road.forcing[k], road.step_pieces(k, plant.dt)))
             if k + 1 < steps:
                 x[k + 1] = state
-    return HybridResponse(response.t, x, u, plant.model, plant.discrete, limits, stepper)
+    linear = RoadResponse(response.t, x, u, plant, road).step_work() if road else None
+    return HybridResponse(response.t, x, u, plant.model, plant.discrete, limits, stepper,
+                          linear_work=linear)
 
 
 def compare(passive: Run, active: Run):
