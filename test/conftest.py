@@ -30,8 +30,8 @@ from ros_process import GraphProbe, private_domain_id, ProcessLauncher
 #: Every test module (without ``.py``), by kind.
 KINDS = {
     'unit': (
-        'test_active_laws', 'test_active_offline', 'test_fault_messages', 'test_metrics',
-        'test_metrics_summary', 'test_metrics_weighting', 'test_netlists',
+        'test_active_laws', 'test_active_offline', 'test_batch', 'test_fault_messages',
+        'test_metrics', 'test_metrics_summary', 'test_metrics_weighting', 'test_netlists',
         'test_network_eigen', 'test_network_energy', 'test_network_equivalence',
         'test_network_errors', 'test_observer', 'test_paper_quantities',
         'test_physical_limits', 'test_report', 'test_road_iso8608', 'test_road_profiles',

@@ -8,27 +8,311 @@ Many runs of one scenario at once: the points of a study.
 
 """
 
-from active_suspension.scenario import load_scenario, Scenario
-from active_suspension.sim.offline import simulate
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Dict
+
+from active_suspension.control.delay import DelayError
+from active_suspension.control.estimators import make_estimator
+from active_suspension.control.laws import make_law
+from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.metrics.summary import summarize
+from active_suspension.model import road_input as road_input_module
+from active_suspension.model.limits import static_axle_loads
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.sensors import MEASUREMENTS, sensor_matrices
+from active_suspension.network.model import Response
+from active_suspension.road import ROAD_PROFILE_PARAMS
+from active_suspension.scenario import load_scenario, Scenario, ScenarioError
+from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
+                                              StackedMatrix)
+from active_suspension.sim.batch_road import batch_road
+from active_suspension.sim.closed_loop import LoopConfig
+from active_suspension.sim.offline import (check_consistency, passive_response, Run, simulate,
+                                           state_columns)
+from active_suspension.vehicle import AXLES
+import numpy as np
+
+#: Largest number of points stepped together (memory: about 2 (T n + T m) 8 bytes a point,
+#: 30 MB for 10 s at 1 kHz of the sedan).
+BATCH_POINTS = 128
+
+#: Steps of sensor noise drawn at once per point.
+NOISE_BLOCK = 1000
+
+
+@dataclass
+class Point:
+    """One point of a batch: its parameters, plant, loop, and (once prepared) its road."""
+
+    index: int
+    overrides: Dict[str, Any]
+    road_params: dict
+    controller_params: dict
+    plant: VehiclePlant
+    loop: LoopConfig
+    duration: float
+    road: Any = None
+
+    @property
+    def steps(self):
+        """Return the number of samples of the run."""
+        return int(round(self.duration / self.plant.dt)) + 1
+
+    def structure(self):
+        """Return what points must share to step together (states, inputs, step, steps)."""
+        model = self.plant.model
+        return (model.states, model.inputs, self.plant.dt, self.steps,
+                self.plant.config.road_input)
 
 
 def simulate_batch(scenario, overrides, mode='active'):
     """
     Run one scenario for each of ``overrides``.
 
+    Points whose models have the same structure (body model, road input, which axles have
+    wheels, step and duration) run as batches of up to :data:`BATCH_POINTS`: the plants'
+    discretised systems stacked and the closed loop (sensor noise from each point's own
+    seed, the sensor delay, the estimators, their delays, the laws, the controllers'
+    delays, the actuators' delay, lag, rate limit and saturation) stepping every point of
+    the batch at once. ISO 8608 roads are evaluated by
+    :func:`~active_suspension.sim.batch_road.batch_road`. Points with physical limits
+    (``plant.limits``: tire lift-off, bump stops, a hybrid model) leave the batch: each is
+    its own ``simulate`` run.
+
     Parameters
     ----------
     scenario : Scenario or path
+        The scenario, or its file.
     overrides : list of dict
         Per point, node name -> {parameter: value} over the file (as for ``simulate``).
     mode : {'passive', 'active'}
+        As for ``simulate``, the same for every point.
 
     Returns
     -------
     list of Run
-        In the order of ``overrides``; each equal to its own ``simulate`` run.
+        In the order of ``overrides``; each equal to its own ``simulate`` run to rounding
+        (1e-12 of each column's scale, test_batch.py).
 
     """
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
-    return [simulate(scenario, mode, point) for point in overrides]
+    if mode not in ('passive', 'active'):
+        raise ValueError(f'mode {mode!r}: expected passive or active')
+    plants = {}
+    runs = [None] * len(overrides)
+    groups = {}
+    for index, point_overrides in enumerate(overrides):
+        point = _point(scenario, index, point_overrides, plants)
+        if point.plant.limits is not None:
+            runs[index] = simulate(scenario, mode, point_overrides)
+        elif mode == 'passive':
+            runs[index] = _passive_run(point)
+        else:
+            groups.setdefault(point.structure(), []).append(point)
+    for points in groups.values():
+        points.sort(key=lambda point: _road_key(point))
+        for first in range(0, len(points), BATCH_POINTS):
+            chunk = points[first:first + BATCH_POINTS]
+            for point, run in zip(chunk, _active_runs(chunk)):
+                runs[point.index] = run
+    return runs
+
+
+def _point(scenario, index, overrides, plants):
+    """Read a point's parameters as ``simulate`` does; plants of equal configs are shared."""
+    if overrides:
+        sections = {node: dict(values) for node, values in scenario.sections.items()}
+        for node, values in overrides.items():
+            sections[node] = {**sections.get(node, {}), **values}
+        scenario = dataclasses.replace(scenario, sections=sections)
+    road_params = scenario.params(ROAD_PROFILE_PARAMS)
+    plant_params = scenario.params(PLANT_PARAMS)
+    estimator_params = scenario.params(ESTIMATOR_PARAMS)
+    controller_params = scenario.params(CONTROLLER_PARAMS)
+    check_consistency(scenario, road_params, plant_params)
+    config = PlantConfig.from_params(plant_params)
+    plant = plants.get(config)
+    if plant is None:
+        plant = plants[config] = VehiclePlant(config)
+    try:
+        loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
+                                      controller_params, source=str(scenario.path))
+    except DelayError as error:
+        raise ScenarioError(str(error)) from None
+    return Point(index, overrides, road_params, controller_params, plant,
+                 dataclasses.replace(loop, active=True), plant_params['duration'])
+
+
+def _road_key(point):
+    return (id(point.plant), point.duration, repr(sorted(point.road_params.items())))
+
+
+class _Roads:
+    """The roads of a batch, each computed once for the points that share it."""
+
+    def __init__(self):
+        self._roads = {}
+        self._checked = set()
+
+    def __call__(self, point):
+        key = _road_key(point)
+        if key not in self._roads:
+            # the fast road is checked against plant_road once per plant and profile type
+            kind = (id(point.plant), point.road_params['profile'])
+            self._roads[key] = batch_road(point.plant, point.road_params, point.duration,
+                                          check=kind not in self._checked)
+            self._checked.add(kind)
+        return self._roads[key]
+
+
+class _FastWorkResponse(Response):
+    """A :class:`Response` whose work is summed by matrix products, all elements at once."""
+
+    def work(self):
+        """Return :meth:`Response.work` (the same per-step quadratic forms, to rounding)."""
+        matrices = self.discrete.step_work_matrices()
+        names = list(matrices)
+        w = np.concatenate([self.x, self.u], axis=1)[:-1]
+        stacked = np.concatenate([matrices[name] for name in names], axis=1)
+        per_step = ((w @ stacked).reshape(len(w), len(names), -1) * w[:, None, :]).sum(axis=2)
+        cumulative = np.concatenate([np.zeros((1, len(names))), np.cumsum(per_step, axis=0)])
+        return {name: cumulative[:, k] for k, name in enumerate(names)}
+
+
+def _response(point, x, u):
+    """Return the response ``run_closed_loop`` makes of ``x``, ``u`` (work follows the road)."""
+    plant = point.plant
+    t = np.arange(len(x)) * plant.dt
+    road_response = getattr(road_input_module, 'RoadResponse', None)
+    if road_response is not None:
+        return road_response(t, x, u, plant, point.road)
+    return _FastWorkResponse(t, x, u, plant.model, plant.discrete)
+
+
+def _finish(point, response, counts, mode):
+    """Return the Run of a point's response: columns and summary as ``simulate`` makes them."""
+    plant, loop = point.plant, point.loop
+    t = response.t
+    columns = state_columns(plant, response, point.road.height)
+    if np.isfinite(loop.max_force) or np.isfinite(loop.max_rate):
+        for k, axle in enumerate(AXLES):
+            for name in ('saturated', 'rate_limited'):
+                flags = getattr(response, name, None)
+                columns[f'{name}_{axle}'] = (np.zeros(len(t)) if flags is None
+                                             else flags[:, k].astype(float))
+    summary = summarize(columns, static_axle_loads(plant.vehicle), counts)
+    summary['loop_delay'] = loop.loop_steps * plant.dt
+    summary['law'] = point.controller_params['law'] if mode == 'active' else 'passive'
+    return Run(mode, columns, summary)
+
+
+def _passive_run(point):
+    point.road = batch_road(point.plant, point.road_params, point.duration)
+    response = passive_response(point.plant, point.road)
+    return _finish(point, response, {'steps': len(response.t), 'actuator': None}, 'passive')
+
+
+def _active_runs(points):
+    """Run points of one structure as one batch; return their Runs in order."""
+    roads = _Roads()
+    for point in points:
+        point.road = roads(point)
+    history = _closed_loop(points)
+    runs = []
+    for p, point in enumerate(points):
+        x, u, saturated, rate_limited = (array[p] for array in history)
+        response = _response(point, x, u)
+        response.saturated, response.rate_limited = saturated, rate_limited
+        steps = len(x)
+        counts = {'steps': steps, 'actuator': {}}
+        for k, axle in enumerate(AXLES):
+            sat, rate = int(saturated[:, k].sum()), int(rate_limited[:, k].sum())
+            counts['actuator'][axle] = {
+                'saturated_steps': sat, 'saturated_fraction': sat / steps,
+                'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
+        runs.append(_finish(point, response, counts, 'active'))
+    return runs
+
+
+def _closed_loop(points):
+    """
+    Step the closed loop of every point at once (:func:`run_closed_loop`'s step order).
+
+    Returns
+    -------
+    x, u, saturated, rate_limited : ndarray
+        Shapes (P, T, n), (P, T, m), (P, T, 2), (P, T, 2).
+
+    """
+    count = len(points)
+    first = points[0].plant
+    steps = points[0].steps
+    n, m = first.model.nstates, first.model.ninputs
+    actuator_columns = first.actuator_columns
+    loops = [point.loop for point in points]
+    Ad = StackedMatrix([p.plant.discrete.Ad for p in points])
+    B_act = StackedMatrix([p.plant.discrete.B0[:, actuator_columns] for p in points])
+    sensors = [sensor_matrices(p.plant) for p in points]
+    H_x = StackedMatrix([H.H_x for H in sensors])
+    H_prev = StackedMatrix([H.H_prev for H in sensors])
+    H_now = StackedMatrix([H.H_now for H in sensors])
+    forcing = np.stack([p.road.forcing for p in points])
+    road_inputs = np.stack([p.plant.inputs(p.road.height, p.road.rate,
+                                           np.zeros_like(p.road.height)) for p in points])
+    noise = np.array([loop.noise for loop in loops], dtype=float)
+    noisy = np.flatnonzero(np.any(noise != 0.0, axis=1))
+    generators = [np.random.default_rng(loops[p].seed) for p in range(count)]
+    sensor_delay = BatchDelay([loop.sensor_steps for loop in loops], len(MEASUREMENTS))
+    estimator = batch_estimator([
+        make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(), p.plant,
+                       np.asarray(loop.noise, float)) for p, loop in zip(points, loops)])
+    width = 10 + n
+    estimator_delay = BatchDelay([loop.estimator_steps for loop in loops], width)
+    laws = BatchLaws([
+        make_law(loop.law, loop.controller, p.plant, loop.loop_steps, p.road_params['speed'])
+        for p, loop in zip(points, loops)])
+    controller_delay = BatchDelay([loop.controller_steps for loop in loops], 2)
+    actuator_delay = BatchDelay([loop.actuator_steps for loop in loops], 2)
+    lag = np.array([0.0 if loop.bandwidth <= 0.0 else
+                    np.exp(-2.0 * np.pi * loop.bandwidth * p.plant.dt)
+                    for p, loop in zip(points, loops)])[:, None]
+    max_force = np.array([float(loop.max_force) for loop in loops])[:, None]
+    max_step = np.array([float(loop.max_rate) * p.plant.dt
+                         for p, loop in zip(points, loops)])[:, None]
+    x_history = np.empty((count, steps, n))
+    u_history = np.empty((count, steps, m))
+    saturated = np.zeros((count, steps, 2), dtype=bool)
+    rate_limited = np.zeros((count, steps, 2), dtype=bool)
+    state = np.zeros((count, n))
+    previous = np.zeros((count, m))
+    force = np.zeros((count, 2))
+    draws = np.zeros((count, NOISE_BLOCK, len(MEASUREMENTS)))
+    for k in range(steps):
+        j = k % NOISE_BLOCK
+        if j == 0:
+            block = min(NOISE_BLOCK, steps - k)
+            for p in noisy:
+                draws[p, :block] = generators[p].standard_normal((block, len(MEASUREMENTS)))
+        x_history[:, k] = state
+        road_input = road_inputs[:, k]
+        truth = H_x @ state + H_prev @ previous + H_now @ road_input
+        sample = truth + draws[:, j] * noise
+        command = controller_delay.push(laws.command(
+            estimator_delay.push(estimator.update(sensor_delay.push(sample)))))
+        arrived = actuator_delay.push(command)
+        target = lag * force + (1.0 - lag) * arrived
+        wanted = target - force
+        change = np.minimum(np.maximum(wanted, -max_step), max_step)
+        unlimited = force + change
+        force = np.minimum(np.maximum(unlimited, -max_force), max_force)
+        rate_limited[:, k] = change != wanted
+        saturated[:, k] = force != unlimited
+        state_next = Ad @ state + B_act @ force + forcing[:, k]
+        previous = road_input.copy()
+        previous[:, actuator_columns] = force
+        u_history[:, k] = previous
+        state = state_next
+    return x_history, u_history, saturated, rate_limited

@@ -1,0 +1,302 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The step of many estimators and control laws at once, each point its own object's twin."""
+
+from active_suspension.control.estimators import (ACTUATOR_ROWS, Estimate, KalmanEstimator,
+                                                  ROAD_FORCE_ROWS)
+from active_suspension.control.laws import (CounterForce, Groundhook, Lqr, Passive, Preview,
+                                            Skyhook)
+from active_suspension.model.sensors import MEASUREMENTS
+import numpy as np
+
+
+class StackedMatrix:
+    """
+    One matrix per point, applied to one vector per point: ``y[p] = M[p] @ x[p]``.
+
+    Points that share a matrix (the same vehicle, noise and estimator) are one matrix
+    product; the matrices that differ, one batched product.
+
+    """
+
+    def __init__(self, matrices):
+        matrices = np.asarray(matrices, dtype=float)
+        self.stack = matrices
+        if all(np.array_equal(matrices[0], m) for m in matrices[1:]):
+            self._shared = matrices[0].T.copy()
+        else:
+            self._shared = None
+
+    def __matmul__(self, x):
+        """Return ``M[p] @ x[p]`` for every point, shape (P, rows)."""
+        if self._shared is not None:
+            return x @ self._shared
+        return np.einsum('pij,pj->pi', self.stack, x)
+
+
+class BatchDelay:
+    """Delay lines of ``steps[p]`` samples per point (the :class:`DelayLine` of each)."""
+
+    def __init__(self, steps, width):
+        self.steps = np.asarray(steps, dtype=np.int64)
+        self.length = int(self.steps.max(initial=0)) + 1
+        self._buffer = np.zeros((len(self.steps), self.length, width))
+        self._points = np.arange(len(self.steps))
+        self._k = 0
+        self._zero = not np.any(self.steps)
+
+    def push(self, value):
+        """Put this step's samples in, return each point's sample of ``steps[p]`` ago."""
+        if self._zero:
+            return value.copy()
+        self._buffer[:, self._k % self.length] = value
+        out = self._buffer[self._points, (self._k - self.steps) % self.length]
+        self._k += 1
+        return out
+
+
+class BatchEstimate:
+    """The estimates of a batch: :meth:`Estimate.to_vector` of each point, as rows."""
+
+    def __init__(self, vectors):
+        self.vectors = vectors
+
+    road_force = property(lambda self: self.vectors[:, 0:2])
+    body_displacement = property(lambda self: self.vectors[:, 2:4])
+    body_velocity = property(lambda self: self.vectors[:, 4:6])
+    wheel_velocity = property(lambda self: self.vectors[:, 6:8])
+    road_velocity = property(lambda self: self.vectors[:, 8:10])
+    state = property(lambda self: self.vectors[:, 10:])
+
+
+class BatchKalman:
+    """:meth:`KalmanEstimator.update` of every point at once (same model structure)."""
+
+    def __init__(self, filters):
+        first = filters[0]
+        self._n = first._n
+        count = len(MEASUREMENTS)
+        width = self._n + 2
+        rows = np.zeros((len(filters), count, width))
+        actuator = np.zeros((len(filters), count, 2))
+        gains = np.zeros((len(filters), width, count))
+        for p, f in enumerate(filters):
+            rows[p, f._used] = f._H
+            actuator[p, f._used] = f._Ha
+            gains[p][:, f._used] = f.gain
+        self._F = StackedMatrix([f._F for f in filters])
+        self._G = StackedMatrix([f._G for f in filters])
+        self._H = StackedMatrix(rows)
+        self._Ha = StackedMatrix(actuator)
+        self._gain = StackedMatrix(gains)
+        self._reads = np.array([f.reads_road_force for f in filters])[:, None]
+        self._force_mode = first._force_mode
+        self._z = first._z
+        self._velocity = StackedMatrix([f._C[f._v, :self._n] for f in filters])
+        self._wheels = [k is not None for k in first._wheel]
+        if any(self._wheels):
+            self._wheel = StackedMatrix([f._C[[k for k in f._wheel if k is not None],
+                                              :self._n] for f in filters])
+        if not self._force_mode:
+            self._road_z = first._road_z
+            self._stiffness = np.array([f._stiffness for f in filters])
+            self._damping = np.array([f._damping for f in filters])
+        self._xi = np.zeros((len(filters), width))
+        self._started = False
+
+    def update(self, y):
+        """Take the sensor samples of one step (rows), return the estimate vectors."""
+        applied = y[:, ACTUATOR_ROWS]
+        if self._started:
+            predicted = self._F @ self._xi + self._G @ applied
+        else:
+            predicted = self._xi
+            self._started = True
+        innovation = y - self._H @ predicted - self._Ha @ applied
+        self._xi = predicted + self._gain @ innovation
+        n = self._n
+        x, road = self._xi[:, :n], self._xi[:, n:]
+        if self._force_mode:
+            road_velocity = np.zeros_like(road)
+            estimated = road
+        else:
+            road_velocity = road
+            estimated = self._stiffness * x[:, self._road_z] + self._damping * road
+        road_force = np.where(self._reads, y[:, ROAD_FORCE_ROWS], estimated)
+        wheel = np.zeros((len(y), 2))
+        if any(self._wheels):
+            wheel[:, self._wheels] = self._wheel @ x
+        return np.hstack([road_force, x[:, self._z], self._velocity @ x, wheel,
+                          road_velocity, x])
+
+
+class ScalarEstimators:
+    """Estimators without a batched form, stepped point by point (any registered method)."""
+
+    def __init__(self, filters):
+        self._filters = filters
+
+    def update(self, y):
+        """Return the estimate vectors of the points' own filters."""
+        return np.array([f.update(row).to_vector() for f, row in zip(self._filters, y)])
+
+
+def batch_estimator(filters):
+    """Return the batched step of ``filters`` (one per point)."""
+    if all(type(f) is KalmanEstimator for f in filters):
+        return BatchKalman(filters)
+    return ScalarEstimators(filters)
+
+
+# -- laws ------------------------------------------------------------------------------------
+
+class BatchCounterForce:
+    """:class:`CounterForce` of each point."""
+
+    def __init__(self, laws):
+        self._gain = np.array([law.gain for law in laws])[:, None]
+
+    def command(self, estimate):
+        """Return ``-gain * road_force`` per point."""
+        return -self._gain * estimate.road_force
+
+
+class BatchSkyhook:
+    """:class:`Skyhook` of each point."""
+
+    def __init__(self, laws):
+        self._damping = np.array([law.damping for law in laws])[:, None]
+        self._compensation = np.array([law.compensation for law in laws])[:, None]
+
+    def command(self, estimate):
+        """Return ``-c_sky * v_body + c_comp * (v_body - v_wheel)`` per point."""
+        body = estimate.body_velocity
+        return -self._damping * body + self._compensation * (body - estimate.wheel_velocity)
+
+
+class BatchGroundhook:
+    """:class:`Groundhook` of each point."""
+
+    def __init__(self, laws):
+        self._damping = np.array([law.damping for law in laws])[:, None]
+
+    def command(self, estimate):
+        """Return ``c_gnd * v_wheel`` per point."""
+        return self._damping * estimate.wheel_velocity
+
+
+class BatchPassive:
+    """:class:`Passive`: no force."""
+
+    def __init__(self, laws):
+        self._count = len(laws)
+
+    def command(self, estimate):
+        """Return zeros."""
+        return np.zeros((self._count, 2))
+
+
+class BatchLqr:
+    """:class:`Lqr` of each point, with or without the tracked actuator lag."""
+
+    def __init__(self, laws):
+        self._states = laws[0]._states
+        n = laws[0]._n
+        lags = [law._lag for law in laws]
+        self._lagged = lags[0] is not None
+        if any((lag is None) != (not self._lagged) for lag in lags):
+            raise ValueError('BatchLqr: lagged and unlagged designs in one group')
+        if self._lagged:
+            self._state_gain = StackedMatrix([-law.K[:, :n] for law in laws])
+            self._force_gain = StackedMatrix([law.K[:, n:] for law in laws])
+            self._lag = np.array(lags)[:, None]
+            self._force = np.array([law._force for law in laws], dtype=float)
+        else:
+            self._gain = StackedMatrix([-law.K for law in laws])
+
+    def command(self, estimate):
+        """Return ``-K x`` per point (minus the tracked force's part, when lagged)."""
+        x = estimate.state[:, self._states]
+        if not self._lagged:
+            return self._gain @ x
+        command = self._state_gain @ x - self._force_gain @ self._force
+        self._force = self._lag * self._force + (1.0 - self._lag) * command
+        return command
+
+
+class BatchPreview:
+    """:class:`Preview` of each point (all with or all without the skyhook feedback)."""
+
+    def __init__(self, laws):
+        self._gain = np.array([law.gain for law in laws])
+        self._ratio = np.array([law.rear_over_front for law in laws])
+        self._feedback = None
+        if laws[0].feedback is not None:
+            self._feedback = BatchSkyhook([law.feedback for law in laws])
+            self._scale = self._gain * self._ratio
+        self._front = BatchDelay([law._front.steps for law in laws], 1)
+
+    def command(self, estimate):
+        """Return the feedback's command plus the rear's feed-forward per point."""
+        if self._feedback is None:
+            front = estimate.road_force[:, 0]
+            earlier = self._front.push(front[:, None])[:, 0]
+            return -self._gain[:, None] * np.column_stack([front, self._ratio * earlier])
+        earlier = self._front.push(estimate.road_velocity[:, :1])[:, 0]
+        command = self._feedback.command(estimate)
+        command[:, 1] -= self._scale * earlier
+        return command
+
+
+class ScalarLaws:
+    """Laws without a batched form, stepped point by point (any registered law)."""
+
+    def __init__(self, laws):
+        self._laws = laws
+
+    def command(self, estimate):
+        """Return each point's own law's command."""
+        return np.array([law.command(Estimate.from_vector(v))
+                         for law, v in zip(self._laws, estimate.vectors)])
+
+
+#: The batched twin of each law class (exact classes: a subclass steps point by point).
+BATCH_LAWS = {CounterForce: BatchCounterForce, Skyhook: BatchSkyhook,
+              Groundhook: BatchGroundhook, Passive: BatchPassive, Lqr: BatchLqr,
+              Preview: BatchPreview}
+
+
+def _law_kind(law):
+    cls = type(law)
+    if cls not in BATCH_LAWS:
+        return (ScalarLaws,)
+    if cls is Lqr:
+        return (cls, law._lag is None)
+    if cls is Preview:
+        return (cls, law.feedback is None)
+    return (cls,)
+
+
+class BatchLaws:
+    """The control laws of a batch: the points of each law (and form) stepped together."""
+
+    def __init__(self, laws):
+        groups = {}
+        for p, law in enumerate(laws):
+            groups.setdefault(_law_kind(law), []).append(p)
+        self._count = len(laws)
+        self._groups = []
+        for kind, points in groups.items():
+            members = [laws[p] for p in points]
+            step = ScalarLaws(members) if kind[0] is ScalarLaws else BATCH_LAWS[kind[0]](members)
+            self._groups.append((np.array(points), step))
+        self._whole = len(self._groups) == 1
+
+    def command(self, vectors):
+        """Return the commands (P, 2) of every point for the estimate vectors (P, width)."""
+        if self._whole:
+            return self._groups[0][1].command(BatchEstimate(vectors))
+        command = np.empty((self._count, 2))
+        for points, step in self._groups:
+            command[points] = step.command(BatchEstimate(vectors[points]))
+        return command

@@ -1,0 +1,200 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The batched engine: every point of a batch equals its own ``simulate`` run.
+
+Tolerances. Columns: ``rtol=1e-12`` and, per column, ``atol`` = 1e-12 of the column's
+largest magnitude (2e-14 m on the sedan's 2 cm displacements, 1e-9 N on its kN forces):
+a batch sums the same products in another order, and an ISO road evaluated another way
+differs by the reference's own rounding of its angles (about 1e-16 of up to 1e4 rad per
+sinusoid), so a sample near a zero crossing has no relative precision to keep. Summary:
+``rtol=1e-12`` with the same floors, except the ISO 2631-1 comfort block, whose Wk
+weighting (resampling and SOS filtering, metrics/comfort.py) moves by up to 4e-12 relative
+when ``a_center`` is perturbed by 1e-15 relative (measured): 2e-11 there; and the energy
+balance residual, zero but for rounding, to 1e-12 of the energies that make it.
+
+"""
+
+from pathlib import Path
+
+from active_suspension.control.estimators import ESTIMATORS
+from active_suspension.control.laws import LAWS
+from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
+from active_suspension.scenario import load_scenario
+from active_suspension.sim import batch as batch_module
+from active_suspension.sim.batch import simulate_batch
+from active_suspension.sim.batch_road import (batch_road, fast_road_applies, iso8608_sample,
+                                              MAX_ANGLE)
+from active_suspension.sim.offline import plant_road, simulate
+import numpy as np
+import pytest
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+SEDAN = CONFIG / 'sedan_iso_c.yaml'
+
+
+def _short(duration=0.6, **sections):
+    point = {'suspension_plant': {'duration': duration}}
+    for node, values in sections.items():
+        point.setdefault(node, {}).update(values)
+    return point
+
+
+def _flat(summary, prefix=''):
+    for key, value in summary.items():
+        if isinstance(value, dict):
+            yield from _flat(value, f'{prefix}{key}.')
+        else:
+            yield f'{prefix}{key}', value
+
+
+def assert_same_run(run, reference):
+    """Hold a batched Run to its own simulate run (tolerances: the module docstring)."""
+    assert run.mode == reference.mode
+    assert list(run.columns) == list(reference.columns)
+    for name, expected in reference.columns.items():
+        floor = 1e-12 * float(np.max(np.abs(expected), initial=0.0))
+        np.testing.assert_allclose(run.columns[name], expected, rtol=1e-12, atol=floor,
+                                   err_msg=name)
+    got, expected = dict(_flat(run.summary)), dict(_flat(reference.summary))
+    assert list(got) == list(expected)
+    energies = max(abs(v) for k, v in expected.items() if k.startswith('energy.'))
+    for key, value in expected.items():
+        if not isinstance(value, float):
+            assert got[key] == value, key
+        elif key.startswith('comfort.'):
+            np.testing.assert_allclose(got[key], value, rtol=2e-11, err_msg=key)
+        elif key == 'energy.balance_residual':
+            np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-12 * energies)
+        else:
+            np.testing.assert_allclose(got[key], value, rtol=1e-12, atol=1e-300, err_msg=key)
+
+
+def _check(scenario, points, mode='active'):
+    scenario = load_scenario(scenario)
+    runs = simulate_batch(scenario, points, mode)
+    assert len(runs) == len(points)
+    for run, point in zip(runs, points):
+        assert_same_run(run, simulate(scenario, mode, point))
+
+
+def _noise_off():
+    params = load_scenario(SEDAN).params(PLANT_PARAMS)
+    return {name: 0.0 for name in params if name.startswith('sensors.') and
+            name.endswith('_noise')}
+
+
+def test_every_law_and_estimator_in_one_mixed_batch():
+    """Laws from the registry, both estimators, seeds, gains, speed and mass differ."""
+    points = []
+    for k, law in enumerate(LAWS):
+        method = list(ESTIMATORS)[k % len(ESTIMATORS)]
+        points.append(_short(
+            suspension_plant={'sensors.seed': k},
+            road_profile={'iso8608.seed': k % 2},
+            bump_estimator={'method': method},
+            suspension_controller={'law': law, 'gain': 1.0 - 0.1 * k,
+                                   'skyhook.damping': 1500.0 + 100 * k}))
+    points.append(_short(road_profile={'speed': 15.0},
+                         suspension_controller={'law': 'preview'}))
+    points.append(_short(suspension_controller={'law': 'lqr', 'lqr.actuator_bandwidth': 0.0}))
+    _check(SEDAN, points)
+
+
+def test_loop_delays_and_noise_off_with_the_direct_estimator():
+    noise_off = _noise_off()
+    assert noise_off
+    points = [
+        _short(suspension_plant={'sensor_delay': 0.0, 'actuator_delay': 0.0, **noise_off},
+               bump_estimator={'method': 'direct', 'processing_delay': 0.0},
+               suspension_controller={'law': 'counter_force', 'processing_delay': 0.0}),
+        _short(suspension_plant={'sensor_delay': 0.003, 'actuator_delay': 0.002},
+               bump_estimator={'processing_delay': 0.002},
+               suspension_controller={'law': 'skyhook', 'processing_delay': 0.0}),
+        _short(suspension_plant={'actuator.max_force': 0.0, 'actuator.max_rate': 0.0,
+                                 'actuator.bandwidth': 0.0, **noise_off},
+               bump_estimator={'method': 'direct'},
+               suspension_controller={'law': 'groundhook'}),
+    ]
+    _check(SEDAN, points)
+
+
+def test_without_wheels_the_paper_scenario():
+    """The paper's car (no wheels, road as a force, a pulse): delays, laws, vehicles differ."""
+    points = [
+        _short(1.0, suspension_controller={'law': 'counter_force'}),
+        _short(1.0, suspension_plant={'actuator_delay': 0.01},
+               suspension_controller={'law': 'counter_force', 'gain': 0.5}),
+        _short(1.0, suspension_controller={'law': 'preview'}),
+        _short(1.0, suspension_plant={'vehicle.mass': 1600.0, 'vehicle.k_front': 2500.0},
+               suspension_controller={'law': 'skyhook'}),
+    ]
+    _check(CONFIG / 'paper_bump.yaml', points)
+
+
+def test_haversine_and_pulse_roads_on_the_sedan():
+    points = [
+        _short(1.0, road_profile={'profile': 'haversine'},
+               suspension_controller={'law': 'skyhook'}),
+        _short(1.0, road_profile={'profile': 'pulse'},
+               suspension_controller={'law': 'lqr'}),
+    ]
+    _check(SEDAN, points)
+
+
+def test_passive_batch():
+    _check(SEDAN, [_short(road_profile={'iso8608.seed': s}) for s in range(2)], 'passive')
+
+
+def test_points_with_limits_leave_the_batch(monkeypatch):
+    """Tire lift-off and bump stops: each such point is its own simulate run."""
+    calls = []
+
+    def spy(scenario, mode, overrides):
+        calls.append(overrides)
+        return simulate(scenario, mode, overrides)
+    monkeypatch.setattr(batch_module, 'simulate', spy)
+    scenario = load_scenario(CONFIG / 'sedan_lift_off.yaml')
+    points = [_short(0.3, suspension_controller={'law': law}) for law in ('skyhook', 'lqr')]
+    runs = simulate_batch(scenario, points)
+    assert calls == points
+    for run, point in zip(runs, points):
+        assert_same_run(run, simulate(scenario, 'active', point))
+
+
+@pytest.mark.parametrize('extra, duration', [
+    ({}, 2.0),
+    ({'iso8608.start_distance': 5.0, 'initial_distance': -3.0, 'speed': 13.3}, 1.5),
+    ({'iso8608.frequency_count': 300, 'iso8608.max_frequency': 6.0}, 1.0),
+], ids=['sedan', 'start-inside', 'finer-road'])
+def test_fast_iso_road_equals_plant_road(extra, duration):
+    scenario = load_scenario(SEDAN)
+    point = batch_module._point(scenario, 0, _short(duration, road_profile=extra), {})
+    assert fast_road_applies(point.road_params, duration)
+    reference = plant_road(point.plant, point.road_params, duration)
+    fast = batch_road(point.plant, point.road_params, duration)
+    for name in ('height', 'rate', 'forcing'):
+        expected = getattr(reference, name)
+        floor = 1e-12 * np.max(np.abs(expected), axis=0)
+        np.testing.assert_array_less(np.abs(getattr(fast, name) - expected),
+                                     1e-12 * np.abs(expected) + floor + 1e-300)
+
+
+def test_iso_samples_at_any_distance():
+    params = ROAD_PROFILE_PARAMS.validate({**load_scenario(SEDAN).params(ROAD_PROFILE_PARAMS)})
+    profile = profile_from_params(params)
+    distance = np.random.default_rng(3).uniform(-1.0, 120.0, (7, 11))
+    height, slope = iso8608_sample(profile, distance)
+    expected_height, expected_slope = profile.sample(distance)
+    for got, expected in ((height, expected_height), (slope, expected_slope)):
+        np.testing.assert_allclose(got, expected, rtol=0,
+                                   atol=1e-13 * np.max(np.abs(expected)))
+    assert np.all(height[distance < 0.0] == 0.0)
+
+
+def test_a_long_road_takes_plant_road():
+    params = dict(load_scenario(SEDAN).params(ROAD_PROFILE_PARAMS))
+    reach = MAX_ANGLE / (2 * np.pi * params['iso8608.max_frequency'])
+    assert fast_road_applies(params, 0.5 * reach / params['speed'])
+    assert not fast_road_applies(params, 1.1 * reach / params['speed'])
