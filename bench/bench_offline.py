@@ -18,7 +18,11 @@ Each method is timed with ``time.perf_counter`` in this process, as the best of 
 calls after a warm-up call, with the garbage collector off during a call (as :mod:`timeit`
 does). The answers are compared with the engine's: the largest absolute difference in
 ``z_front`` and, over all outputs, the largest difference relative to that output's peak.
-A second table times the engine's ``block`` parameter.
+A second table times the engine's ``block`` parameter. A third the road between samples
+(issue 13): for roads with and without edges inside the steps, the exact road of a run
+(``plant_road``: breakpoints, the cubic hold, split steps) against the road held from its
+samples, as the engine took it before (``road_under_axles`` and the held forcing), with how
+far the held road is from the exact one.
 
 Run: ``.venv/bin/python bench/bench_offline.py [--repeats N]`` (or ``make bench``).
 
@@ -40,8 +44,9 @@ from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.network.model import DiscreteStateSpace
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
-from active_suspension.sim.offline import (check_consistency, COLUMNS, road_under_axles,
-                                           simulate)
+from active_suspension.model.road_input import sampled_road_input
+from active_suspension.sim.offline import (check_consistency, COLUMNS, plant_road,
+                                           road_under_axles, simulate)
 import control
 import numpy as np
 import scipy
@@ -249,6 +254,59 @@ def time_blocks(problem, repeats, blocks=BLOCK_SIZES):
             for block in blocks]
 
 
+#: Roads of the third table: scenario file, overrides, what they are.
+ROAD_CASES = (
+    ('paper bump, 10 m/s (edges on samples)', 'paper_bump.yaml', {}),
+    ('paper bump, 15 m/s (edges inside steps)', 'paper_bump.yaml',
+     {'road_profile': {'speed': 15.0}}),
+    ('sedan pulse as displacement, 13 m/s', 'sedan_bump.yaml',
+     {'road_profile': {'speed': 13.0, 'pulse.start_distance': 1.03},
+      'suspension_plant': {'road_input': 'displacement'}}),
+    ('sedan ISO C, 30 s (no edge inside a step)', 'sedan_iso_c.yaml', {}),
+)
+
+
+def time_roads(repeats):
+    """
+    Time the exact road of a run against the road held from its samples.
+
+    Returns
+    -------
+    list of tuple
+        Per road: label, steps, split steps, exact [ms], held [ms], ratio, and the held
+        road's largest error in ``x[k]`` relative to the exact one's peak (the error
+        issue 13 removed).
+
+    """
+    rows = []
+    for label, name, overrides in ROAD_CASES:
+        scenario = load_scenario(SCENARIO_FILE.parent / name)
+        for node, values in overrides.items():
+            scenario.sections.setdefault(node, {}).update(values)
+        road_params = scenario.params(ROAD_PROFILE_PARAMS)
+        plant_params = scenario.params(PLANT_PARAMS)
+        plant = VehiclePlant(PlantConfig.from_params(plant_params))
+        duration = plant_params['duration']
+
+        def exact():
+            return plant_road(plant, road_params, duration)
+
+        def held():
+            t, height, rate = road_under_axles(road_params, duration, plant.dt)
+            return sampled_road_input(plant, t, height, rate)
+
+        seconds, results, _ = best_times({'exact': exact, 'held': held}, repeats)
+        x = {key: plant.discrete.forced_response(road.forcing, np.zeros(
+            (road.steps, plant.model.ninputs))).x for key, road in results.items()}
+        peak = np.max(np.abs(x['exact']), axis=0)
+        error = np.max(np.max(np.abs(x['held'] - x['exact']), axis=0)
+                       / np.where(peak > 0.0, peak, 1.0))
+        rows.append((label, results['exact'].steps, len(results['exact'].pieces),
+                     seconds['exact'], seconds['held'], seconds['exact'] / seconds['held'],
+                     error))
+    return rows
+
+
 # -- reporting ---------------------------------------------------------------------------------
 
 def machine_description():
@@ -299,6 +357,15 @@ def main(argv=None):
          f'max abs diff / peak vs block {DEFAULT_BLOCK}', 'page faults / call'),
         [(str(block), f'{1e3 * seconds:.2f}', f'{ratio:.2f}', f'{relative:.1e}', str(faults))
          for block, seconds, ratio, relative, faults in block_rows]))
+
+    print('\n### The road between samples: exact against held from its samples\n')
+    road_rows = time_roads(max(1, min(args.repeats, 5)))
+    print(markdown_table(
+        ('road', 'steps', 'split steps', 'exact [ms]', 'held [ms]', 'ratio exact / held',
+         'held road: max |dx| / peak'),
+        [(label, str(steps), str(split), f'{1e3 * exact:.1f}', f'{1e3 * held:.1f}',
+          f'{ratio:.2f}', f'{error:.1e}')
+         for label, steps, split, exact, held, ratio, error in road_rows]))
 
     print('\nPage faults / call: memory the allocator mapped anew in a call. The first table runs '
           'in a fresh process,\nwhere glibc returns freed arrays to the system and maps them '

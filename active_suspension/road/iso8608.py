@@ -162,21 +162,28 @@ class Iso8608Road(RoadProfile):
         slope = np.zeros(shape)
         turn = np.multiply.outer(self._wavenumbers, offsets)                       # (N, Q)
         cos_turn, sin_turn = np.cos(turn), np.sin(turn)
-        # cos(a + b) = cos a cos b - sin a sin b, sin(a + b) = sin a cos b + cos a sin b
-        height_cos, height_sin = (cos_turn.T * self.amplitudes).T, (sin_turn.T * self.amplitudes).T
-        slope_cos = (cos_turn.T * self._slope_amplitudes).T
-        slope_sin = (sin_turn.T * self._slope_amplitudes).T
+        # cos(a + b) = cos a cos b - sin a sin b, sin(a + b) = sin a cos b + cos a sin b:
+        # [cos a, sin a] (chunk, 2N) times one (2N, 2Q) matrix gives heights and slopes
+        count, q = self.frequency_count, offsets.size
+        weights = np.empty((2 * count, 2 * q))
+        weights[:count, :q] = cos_turn * self.amplitudes[:, None]
+        weights[count:, :q] = -sin_turn * self.amplitudes[:, None]
+        weights[:count, q:] = -sin_turn * self._slope_amplitudes[:, None]
+        weights[count:, q:] = -cos_turn * self._slope_amplitudes[:, None]
         on = _on_interval(flat[:, None] + offsets, self.start_distance)
         rows = np.flatnonzero(np.any(on, axis=1))
         chunk = max(1, _CHUNK_ELEMENTS // self.frequency_count)
+        buffer = np.empty((min(chunk, rows.size), 2 * count))
         for first in range(0, rows.size, chunk):
             index = rows[first:first + chunk]
+            phases = buffer[:index.size]
             angle = np.multiply.outer(flat[index] - self.start_distance, self._wavenumbers)
             angle += self.phases
-            cosine = np.cos(angle)
-            sine = np.sin(angle, out=angle)
-            height[index] = cosine @ height_cos - sine @ height_sin - self._height_at_start
-            slope[index] = -(sine @ slope_cos + cosine @ slope_sin)
+            np.cos(angle, out=phases[:, :count])
+            np.sin(angle, out=phases[:, count:])
+            values = phases @ weights
+            height[index] = values[:, :q] - self._height_at_start
+            slope[index] = values[:, q:]
         height[~on] = 0.0
         slope[~on] = 0.0
         return height.reshape(distance.shape + offsets.shape), \
