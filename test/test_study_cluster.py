@@ -163,3 +163,17 @@ def test_an_interrupted_study_run_again_computes_only_what_is_missing(
     assert {path: os.stat(path).st_mtime_ns for path in before} == before   # untouched
     assert _rows(set(after) - set(before)) == POINTS - done                # only the rest
     assert pq.read_table(out / 'results.parquet').equals(one_process_table)
+
+
+def test_a_lost_scheduler_stops_the_study_with_what_it_wrote(cluster, tmp_path):
+    # last in this module: it ends the module's cluster
+    out = tmp_path / 'study'
+    process = _study_process(out, cluster)
+    _wait_for_batches(out, process, 1)
+    cluster.scheduler.send_signal(signal.SIGKILL)
+    assert process.wait(timeout=120) == 3
+    log = (tmp_path / 'study.log').read_text()
+    written = _rows(_batch_files(out))
+    assert re.search(rf'study: stopped: .*: {written} of {POINTS} points computed and written',
+                     log), log
+    assert 'Traceback' not in log and 1 <= written < POINTS

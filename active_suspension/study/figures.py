@@ -65,6 +65,8 @@ MEASURES = (
 MEASURE = {measure.name: measure for measure in MEASURES}
 #: Distinct values above which an axis is binned.
 MAX_LEVELS = 12
+#: Designs up to which each dot of the Pareto figure is labelled with its parameters.
+MAX_LABELLED = 40
 BINS = 8
 
 
@@ -265,19 +267,23 @@ def designs(data: StudyData, names):
         The law of each design.
     values : ndarray, shape (designs, len(names))
         The mean of each measure.
+    labels : list of str
+        The values of the design's other varied parameters (``'20'`` for a speed).
 
     """
-    keys = [k for k in data.varied if not k.endswith('seed')]
+    keys = [k for k in data.axes if k != 'suspension_controller.law']
     measured = [data.measure(name) for name in names]
     groups = {}
     for row in range(data.rows):
         design = (data.laws[row],) + tuple(data.columns[k][row] for k in keys)
         groups.setdefault(design, []).append(row)
-    laws, values = [], []
+    laws, values, labels = [], [], []
     for design, rows in groups.items():
         laws.append(design[0])
         values.append([np.nanmean(m[rows]) for m in measured])
-    return laws, np.array(values, dtype=float).reshape(len(laws), len(names))
+        labels.append(', '.join(f'{v:.3g}' if isinstance(v, float) else str(v)
+                                for v in design[1:]))
+    return laws, np.array(values, dtype=float).reshape(len(laws), len(names)), labels
 
 
 def pareto_front(points):
@@ -317,14 +323,19 @@ def plot_pareto(data: StudyData, path):
     figure, grid = pyplot.subplots(1, len(against), figsize=(6.2 * len(against), 5),
                                    squeeze=False)
     panels = []
+    keys = [k for k in data.axes if k != 'suspension_controller.law']
     for axes, name in zip(grid.flat, against):
-        laws, values = designs(data, [name, 'a_w'])
+        laws, values, labels = designs(data, [name, 'a_w'])
         lines = {}
         for law in data.law_order:
             chosen = values[np.array(laws) == law]
             axes.scatter(chosen[:, 0], chosen[:, 1], s=22, color=data.colour(law), label=law,
                          alpha=0.85, edgecolors='none')
             lines[law] = (chosen[:, 0], chosen[:, 1])
+        if len(labels) <= MAX_LABELLED and keys:
+            for (x, y), label in zip(values, labels):
+                axes.annotate(label, (x, y), textcoords='offset points', xytext=(4, 3),
+                              fontsize=7, color='0.3')
         front = pareto_front(values)
         axes.plot(values[front, 0], values[front, 1], color='black', linewidth=1.2,
                   drawstyle='steps-post', label='Pareto front')
@@ -334,7 +345,9 @@ def plot_pareto(data: StudyData, path):
         axes.set_xlabel(MEASURE[name].label)
         axes.set_ylabel(MEASURE['a_w'].label)
         axes.grid(True, alpha=0.3)
-        axes.legend(loc='best', fontsize=8)
+        axes.legend(loc='best', fontsize=8,
+                    title=', '.join(keys) if len(labels) <= MAX_LABELLED and keys else None,
+                    title_fontsize=7)
         panels.append(PanelInfo(f'a_w against {name}', MEASURE[name].label,
                                 MEASURE['a_w'].label, list(lines), lines))
     figure.suptitle(f'Comfort against {" and ".join(n.replace("_", " ") for n in against)}: '
@@ -344,8 +357,9 @@ def plot_pareto(data: StudyData, path):
     pyplot.close(figure)
     return FigureInfo(str(path), 'Comfort (Wk r.m.s. acceleration) against suspension travel '
                       'and against dynamic tire load, one dot per design (its seeds '
-                      'averaged), one colour per law; joined: the Pareto front, the designs '
-                      'no other design beats in both.', panels)
+                      'averaged, labelled with its other parameters), one colour per law; '
+                      'joined: the Pareto front, the designs no other design beats in both.',
+                      panels)
 
 
 def draw_study_figures(data: StudyData, directory) -> list:

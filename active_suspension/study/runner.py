@@ -232,9 +232,25 @@ def _cluster_failures():
     return (KilledWorker, CancelledError, OSError, TimeoutError)
 
 
+class _QuietDistributed:
+    """Keep distributed's own log (a reconnect's traceback) off the terminal until closed."""
+
+    def __init__(self):
+        names = ['distributed'] + [name for name in logging.root.manager.loggerDict
+                                   if name.startswith('distributed.')]
+        self.levels = {name: logging.getLogger(name).level for name in names}
+        for name in names:
+            logging.getLogger(name).setLevel(logging.CRITICAL)
+
+    def close(self):
+        for name, level in self.levels.items():
+            logging.getLogger(name).setLevel(level)
+
+
 def _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, progress, log):
     from dask.distributed import as_completed, Client, LocalCluster
     failures = _cluster_failures()
+    quiet = _QuietDistributed()      # the study says in one line what failed
     cluster = client = None
     try:
         if scheduler is None:
@@ -252,12 +268,14 @@ def _on_dask(scenario, batcher, store, scheduler, workers, keep_timeseries, prog
     except KeyboardInterrupt:
         raise StudyInterrupted() from None
     except failures as error:
-        raise StudyStopped(f'{type(error).__name__}: {error}'.rstrip(': ')) from None
+        text = ' '.join(f'{type(error).__name__}: {error}'.split()).rstrip(':')
+        raise StudyStopped(text) from None
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
+        quiet.close()
 
 
 def _submit_all(client, as_completed, scenario, batcher, store, parallel, keep_timeseries,
