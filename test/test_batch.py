@@ -24,8 +24,6 @@ from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
 from active_suspension.sim.batch import simulate_batch
-from active_suspension.sim.batch_road import (batch_road, fast_road_applies, iso8608_sample,
-                                              MAX_ANGLE)
 from active_suspension.sim.offline import plant_road, simulate
 import numpy as np
 import pytest
@@ -161,40 +159,3 @@ def test_points_with_limits_leave_the_batch(monkeypatch):
     assert calls == points
     for run, point in zip(runs, points):
         assert_same_run(run, simulate(scenario, 'active', point))
-
-
-@pytest.mark.parametrize('extra, duration', [
-    ({}, 2.0),
-    ({'iso8608.start_distance': 5.0, 'initial_distance': -3.0, 'speed': 13.3}, 1.5),
-    ({'iso8608.frequency_count': 300, 'iso8608.max_frequency': 6.0}, 1.0),
-], ids=['sedan', 'start-inside', 'finer-road'])
-def test_fast_iso_road_equals_plant_road(extra, duration):
-    scenario = load_scenario(SEDAN)
-    point = batch_module._point(scenario, 0, _short(duration, road_profile=extra), {})
-    assert fast_road_applies(point.road_params, duration)
-    reference = plant_road(point.plant, point.road_params, duration)
-    fast = batch_road(point.plant, point.road_params, duration)
-    for name in ('height', 'rate', 'forcing'):
-        expected = getattr(reference, name)
-        floor = 1e-12 * np.max(np.abs(expected), axis=0)
-        np.testing.assert_array_less(np.abs(getattr(fast, name) - expected),
-                                     1e-12 * np.abs(expected) + floor + 1e-300)
-
-
-def test_iso_samples_at_any_distance():
-    params = ROAD_PROFILE_PARAMS.validate({**load_scenario(SEDAN).params(ROAD_PROFILE_PARAMS)})
-    profile = profile_from_params(params)
-    distance = np.random.default_rng(3).uniform(-1.0, 120.0, (7, 11))
-    height, slope = iso8608_sample(profile, distance)
-    expected_height, expected_slope = profile.sample(distance)
-    for got, expected in ((height, expected_height), (slope, expected_slope)):
-        np.testing.assert_allclose(got, expected, rtol=0,
-                                   atol=1e-13 * np.max(np.abs(expected)))
-    assert np.all(height[distance < 0.0] == 0.0)
-
-
-def test_a_long_road_takes_plant_road():
-    params = dict(load_scenario(SEDAN).params(ROAD_PROFILE_PARAMS))
-    reach = MAX_ANGLE / (2 * np.pi * params['iso8608.max_frequency'])
-    assert fast_road_applies(params, 0.5 * reach / params['speed'])
-    assert not fast_road_applies(params, 1.1 * reach / params['speed'])

@@ -119,3 +119,20 @@ def test_invalid_band_is_refused():
         Iso8608Road('A', min_frequency=2.0, max_frequency=1.0)
     with pytest.raises(ValueError, match="unknown ISO 8608 class 'I'"):
         Iso8608Road('I')
+
+
+def test_the_hold_nodes_equal_the_direct_sum():
+    """sample_offsets (Taylor about anchors) against sample at the shifted distances."""
+    road = Iso8608Road('C', seed=4, frequency_count=500, start_distance=2.0)
+    distance = np.random.default_rng(3).uniform(-1.0, 600.0, (400, 2))
+    offsets = np.array([0.0, 0.0013, 0.0091, 0.017])
+    height, slope = road.sample_offsets(distance, offsets)
+    expected_height, expected_slope = road.sample(distance[..., None] + offsets)
+    assert height.shape == (400, 2, 4)
+    for got, expected in ((height, expected_height), (slope, expected_slope)):
+        np.testing.assert_allclose(got, expected, rtol=0,
+                                   atol=1e-12 * np.max(np.abs(expected)))
+    assert np.all(height[distance[..., None] + offsets < 2.0] == 0.0)
+    # beyond MAX_ANGLE the sinusoids are summed directly: the same answer
+    far = road.sample_offsets(np.array([1e5]), offsets)
+    np.testing.assert_array_equal(far[0], road.sample(1e5 + offsets)[0][None])

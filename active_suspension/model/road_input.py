@@ -140,8 +140,19 @@ class RoadHold:
         self.B = model.B[:, plant.road_columns]
         self.B_act = model.B[:, plant.actuator_columns]
         self.road_columns = list(plant.road_columns)
+        self.actuator_columns = list(plant.actuator_columns)
         self.width = self.B.shape[1]
         self._cache = {}
+        #: Other matrices derived from the hold, by key (the work forms of a step).
+        self.cache = {}
+
+    @classmethod
+    def of(cls, plant):
+        """Return the plant's hold (built once per plant)."""
+        found = getattr(plant, '_road_hold', None)
+        if found is None:
+            found = plant._road_hold = cls(plant)
+        return found
 
     def matrices(self, length):
         """
@@ -234,7 +245,7 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
         values_height, values_slope = profile.sample(where)
         return values_height * gain[:, None] if force_mode else values_slope * speed
 
-    hold = RoadHold(plant)
+    hold = RoadHold.of(plant)
     E, _, G = hold.matrices(dt)
     n = plant.model.nstates
     values = (heights[:-1, :, 1:] * gain[:, None] if force_mode
@@ -340,7 +351,7 @@ def road_work(plant, road: RoadInput, x, u):
         dissipation alike, so the balance still closes.
 
     """
-    hold = RoadHold(plant)
+    hold = RoadHold.of(plant)
     model = plant.model
     n, dt = model.nstates, plant.dt
     road_columns = np.asarray(plant.road_columns)
@@ -377,23 +388,57 @@ def road_work(plant, road: RoadInput, x, u):
 
 
 def _whole_step_work(hold, model, road, x, u, actuator, rows, dt, work):
-    """Add the work over the steps ``rows`` (no breakpoint inside), vectorised."""
-    road_columns = hold.road_columns
-    c = road.coefficients[rows]                                 # (R, 2, 4)
+    """
+    Add the work over the steps ``rows`` (no breakpoint inside) as quadratic forms.
+
+    Over a whole step ``w(s) = [x(s); u(s)]`` is linear in ``z = [x[k]; F_act[k]; c[k]]``
+    (``c`` the hold's coefficients), ``w(s_q) = M_q z``; an element's work is then
+    ``z^T W z`` with ``W = sum_q weight_q M_q^T Q M_q``, ``Q`` its power as a symmetric
+    form in ``w``: the matrices once per plant and step, the steps one product each.
+
+    """
+    matrices = _work_matrices(hold, model, dt)
+    c = road.coefficients[rows].reshape(len(rows), -1)          # (R, 2 * 4), axle-major
+    z = np.concatenate([x[rows], actuator[rows], c], axis=1)
+    for name, W in matrices.items():
+        work[name][rows] += np.einsum('ki,ij,kj->k', z, W, z)
+
+
+def _work_matrices(hold, model, dt):
+    """Return per element ``W`` over ``z = [x; F_act; c]`` for a whole step ``dt``."""
+    cache = hold.cache
+    found = cache.get(('work', dt))
+    if found is not None:
+        return found
+    n, m = model.nstates, model.ninputs
+    act, roads = hold.actuator_columns, hold.road_columns
+    p = HOLD_DEGREE + 1
+    size = n + len(act) + len(roads) * p
+    coefficient = n + len(act)
     times = 0.5 * dt * (_WORK_NODES + 1.0)
     weights = 0.5 * dt * _WORK_WEIGHTS
+    forms = {}
+    for name, signal in model.signals.items():
+        Q = signal.across.T @ signal.through
+        forms[name] = 0.5 * (Q + Q.T)
+    result = {name: np.zeros((size, size)) for name in model.signals}
     for s, weight in zip(times, weights):
         E, G_act, G = hold.matrices(s)
-        scale = (s / dt) ** np.arange(HOLD_DEGREE + 1)          # (s/dt)^j
-        state = x[rows] @ E.T + actuator[rows] @ G_act.T
-        for j, G_j in enumerate(G):
-            state += (c[:, :, j] * scale[j]) @ G_j.T
-        inputs = np.array(u[rows], dtype=float)
-        inputs[:, road_columns] = c @ scale
-        w = np.concatenate([state, inputs], axis=1)
-        for name, signal in model.signals.items():
-            power = np.sum((w @ signal.across.T) * (w @ signal.through.T), axis=1)
-            work[name][rows] += weight * power
+        scale = (s / dt) ** np.arange(p)
+        M = np.zeros((n + m, size))
+        M[:n, :n] = E
+        M[:n, n:coefficient] = G_act
+        for a, column in enumerate(roads):
+            for j in range(p):
+                index = coefficient + a * p + j
+                M[:n, index] = G[j][:, a] * scale[j]
+                M[n + column, index] = scale[j]
+        for i, column in enumerate(act):
+            M[n + column, n + i] = 1.0
+        for name, Q in forms.items():
+            result[name] += weight * (M.T @ Q @ M)
+    cache[('work', dt)] = result
+    return result
 
 
 def _piece_work(hold, model, state, inputs, force, coefficients, length, road_columns):

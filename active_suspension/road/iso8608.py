@@ -16,6 +16,8 @@ four times more). A class spans a factor two either side of its mean: class A is
 """
 
 from active_suspension.road.profiles import _distance_array, _on_interval, _points, RoadProfile
+import math
+
 import numpy as np
 
 #: Reference spatial frequency n0 of ISO 8608 [cycles/m].
@@ -32,6 +34,19 @@ ROAD_CLASSES = tuple(CLASS_MEAN_PSD)
 
 # Largest number of (sample, sinusoid) pairs evaluated at once, to bound the memory.
 _CHUNK_ELEMENTS = 1 << 21
+
+#: Largest phase advance [rad] of the fastest sinusoid between two anchors of the Taylor
+#: expansion (:meth:`Iso8608Road.sample_offsets`).
+ANCHOR_PHASE = 8.0
+
+#: Fine anchors per coarse anchor (:func:`_anchor_coefficients`).
+FINE_ANCHORS = 6
+
+#: Largest angle [rad] of the fastest sinusoid up to which :meth:`Iso8608Road.sample_offsets`
+#: expands about anchors. The direct evaluation rounds ``2 pi n x + phi`` to about
+#: ``1e-16 |angle|``, so two correct evaluations differ by that much per sinusoid, growing
+#: with the distance; 1.25e4 rad is 700 m at 2.83 cycles/m (about 5e-13 of the peak).
+MAX_ANGLE = 1.25e4
 
 
 def class_psd(road_class, spatial_frequency):
@@ -146,48 +161,61 @@ class Iso8608Road(RoadProfile):
 
     def sample_offsets(self, distance, offsets):
         """
-        Return height and slope at ``distance[..., None] + offsets``, from one set of phases.
+        Return height and slope at ``distance[..., None] + offsets``, by Taylor expansion.
 
-        ``cos(k (x + d) + phi) = Re(e^(i (k x + phi)) e^(i k d))``: the phasors at ``x`` (as
-        many cosines and sines as :meth:`sample` takes) times each offset's rotation, one
-        complex matrix product per chunk; equal to :meth:`sample` at the shifted distances
-        to rounding. A shifted point before :attr:`start_distance` is flat.
+        With ``xi = x - start`` on an anchor grid ``xi = (b + s) D``, ``0 <= s < 1``, and
+        ``theta_i = 2 pi n_i D``::
+
+            r(xi) = sum_i a_i cos(A_bi + theta_i s)
+                  = sum_m s^m sum_i a_i theta_i^m / m! cos(A_bi + m pi / 2)
+
+        so the coefficients of every anchor are one matrix product of a few anchors'
+        ``[cos A, sin A]`` with a fixed matrix, and each point is a polynomial in ``s`` (its
+        derivative gives the slope): some ten times faster than :meth:`sample`, equal to
+        it to the rounding of the angles (1e-16 of ``|angle|`` per sinusoid, 1e-13 of the
+        peak over 600 m). ``D`` is a power of two with ``theta_i <= ANCHOR_PHASE``; the
+        order makes the remainder below 1e-17 of the amplitudes. A point depends only on
+        its own distance. Beyond :data:`MAX_ANGLE` of the fastest sinusoid it evaluates
+        the sinusoids directly. A shifted point before :attr:`start_distance` is flat.
 
         """
         distance = _distance_array(distance)
-        offsets = np.asarray(offsets, dtype=float)
+        shift = np.asarray(offsets, dtype=float).ravel()
         flat = distance.ravel()
-        shape = (flat.size, offsets.size)
-        height = np.zeros(shape)
-        slope = np.zeros(shape)
-        turn = np.multiply.outer(self._wavenumbers, offsets)                       # (N, Q)
-        cos_turn, sin_turn = np.cos(turn), np.sin(turn)
-        # cos(a + b) = cos a cos b - sin a sin b, sin(a + b) = sin a cos b + cos a sin b:
-        # [cos a, sin a] (chunk, 2N) times one (2N, 2Q) matrix gives heights and slopes
-        count, q = self.frequency_count, offsets.size
-        weights = np.empty((2 * count, 2 * q))
-        weights[:count, :q] = cos_turn * self.amplitudes[:, None]
-        weights[count:, :q] = -sin_turn * self.amplitudes[:, None]
-        weights[:count, q:] = -sin_turn * self._slope_amplitudes[:, None]
-        weights[count:, q:] = -cos_turn * self._slope_amplitudes[:, None]
-        on = _on_interval(flat[:, None] + offsets, self.start_distance)
+        height = np.zeros((flat.size, shift.size))
+        slope = np.zeros((flat.size, shift.size))
+        local_reach = np.max(np.abs(flat - self.start_distance)) + np.max(np.abs(shift)) \
+            if flat.size else 0.0
+        if float(np.max(self._wavenumbers)) * local_reach > MAX_ANGLE:
+            heights, slopes = self.sample(flat[:, None] + shift)
+            return heights.reshape(distance.shape + shift.shape), \
+                slopes.reshape(distance.shape + shift.shape)
+        on = _on_interval(flat[:, None] + shift, self.start_distance)
         rows = np.flatnonzero(np.any(on, axis=1))
-        chunk = max(1, _CHUNK_ELEMENTS // self.frequency_count)
-        buffer = np.empty((min(chunk, rows.size), 2 * count))
-        for first in range(0, rows.size, chunk):
-            index = rows[first:first + chunk]
-            phases = buffer[:index.size]
-            angle = np.multiply.outer(flat[index] - self.start_distance, self._wavenumbers)
-            angle += self.phases
-            np.cos(angle, out=phases[:, :count])
-            np.sin(angle, out=phases[:, count:])
-            values = phases @ weights
-            height[index] = values[:, :q] - self._height_at_start
-            slope[index] = values[:, q:]
-        height[~on] = 0.0
-        slope[~on] = 0.0
-        return height.reshape(distance.shape + offsets.shape), \
-            slope.reshape(distance.shape + offsets.shape)
+        if rows.size:
+            local = flat[rows] - self.start_distance
+            w = self._wavenumbers
+            spacing = 2.0 ** math.floor(math.log2(ANCHOR_PHASE / float(np.max(w))))
+            reach = 1.0 + float(np.max(np.abs(shift))) / spacing
+            order = _taylor_order(ANCHOR_PHASE * reach)
+            anchor = np.floor(local / spacing)
+            s = ((local - anchor * spacing)[:, None] + shift) / spacing
+            first = int(anchor.min())
+            index = anchor.astype(np.int64) - first
+            coefficients = _anchor_coefficients(self, first, int(index.max()) + 1, spacing,
+                                                order)
+            coefficients = coefficients[index][:, None, :]
+            value = np.broadcast_to(coefficients[..., order - 1], s.shape).copy()
+            derivative = np.zeros_like(value)
+            for k in range(order - 2, -1, -1):
+                derivative = derivative * s + value
+                value = value * s + coefficients[..., k]
+            height[rows] = value - self._height_at_start
+            slope[rows] = derivative / spacing
+            height[~on] = 0.0
+            slope[~on] = 0.0
+        return height.reshape(distance.shape + shift.shape), \
+            slope.reshape(distance.shape + shift.shape)
 
     def height(self, distance):
         """Road height [m] at ``distance`` [m] (without computing the slope)."""
@@ -217,3 +245,44 @@ class Iso8608Road(RoadProfile):
                 terms *= self._slope_amplitudes
                 slope[index] = -terms.sum(axis=1)
         return height.reshape(distance.shape), slope.reshape(distance.shape)
+
+
+def _taylor_order(phase, tolerance=1e-17):
+    """Return the order M with ``phase^M / M! < tolerance`` (height and slope remainders)."""
+    order, term = 0, 1.0
+    while term * max(phase, 1.0) >= tolerance:
+        order += 1
+        term *= phase / order
+    return order + 1
+
+
+def _anchor_coefficients(profile, first, count, spacing, order):
+    """
+    Return the Taylor coefficients of the anchors ``b = first, first + 1, ...``.
+
+    Row ``b - first`` holds ``sum_i a_i theta_i^m / m! cos(A_bi + m pi / 2)``,
+    ``m = 0 .. order - 1``, with ``A_bi = 2 pi n_i b D + phi_i``; at least ``count`` rows.
+    Anchor ``c F + f`` is coarse anchor ``c`` turned by ``f D``: the turn and the quarter
+    turns go into one matrix, so every coefficient is one matrix product of the coarse
+    anchors' ``[cos A, sin A]`` with it.
+
+    """
+    w, phases = profile._wavenumbers, profile.phases
+    fine = FINE_ANCHORS
+    coarse = first + np.arange(-(-count // fine)) * fine
+    angle = np.multiply.outer(coarse * spacing, w)
+    angle += phases
+    coarse_phases = np.hstack([np.cos(angle), np.sin(angle)])
+    m = np.arange(order)
+    factorial = np.cumprod(np.concatenate([[1.0], np.arange(1, order)]))
+    taylor = profile.amplitudes[:, None] * (w * spacing)[:, None] ** m / factorial   # (N, M)
+    turn = np.multiply.outer(w, np.arange(fine) * spacing)                          # (N, F)
+    cos_t, sin_t = np.cos(turn)[:, :, None], np.sin(turn)[:, :, None]
+    quarter_cos = np.array([1.0, 0.0, -1.0, 0.0])[m % 4]
+    quarter_sin = np.array([0.0, 1.0, 0.0, -1.0])[m % 4]
+    # cos(A + t + m pi/2) = cos A cos(t + m pi/2) - sin A sin(t + m pi/2)
+    taylor = taylor[:, None, :]
+    on_cos = taylor * (cos_t * quarter_cos - sin_t * quarter_sin)
+    on_sin = -taylor * (sin_t * quarter_cos + cos_t * quarter_sin)
+    matrix = np.concatenate([on_cos, on_sin]).reshape(2 * len(w), fine * order)
+    return (coarse_phases @ matrix).reshape(len(coarse) * fine, order)

@@ -17,20 +17,18 @@ from active_suspension.control.estimators import make_estimator
 from active_suspension.control.laws import make_law
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.metrics.summary import summarize
-from active_suspension.model import road_input as road_input_module
 from active_suspension.model.limits import static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import MEASUREMENTS, sensor_matrices
-from active_suspension.network.model import Response
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               StackedMatrix)
-from active_suspension.sim.batch_road import batch_road
 from active_suspension.sim.closed_loop import LoopConfig
-from active_suspension.sim.offline import (check_consistency, passive_response, Run, simulate,
-                                           state_columns)
+from active_suspension.sim.offline import (check_consistency, passive_response, plant_road, Run,
+                                           simulate, state_columns)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -76,8 +74,8 @@ def simulate_batch(scenario, overrides, mode='active'):
     discretised systems stacked and the closed loop (sensor noise from each point's own
     seed, the sensor delay, the estimators, their delays, the laws, the controllers'
     delays, the actuators' delay, lag, rate limit and saturation) stepping every point of
-    the batch at once. ISO 8608 roads are evaluated by
-    :func:`~active_suspension.sim.batch_road.batch_road`. Points with physical limits
+    the batch at once; each road is ``plant_road``'s, computed once for the points that
+    share it. Points with physical limits
     (``plant.limits``: tire lift-off, bump stops, a hybrid model) leave the batch: each is
     its own ``simulate`` run.
 
@@ -155,41 +153,18 @@ class _Roads:
 
     def __init__(self):
         self._roads = {}
-        self._checked = set()
 
     def __call__(self, point):
         key = _road_key(point)
         if key not in self._roads:
-            # the fast road is checked against plant_road once per plant and profile type
-            kind = (id(point.plant), point.road_params['profile'])
-            self._roads[key] = batch_road(point.plant, point.road_params, point.duration,
-                                          check=kind not in self._checked)
-            self._checked.add(kind)
+            self._roads[key] = plant_road(point.plant, point.road_params, point.duration)
         return self._roads[key]
-
-
-class _FastWorkResponse(Response):
-    """A :class:`Response` whose work is summed by matrix products, all elements at once."""
-
-    def work(self):
-        """Return :meth:`Response.work` (the same per-step quadratic forms, to rounding)."""
-        matrices = self.discrete.step_work_matrices()
-        names = list(matrices)
-        w = np.concatenate([self.x, self.u], axis=1)[:-1]
-        stacked = np.concatenate([matrices[name] for name in names], axis=1)
-        per_step = ((w @ stacked).reshape(len(w), len(names), -1) * w[:, None, :]).sum(axis=2)
-        cumulative = np.concatenate([np.zeros((1, len(names))), np.cumsum(per_step, axis=0)])
-        return {name: cumulative[:, k] for k, name in enumerate(names)}
 
 
 def _response(point, x, u):
     """Return the response ``run_closed_loop`` makes of ``x``, ``u`` (work follows the road)."""
     plant = point.plant
-    t = np.arange(len(x)) * plant.dt
-    road_response = getattr(road_input_module, 'RoadResponse', None)
-    if road_response is not None:
-        return road_response(t, x, u, plant, point.road)
-    return _FastWorkResponse(t, x, u, plant.model, plant.discrete)
+    return RoadResponse(np.arange(len(x)) * plant.dt, x, u, plant, point.road)
 
 
 def _finish(point, response, counts, mode):
@@ -210,7 +185,7 @@ def _finish(point, response, counts, mode):
 
 
 def _passive_run(point):
-    point.road = batch_road(point.plant, point.road_params, point.duration)
+    point.road = plant_road(point.plant, point.road_params, point.duration)
     response = passive_response(point.plant, point.road)
     return _finish(point, response, {'steps': len(response.t), 'actuator': None}, 'passive')
 
