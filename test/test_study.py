@@ -19,6 +19,8 @@ from active_suspension.sim.offline import simulate
 from active_suspension.sim.sweep import delay_sweep, POINTS
 from active_suspension.study.figures import pareto_front
 from active_suspension.study.results import summary_row
+from active_suspension.study.runner import Batcher, BatchResult
+from active_suspension.study.spec import Point
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
@@ -133,3 +135,25 @@ def test_sweep_is_a_study_of_the_loop_delay(tmp_path, capsys):
     assert table['mode'].to_pylist() == ['passive', 'active', 'active']
     assert table['suspension_plant.actuator_delay'].to_pylist()[1:] == [0.01, 0.02]
     assert 'largest loop delay with every peak |z| 10x smaller' in capsys.readouterr().out
+
+
+@pytest.mark.parametrize('setup, per_point, expected', [
+    (0.02, 0.002, 239),     # cheap points: batches of about 0.5 s
+    (1.1, 0.25, 13),        # a set-up of 1.1 s (the sedan's here): batches of 4 set-ups
+], ids=['cheap', 'set-up'])
+def test_batches_are_cut_for_half_a_second_or_to_amortise_their_set_up(
+        setup, per_point, expected):
+    points = [Point(k, {}, {}, 'active', f'key{k}', 1001, ('active', 'lqr', 'observer'))
+              for k in range(1000)]
+    batcher = Batcher(points)
+    sizes = []
+    while True:
+        batch = batcher.next_batch(parallel=2)
+        if batch is None:
+            break
+        sizes.append(len(batch))
+        batcher.observe(batch, BatchResult([p.key for p in batch], [], None,
+                                           setup + per_point * len(batch), 1001 * len(batch)))
+    assert sum(sizes) == 1000 and sizes[1] == 2 * sizes[0]     # the second size: to fit
+    assert sizes[2] == expected
+    assert max(sizes[-4:]) <= 2             # the last ones small: every worker busy to the end

@@ -5,8 +5,8 @@ A study's points in batches on Dask, each batch written as it completes.
 
 The points not yet in the study directory are grouped by what a batch shares (mode, law,
 estimator; :attr:`~active_suspension.study.spec.Point.group`) and cut into batches worth
-about :data:`BATCH_SECONDS` of compute: the cost per point-step is guessed at first and
-measured from every finished batch. One batch is one Dask task,
+about :data:`BATCH_SECONDS` of compute (:class:`Batcher`: guessed at first, then fitted to
+the finished batches). One batch is one Dask task,
 :func:`compute_batch`, which runs
 :func:`~active_suspension.sim.batch.simulate_batch` and returns the summaries as rows; the
 client writes each batch file as its result comes in (:class:`~.results.StudyStore`), so a
@@ -32,13 +32,16 @@ from typing import List, Optional
 import uuid
 
 from active_suspension.study.results import StudyStore, summary_row
+import numpy as np
 
 #: Compute per batch the batches are cut for [s] (the issue's 0.1-1 s).
 BATCH_SECONDS = 0.5
-#: A study guessed to need less compute than this [s] runs in this process by default.
-IN_PROCESS_SECONDS = 2.0
-#: First guess of the compute per step of one point, by mode [s], until batches are timed.
-FIRST_GUESS = {'passive': 2e-5, 'active': 2e-4}
+#: A study guessed to need less compute than this [s] runs in this process by default: a
+#: local cluster of two workers takes about this long to start and import the package here.
+IN_PROCESS_SECONDS = 5.0
+#: First guess of the compute per step of one point, by mode [s], until batches are timed
+#: (the batched engine on one point here: the paper's scenario 2e-5 passive, 1e-4 active).
+FIRST_GUESS = {'passive': 2e-5, 'active': 1e-4}
 #: Largest batch [points].
 MAX_BATCH = 4096
 #: How long to try to reach a scheduler given by its address [s].
@@ -79,6 +82,15 @@ class Batcher:
     """
     Cuts the points to compute into batches of about ``seconds`` of compute each.
 
+    The compute of a batch of a group is modelled as ``a + b S``: a set-up ``a`` per batch
+    (building the model, designing the law) and ``b`` per point-step, ``S`` the batch's
+    point-steps; ``a`` and ``b`` are fitted (least squares) to the group's finished batches
+    once they have two sizes, the second batch of a group being twice the first to get
+    them. A batch is cut for ``seconds``; where the set-up alone is over a quarter of that,
+    for a set-up of a quarter of the batch instead (a batched engine gains per point with
+    the batch). At most :data:`MAX_BATCH` points, and at most half of what is left per
+    worker thread, so every worker has work to the end.
+
     Parameters
     ----------
     points : list of Point
@@ -96,8 +108,21 @@ class Batcher:
         for point in points:
             self.groups.setdefault(point.group, deque()).append(point)
         self.seconds, self.size = seconds, size
-        self.per_step = dict(FIRST_GUESS)
+        self.observed = {}      # group -> [(point-steps, seconds)] of its finished batches
+        self.sizes = {}         # group -> sizes of its batches so far
         self.remaining = len(points)
+
+    def model(self, group, mode):
+        """Return ``(a, b)``: set-up [s] and compute per point-step [s] of a group's batch."""
+        seen = self.observed.get(group, [])[-16:]
+        if len({steps for steps, _ in seen}) >= 2:
+            steps, seconds = (np.array(v, dtype=float) for v in zip(*seen))
+            b, a = np.polyfit(steps, seconds, 1)
+            if b > 0.0:
+                return max(a, 0.0), b
+        if seen:
+            return 0.0, sum(t for _, t in seen) / sum(n for n, _ in seen)
+        return 0.0, FIRST_GUESS.get(mode, FIRST_GUESS['active'])
 
     def next_batch(self, parallel=1):
         """Return the next batch (a list of points of one group), or None when none is left."""
@@ -108,24 +133,33 @@ class Batcher:
             del self.groups[group]
         else:
             return None
-        size = self.size
-        if size is None:
-            cost = self.per_step.get(queue[0].mode, FIRST_GUESS['active']) * queue[0].steps
-            size = max(1, min(MAX_BATCH, int(self.seconds / max(cost, 1e-9))))
-            size = min(size, max(1, math.ceil(self.remaining / (2 * parallel))))
+        size = self.size or self._size(group, queue[0], parallel)
         batch = [queue.popleft() for _ in range(min(size, len(queue)))]
+        self.sizes.setdefault(group, []).append(len(batch))
         self.remaining -= len(batch)
         return batch
 
-    def observe(self, mode, result):
-        """Take the compute time of a finished batch into the cost per point-step."""
+    def _size(self, group, point, parallel):
+        sizes = self.sizes.get(group, [])
+        seen = {steps for steps, _ in self.observed.get(group, [])}
+        if len(sizes) == 1 and len(seen) < 2:       # the second batch: twice the first
+            size = 2 * sizes[0]
+        else:
+            a, b = self.model(group, point.mode)
+            budget = self.seconds - a if a <= self.seconds / 4 else 3.0 * a
+            size = int(budget / (b * point.steps))
+        balance = math.ceil(self.remaining / (2 * parallel))
+        return max(1, min(size, MAX_BATCH, balance))
+
+    def observe(self, batch, result):
+        """Take the compute time of a finished batch into its group's model."""
         if result.point_steps and result.seconds > 0.0:
-            measured = result.seconds / result.point_steps
-            self.per_step[mode] = 0.5 * self.per_step.get(mode, measured) + 0.5 * measured
+            self.observed.setdefault(batch[0].group, []).append(
+                (result.point_steps, result.seconds))
 
     def guess_seconds(self, points):
-        """Return the compute the points are guessed to need [s]."""
-        return sum(self.per_step[point.mode] * point.steps for point in points)
+        """Return the compute the points are guessed to need, by the first guesses [s]."""
+        return sum(FIRST_GUESS[point.mode] * point.steps for point in points)
 
 
 def cores():
@@ -206,7 +240,7 @@ def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=N
 
 def _write(store, batcher, batch, result, progress):
     store.write_batch(result.keys, result.rows, result.timeseries)
-    batcher.observe(batch[0].mode, result)
+    batcher.observe(batch, result)
     if progress is not None:
         progress(len(result.keys))
 
