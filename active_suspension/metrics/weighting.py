@@ -50,6 +50,7 @@ a zero at z = -1.
 """
 
 from dataclasses import dataclass
+import functools
 import math
 
 from active_suspension.metrics._validation import as_samples, check_rate
@@ -247,8 +248,13 @@ def weighting_sos(name, fs):
     :func:`weight_signal` therefore runs this filter at a multiple of the sampling rate.
 
     """
+    return _weighting_sos(name, check_rate(fs)).copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _weighting_sos(name, fs):
+    """Return :func:`weighting_sos`, designed once per weighting and rate."""
     params = weighting_parameters(name)
-    fs = check_rate(fs)
     rows = []
     for b, a, w0 in _sections(params):
         if w0 < 2.0 * math.pi * fs / 4.0:
@@ -262,9 +268,12 @@ def weighting_sos(name, fs):
     return sos
 
 
+@functools.lru_cache(maxsize=16)
 def _interpolation_fir(oversample):
     numtaps, beta = signal.kaiserord(_FIR_ATTENUATION_DB, 0.4 / oversample)
-    return signal.firwin(numtaps | 1, 1.0 / oversample, window=('kaiser', beta))
+    fir = signal.firwin(numtaps | 1, 1.0 / oversample, window=('kaiser', beta))
+    fir.flags.writeable = False         # cached: shared by every call
+    return fir
 
 
 def weight_signal(name, signal_in, fs, oversample=DEFAULT_OVERSAMPLE):

@@ -400,8 +400,12 @@ def _whole_step_work(hold, model, road, x, u, actuator, rows, dt, work):
     matrices = _work_matrices(hold, model, dt)
     c = road.coefficients[rows].reshape(len(rows), -1)          # (R, 2 * 4), axle-major
     z = np.concatenate([x[rows], actuator[rows], c], axis=1)
-    for name, W in matrices.items():
-        work[name][rows] += np.einsum('ki,ij,kj->k', z, W, z)
+    names = list(matrices)
+    size = z.shape[1]
+    stacked = np.concatenate([matrices[name] for name in names], axis=1)     # (D, E D)
+    per_step = ((z @ stacked).reshape(len(z), len(names), size) * z[:, None, :]).sum(axis=2)
+    for e, name in enumerate(names):
+        work[name][rows] += per_step[:, e]
 
 
 def _work_matrices(hold, model, dt):
