@@ -41,10 +41,10 @@ import time
 
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.road_input import sampled_road_input
 from active_suspension.network.model import DiscreteStateSpace
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
-from active_suspension.model.road_input import sampled_road_input
 from active_suspension.sim.offline import (check_consistency, COLUMNS, plant_road,
                                            road_under_axles, simulate)
 import control

@@ -20,13 +20,11 @@ from pathlib import Path
 from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import LAWS
 from active_suspension.model.parameters import PLANT_PARAMS
-from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
 from active_suspension.sim.batch import simulate_batch
-from active_suspension.sim.offline import plant_road, simulate
+from active_suspension.sim.offline import simulate
 import numpy as np
-import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SEDAN = CONFIG / 'sedan_iso_c.yaml'

@@ -31,11 +31,12 @@ SEDAN_ISO = REPO / 'config' / 'sedan_iso_c.yaml'
 AXLES = ('front', 'rear')
 
 #: Displacement agreement with the reference [m]. The reference integrates each 1 ms step
-#: (split at the road's breakpoints) with DOP853 at rtol 1e-13 and stops at every switch (its events located to about
-#: 1e-12 s); the engine is exact per mode (matrix exponential) and locates switches to
-#: 1e-9 s, where the limit forces are continuous (an error dt in a switch time moves the
-#: state by about (dF/dt) dt^2 / m, 1e-15 m here). Seen: 2e-12 m to 1e-11 m over 600
-#: steps; 1e-9 m is 1e-8 of the bump's height. Tire forces then agree to k_tire times it.
+#: (split at the road's breakpoints) with DOP853 at rtol 1e-13 and stops at every switch
+#: (its events located to about 1e-12 s); the engine is exact per mode (matrix
+#: exponential) and locates switches to 1e-9 s, where the limit forces are continuous (an
+#: error dt in a switch time moves the state by about (dF/dt) dt^2 / m, 1e-15 m here).
+#: 1e-9 m is 1e-8 of the bump's height (at rtol 1e-11 the reference itself was 2e-9 m off
+#: over the continuous haversine). Tire forces then agree to k_tire times it.
 DISPLACEMENT_TOLERANCE = 1e-9
 
 

@@ -62,7 +62,7 @@ class RoadInput:
 
     @property
     def steps(self):
-        """Number of samples ``T``."""
+        """Return the number of samples ``T``."""
         return len(self.t)
 
     def step_pieces(self, k, dt):
@@ -91,8 +91,11 @@ def sampled_road_input(plant, t, height, rate):
     Parameters
     ----------
     plant : VehiclePlant
+        The plant the road drives.
     t : ndarray, shape (T,)
+        Sample times [s].
     height, rate : ndarray, shape (T, 2)
+        Road height [m] and rate [m/s] under (front, rear) at the samples.
 
     """
     height = np.asarray(height, dtype=float)
@@ -199,6 +202,7 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
     Parameters
     ----------
     plant : VehiclePlant
+        The plant the road drives.
     profile : RoadProfile
         The road (:mod:`active_suspension.road`), with its breakpoints.
     speed : float
@@ -334,7 +338,9 @@ def road_work(plant, road: RoadInput, x, u):
     Parameters
     ----------
     plant : VehiclePlant
+        The plant of the run.
     road : RoadInput
+        Its road.
     x, u : ndarray, shape (T, n), (T, m)
         States at ``t[k]+`` and the inputs at the samples (the actuator columns hold the
         force of step k).
@@ -353,7 +359,7 @@ def road_work(plant, road: RoadInput, x, u):
     """
     hold = RoadHold.of(plant)
     model = plant.model
-    n, dt = model.nstates, plant.dt
+    dt = plant.dt
     road_columns = np.asarray(plant.road_columns)
     actuator = np.asarray(u)[:, plant.actuator_columns]
     signals = model.signals

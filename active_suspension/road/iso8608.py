@@ -15,9 +15,9 @@ four times more). A class spans a factor two either side of its mean: class A is
 
 """
 
-from active_suspension.road.profiles import _distance_array, _on_interval, _points, RoadProfile
 import math
 
+from active_suspension.road.profiles import _distance_array, _on_interval, _points, RoadProfile
 import numpy as np
 
 #: Reference spatial frequency n0 of ISO 8608 [cycles/m].

@@ -32,7 +32,6 @@ from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.model.limits import HybridResponse, LimitStepper
 from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import MEASUREMENTS, noise_levels, sensor_matrices
-from active_suspension.network.model import Response
 from active_suspension.vehicle import AXLES
 import numpy as np
 
