@@ -15,8 +15,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-pytestmark = pytest.mark.unit
-
 PAPER = 'config/paper_bump.yaml'
 SEDAN = 'config/sedan_bump.yaml'
 
