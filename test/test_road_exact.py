@@ -127,11 +127,14 @@ def newton(road, plant, t_eval, actuator=None):
                                          len(actuator) - 1)]
         inside = (t_eval >= start) & (t_eval <= end)
         if end > start:
+            times = t_eval[inside]
+            count = len(times)
+            if not count or times[-1] < end:
+                times = np.append(times, end)
             sol = solve_ivp(rhs, (start, end), y, method='DOP853', rtol=1e-12, atol=1e-15,
-                            t_eval=t_eval[inside], max_step=2e-3)
-            out[inside] = sol.y.T
-            y = solve_ivp(rhs, (start, end), y, method='DOP853', rtol=1e-12, atol=1e-15,
-                          max_step=2e-3).y[:, -1]
+                            t_eval=times, max_step=2e-3)
+            out[inside] = sol.y[:, :count].T
+            y = sol.y[:, -1].copy()
         if axle is not None and jump != 0.0 and not force_mode:
             sign = -1.0 if axle == 'front' else 1.0
             if wheels:      # the tire damper's impulse on the wheel

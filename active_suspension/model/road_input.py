@@ -84,6 +84,37 @@ class RoadInput:
         return np.sum(self.step_pieces(k, dt)[-1][2], axis=-1)
 
 
+def configured_road(plant, road_params, duration):
+    """
+    Return the road of a run of ``plant`` from validated road_profile parameters.
+
+    The profile they configure at their constant ``speed`` (:func:`road_input`); what
+    ``suspension simulate`` and the lockstep plant node both integrate.
+
+    """
+    from active_suspension.road import profile_from_params
+    return road_input(plant, profile_from_params(road_params), road_params['speed'],
+                      road_params['wheelbase'], road_params['initial_distance'], duration)
+
+
+def road_problem(road_params, plant_params):
+    """
+    Return why a road cannot drive a plant as configured, ``(key, text)``, or None.
+
+    The road's wheelbase must be the vehicle's ``a_front + a_rear``, and an exact road
+    needs the constant ``speed`` (``speed_source`` parameter).
+
+    """
+    wheelbase = plant_params['vehicle.a_front'] + plant_params['vehicle.a_rear']
+    if not np.isclose(road_params['wheelbase'], wheelbase, rtol=1e-9, atol=0.0):
+        return 'wheelbase', (f'{road_params["wheelbase"]:g} m differs from the vehicle\'s '
+                             f'a_front + a_rear = {wheelbase:g} m (suspension_plant)')
+    if road_params['speed_source'] != 'parameter':
+        return 'speed_source', (f'{road_params["speed_source"]!r}: the offline simulator '
+                                "drives at the constant 'speed'; use 'parameter'")
+    return None
+
+
 def sampled_road_input(plant, t, height, rate):
     """
     Return the :class:`RoadInput` of a road known only at its samples, held over each step.

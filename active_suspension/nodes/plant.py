@@ -14,7 +14,6 @@ Run: ``ros2 run active_suspension plant --ros-args --params-file config/X.yaml``
 """
 
 import dataclasses
-from pathlib import Path
 import sys
 import threading
 import time
@@ -23,6 +22,7 @@ from active_suspension.contract import PEAK_LOG
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.model.road_input import configured_road, road_problem
 from active_suspension.nodes.common import (
     answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
@@ -35,9 +35,7 @@ from active_suspension.protocol.plant import (
     COMMAND, Phase, PlantProtocol, PROGRESS, ROAD, SENSOR_TOPICS, WATCHDOG_PERIOD)
 from active_suspension.protocol.stamps import InputError, StampWindow
 from active_suspension.road import ROAD_PROFILE_PARAMS
-from active_suspension.scenario import Scenario
 from active_suspension.sim.closed_loop import BodyPoints, LoopConfig, PlantCore
-from active_suspension.sim.offline import check_consistency, plant_road
 from active_suspension.vehicle import AXLES
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
@@ -250,9 +248,11 @@ class PlantNode(Node):
                     'known only at its samples, each held over its step')
                 self.protocol.set_road_table(None)
                 return
-            check_consistency(Scenario(Path(self.get_fully_qualified_name()), {}), road,
-                              self.params)
-            self.protocol.set_road_table(plant_road(self.plant, road, self.params['duration']))
+            problem = road_problem(road, self.params)
+            if problem is not None:
+                raise ParameterError(f'road_profile.{problem[0]}: {problem[1]}')
+            self.protocol.set_road_table(
+                configured_road(self.plant, road, self.params['duration']))
         except (ParameterError, ValueError) as error:
             self.get_logger().error(f'the configured road cannot be used: {error}')
             if not self.finished.done():

@@ -23,7 +23,8 @@ from active_suspension.metrics.summary import (COLUMNS, LIMIT_COLUMNS, summarize
 from active_suspension.model.limits import HybridResponse, LimitStepper, static_axle_loads
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
-from active_suspension.model.road_input import road_input, RoadInput, RoadResponse
+from active_suspension.model.road_input import (configured_road, road_problem, RoadInput,
+                                                RoadResponse)
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
 from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
@@ -87,22 +88,14 @@ def road_under_axles(road_params, duration, dt):
 
 def plant_road(plant: VehiclePlant, road_params, duration) -> RoadInput:
     """Return the road of a run of ``plant`` (validated road_profile parameters)."""
-    profile = profile_from_params(road_params)
-    return road_input(plant, profile, road_params['speed'], road_params['wheelbase'],
-                      road_params['initial_distance'], duration)
+    return configured_road(plant, road_params, duration)
 
 
 def check_consistency(scenario: Scenario, road_params, plant_params):
     """Refuse a scenario whose sections contradict each other, naming both keys."""
-    wheelbase = plant_params['vehicle.a_front'] + plant_params['vehicle.a_rear']
-    if not np.isclose(road_params['wheelbase'], wheelbase, rtol=1e-9, atol=0.0):
-        raise scenario.error('road_profile', 'wheelbase',
-                             f'{road_params["wheelbase"]:g} m differs from the vehicle\'s '
-                             f'a_front + a_rear = {wheelbase:g} m (suspension_plant)')
-    if road_params['speed_source'] != 'parameter':
-        raise scenario.error('road_profile', 'speed_source',
-                             f'{road_params["speed_source"]!r}: the offline simulator drives '
-                             "at the constant 'speed'; use 'parameter'")
+    problem = road_problem(road_params, plant_params)
+    if problem is not None:
+        raise scenario.error('road_profile', *problem)
 
 
 def simulate(scenario, mode='passive', overrides=None):
