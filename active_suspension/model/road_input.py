@@ -281,7 +281,7 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
         return values_height * gain[:, None] if force_mode else values_slope * speed
 
     hold = RoadHold.of(plant)
-    E, _, G = hold.matrices(dt)
+    _, _, G = hold.matrices(dt)
     n = plant.model.nstates
     values = (heights[:-1, :, 1:] * gain[:, None] if force_mode
               else slopes[:-1, :, 1:] * speed)                      # (T-1, 2, 4)
@@ -402,7 +402,7 @@ def road_work(plant, road: RoadInput, x, u):
             split[k] = True
     whole = np.flatnonzero(~split)
     if whole.size:
-        _whole_step_work(hold, model, road, x, u, actuator, whole, dt, work)
+        _whole_step_work(hold, model, road, x, actuator, whole, dt, work)
     for k in np.flatnonzero(split):
         state = x[k].copy()
         for start, length, coefficients, jumps in road.step_pieces(k, dt):
@@ -424,7 +424,7 @@ def road_work(plant, road: RoadInput, x, u):
     return work
 
 
-def _whole_step_work(hold, model, road, x, u, actuator, rows, dt, work):
+def _whole_step_work(hold, model, road, x, actuator, rows, dt, work):
     """
     Add the work over the steps ``rows`` (no breakpoint inside) as quadratic forms.
 
