@@ -384,6 +384,7 @@ def build_graph(scenario, mode='active', faults=None, seed=0, plant=None, contro
         road_table=(plant_road(vehicle, road_params, plant_params['duration'])
                     if plant_params['road_model'] == 'profile'
                     and road_params['speed_source'] == 'parameter' else None))
+    graph.plant.road_linear = plant_params['road_model'] == 'linear'
     subscribe('plant', 'road/profile', lambda m: take_road(graph.plant, m, bus.now))
     subscribe('plant', 'actuator/command', lambda m: take_command(graph.plant, m, bus.now))
     subscribe('plant', 'recorder/progress',

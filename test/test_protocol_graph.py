@@ -190,3 +190,31 @@ def test_lockstep_over_a_lossy_bus_equals_offline_bit_for_bit(
     graph, states = run(faults=faults, seed=seed, limit=1e5, **PATIENT)
     assert graph.plant.stale_steps == 0
     assert_equals_offline(states, PAPER, plant=PATIENT['plant'])
+
+
+def test_a_road_linear_between_its_samples_equals_offline_with_that_road():
+    """road_model linear: each step waits for the next sample; the road is straight between."""
+    from active_suspension.model.plant import PlantConfig, VehiclePlant
+    from active_suspension.model.parameters import PLANT_PARAMS
+    from active_suspension.model.road_input import linear_road_input
+    from active_suspension.road import ROAD_PROFILE_PARAMS
+    from active_suspension.scenario import load_scenario
+    from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
+    from active_suspension.sim.offline import road_under_axles
+    from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+    plant = {'duration': 0.6, 'road_model': 'linear'}
+    graph, states = run(PAPER, 'active', plant=plant)
+    scenario = load_scenario(PAPER)
+    scenario.sections['suspension_plant'].update(plant)
+    road, plant_params, estimator, controller = (scenario.params(table) for table in (
+        ROAD_PROFILE_PARAMS, PLANT_PARAMS, ESTIMATOR_PARAMS, CONTROLLER_PARAMS))
+    vehicle = VehiclePlant(PlantConfig.from_params(plant_params))
+    loop = LoopConfig.from_params(vehicle.dt, plant_params, estimator, controller)
+    t, height, rate = road_under_axles(road, plant_params['duration'], vehicle.dt)
+    response = run_closed_loop(vehicle, linear_road_input(vehicle, t, height, rate), loop,
+                               speed=road['speed'])
+    _, position, _, _ = state_arrays(states)
+    np.testing.assert_array_equal(position[:, 0], response['z_front'])
+    np.testing.assert_array_equal(position[:, 2], response['z_rear'])
+    assert np.max(np.abs(response['z_front'])) > 1e-6
+    assert graph.plant.road_table is None and graph.plant.road_linear

@@ -291,3 +291,23 @@ def test_an_active_run_is_exact_between_the_held_commands():
     for name, reference in (('z_front', z_front), ('z_rear', z_rear)):
         peak = np.max(np.abs(reference))
         assert np.max(np.abs(run.columns[name] - reference)) <= 1e-6 * peak, name
+
+
+@pytest.mark.parametrize('road_input', ['force', 'displacement'])
+def test_a_road_linear_between_its_samples_is_exact_with_kinks_on_them(road_input):
+    """road_model linear: a trapezoid whose kinks fall on the samples, from samples alone."""
+    from active_suspension.model.plant import PlantConfig, VehiclePlant
+    from active_suspension.model.road_input import linear_road_input
+    from active_suspension.sim.offline import plant_road, road_under_axles
+    scenario = _scenario(SEDAN, {
+        'road_profile': {'profile': 'trapezoid', 'speed': 10.0, 'wheelbase': 2.6,
+                         'trapezoid.start_distance': 1.0, 'trapezoid.ramp_length': 0.8,
+                         'trapezoid.plateau_length': 1.2},
+        'suspension_plant': {'road_input': road_input, 'duration': 1.0}})
+    road, plant_params = _params(scenario)
+    plant = VehiclePlant(PlantConfig.from_params(plant_params))
+    exact = plant_road(plant, road, 1.0)
+    t, height, rate = road_under_axles(road, 1.0, plant.dt)
+    linear = linear_road_input(plant, t, height, rate)
+    scale = np.max(np.abs(exact.forcing), axis=0)
+    assert np.all(np.abs(linear.forcing - exact.forcing) <= 1e-12 * scale + 1e-300)

@@ -54,9 +54,11 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           "How the plant knows the road between its samples: 'profile' evaluates the "
           "road_profile node's configured profile itself, exactly between samples (lockstep "
           'with speed_source parameter; the road/profile samples are checked against it); '
-          "'samples' holds each road/profile sample over its step (a road from odometry or "
-          'another source; realtime always does)', choices=('profile', 'samples'),
-          read_only=True),
+          "'linear' takes the road as straight between its road/profile samples, each step "
+          "waiting for the next step's sample too (a source that publishes ahead, such as "
+          "road_profile's lockstep look-ahead); 'samples' holds each sample over its step "
+          '(a road from odometry; realtime always does)',
+          choices=('profile', 'linear', 'samples'), read_only=True),
     Param('wait_for_recorder', bool, False,
           'Lockstep: before the first step, wait (at most 30 s of wall time) for the first '
           "recorder/progress report of the package's recorder, so its bag holds the run "

@@ -115,6 +115,56 @@ def road_problem(road_params, plant_params):
     return None
 
 
+def linear_hold(plant, height, next_height):
+    """
+    Return the hold coefficients (..., 2, 4) of a road linear between two samples.
+
+    The height goes straight from ``height`` at ``t[k]`` to ``next_height`` at ``t[k+1]``:
+    in force mode ``K z`` is that line, in displacement mode the rate is its slope
+    ``(z[k+1] - z[k]) / dt``, constant over the step. How a plant takes a road that comes
+    only as samples (``road_model: linear``).
+
+    """
+    height = np.asarray(height, dtype=float)
+    step = np.asarray(next_height, dtype=float) - height
+    coefficients = np.zeros(height.shape + (HOLD_DEGREE + 1,))
+    if plant.config.road_input == 'force':
+        gain = np.array([plant.vehicle.road_stiffness(a) for a in ('front', 'rear')])
+        coefficients[..., 0] = gain * height
+        coefficients[..., 1] = gain * step
+    else:
+        coefficients[..., 0] = step / plant.dt
+    return coefficients
+
+
+def hold_forcing(plant, coefficients):
+    """Return the road's part of a whole step (n,) under hold ``coefficients`` (2, 4)."""
+    _, _, G = RoadHold.of(plant).matrices(plant.dt)
+    forcing = np.zeros(plant.model.nstates)
+    for j, G_j in enumerate(G):
+        forcing += G_j @ coefficients[..., j]
+    return forcing
+
+
+def linear_road_input(plant, t, height, rate):
+    """
+    Return the :class:`RoadInput` of a road known at its samples, linear between them.
+
+    ``rate`` is what the samples say (the sensors' road columns); the road between two
+    samples is :func:`linear_hold`'s, exact for a road that is piecewise linear with its
+    kinks on the samples.
+
+    """
+    height = np.asarray(height, dtype=float)
+    coefficients = np.zeros((len(height), 2, HOLD_DEGREE + 1))
+    coefficients[:-1] = linear_hold(plant, height[:-1], height[1:])
+    forcing = np.zeros((len(height), plant.model.nstates))
+    for k in range(len(height) - 1):        # step by step, as the plant node does
+        forcing[k] = hold_forcing(plant, coefficients[k])
+    return RoadInput(np.asarray(t, dtype=float), height, np.asarray(rate, dtype=float),
+                     forcing, coefficients)
+
+
 def sampled_road_input(plant, t, height, rate):
     """
     Return the :class:`RoadInput` of a road known only at its samples, held over each step.

@@ -184,14 +184,15 @@ class PlantNode(Node):
             wait_for_recorder=p['wait_for_recorder'], now=time.monotonic())
         self.plant = plant
         self.road_client = self.road_request = None
+        self.protocol.road_linear = lockstep and p['road_model'] == 'linear'
         if p['road_model'] == 'profile':
             if lockstep:
                 self.protocol.road_pending = True
                 self.road_timer = self.create_timer(0.2, self.ask_road, clock=Clock(
                     clock_type=ClockType.STEADY_TIME))
-            else:
-                self.get_logger().info('realtime: each road/profile sample is held over its '
-                                       'step (exact between samples only in lockstep)')
+        if not lockstep and p['road_model'] != 'samples':
+            self.get_logger().info('realtime: each road/profile sample is held over its step '
+                                   '(the road between samples needs lockstep)')
 
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if lockstep:

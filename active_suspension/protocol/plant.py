@@ -4,6 +4,7 @@
 
 import enum
 
+from active_suspension.model.road_input import hold_forcing, linear_hold
 from active_suspension.protocol.inputs import InputStatistics
 from active_suspension.protocol.stamps import InputError, StampWindow, step_time_ns
 from active_suspension.protocol.status import ERROR, OK, WARN
@@ -115,6 +116,9 @@ class PlantProtocol:
         # lockstep: the road of each step from the configured profile (a RoadInput), the
         # road/profile samples its check
         self.road_table = road_table
+        #: lockstep without a road table: the road linear between its samples (each step
+        #: waits for the next step's sample too) instead of held
+        self.road_linear = False
         #: lockstep: whether the configured road is still to come (its parameters asked of
         #: the road_profile node); the first step waits for it
         self.road_pending = False
@@ -382,11 +386,19 @@ class PlantProtocol:
                 self._wait(Phase.RECORDER, now)
                 return
             if not self.sensed:
-                road = self.roads.pop(self.step_stamp, None)
+                road = self.roads.get(self.step_stamp)
+                following = None
+                if road is not None and self.road_linear and self.road_table is None \
+                        and k + 1 < self.steps:
+                    following = self.roads.get(step_time_ns(k + 1, self.rate_hz))
+                    if following is None:
+                        self._wait(Phase.ROAD, now)
+                        return
                 if road is None:
                     self._wait(Phase.ROAD, now)
                     return
-                sample = self._sense(k, road)
+                del self.roads[self.step_stamp]
+                sample = self._sense(k, road, following)
                 if k + self.sensor_steps < self.steps:
                     self._send_sensors(k + self.sensor_steps, sample)
                 self.sensed = True
@@ -436,6 +448,9 @@ class PlantProtocol:
             return (f'waiting for the recorder (its bag at '
                     f'{max(self.recorder_written, 0) * 1e-9:.3f} s) before step {self.step} '
                     f'({self.step_stamp * 1e-9:.3f} s) for {now - self.phase_since:.1f} s')
+        if self.step_stamp in self.roads:       # road_model linear: the next one
+            return (f'waiting for road/profile of step {self.step + 1} (the road is linear '
+                    f'between samples) for {now - self.phase_since:.1f} s')
         return (f'waiting for road/profile of step {self.step} '
                 f'({self.step_stamp * 1e-9:.3f} s) for {now - self.phase_since:.1f} s')
 
@@ -467,10 +482,15 @@ class PlantProtocol:
         self.road_table = table
         self.road_pending = False
 
-    def _sense(self, k, road):
+    def _sense(self, k, road, following=None):
         table = self.road_table
         if table is None:
-            return self.core.sense(*road)
+            if following is None:
+                return self.core.sense(*road)
+            plant = self.core.plant
+            coefficients = linear_hold(plant, road[0], following[0])
+            return self.core.sense(road[0], road[1], hold_forcing(plant, coefficients),
+                                   [(0.0, self.dt, coefficients, np.zeros(2))])
         heights, _ = road
         expected = table.height[k]
         if np.max(np.abs(np.asarray(heights) - expected)) > ROAD_CHECK_TOLERANCE:
