@@ -197,8 +197,9 @@ def test_wall_clock_samples_at_rate_with_the_right_heights(launcher, graph, ramp
                                    lambda m: statuses.extend(m.status), 10)
     connect(graph, process, recorder=recorder)
     assert wait_for(lambda: len(recorder.samples) > 1.5 * rate_hz, 10.0), process.describe()
-    assert wait_for(lambda: any(s.name == '/road_profile: road profile' for s in statuses),
-                    5.0), process.describe()
+    # two reports: the first one's window includes the node's start, the second is steady
+    assert wait_for(lambda: sum(s.name == '/road_profile: road profile' for s in statuses)
+                    >= 2, 5.0), process.describe()
 
     stamps, position, velocity, effort, _ = recorder.arrays()
     seconds = (stamps - stamps[0]) / 1e9
@@ -216,7 +217,7 @@ def test_wall_clock_samples_at_rate_with_the_right_heights(launcher, graph, ramp
     np.testing.assert_allclose(velocity, RAMP_SLOPE * speed, rtol=1e-12)
     np.testing.assert_array_equal(effort, 0.0)
 
-    status = next(s for s in statuses if s.name == '/road_profile: road profile')
+    status = [s for s in statuses if s.name == '/road_profile: road profile'][1]
     values = {kv.key: kv.value for kv in status.values}
     assert values['profile'] == 'csv'
     assert float(values['distance [m]']) >= 3.0
@@ -281,7 +282,23 @@ def test_distance_from_odometry_is_the_integral_of_its_speed(launcher, graph, ra
             odometry.publish(message)
             sent.append(message)
 
-    # three messages (30 ms) ahead of the clock, so each sample's interval is known
+    # The node's odom reader may match this writer after this side has seen it (discovery
+    # is not symmetric): what it misses is lost (volatile). Send the first message until
+    # the node's diagnostics count it, then the rest, three (30 ms) ahead of the clock.
+    statuses = []
+    graph.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                   lambda m: statuses.extend(m.status), 10)
+
+    def odometry_counted():
+        return any(kv.key == 'odometry received' and int(kv.value) >= 1
+                   for s in statuses for kv in s.values)
+
+    for _ in range(10):
+        send_odometry_until(0)
+        if wait_for(odometry_counted, 1.5):
+            break
+        sent.clear()           # lost: the same first message again
+    assert odometry_counted(), process.describe()
     send_odometry_until(30_000_000)
     wait_for(lambda: False, 0.3)
     ticks = np.arange(0, 301) * 2_000_000  # 0 ... 0.6 s
