@@ -20,6 +20,7 @@ from pathlib import Path
 from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import LAWS
 from active_suspension.model.parameters import PLANT_PARAMS
+from active_suspension.params import flatten
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
 from active_suspension.sim.batch import simulate_batch
@@ -37,14 +38,6 @@ def _short(duration=0.6, **sections):
     return point
 
 
-def _flat(summary, prefix=''):
-    for key, value in summary.items():
-        if isinstance(value, dict):
-            yield from _flat(value, f'{prefix}{key}.')
-        else:
-            yield f'{prefix}{key}', value
-
-
 def assert_same_run(run, reference):
     """Hold a batched Run to its own simulate run (tolerances: the module docstring)."""
     assert run.mode == reference.mode
@@ -53,7 +46,7 @@ def assert_same_run(run, reference):
         floor = 1e-12 * float(np.max(np.abs(expected), initial=0.0))
         np.testing.assert_allclose(run.columns[name], expected, rtol=1e-12, atol=floor,
                                    err_msg=name)
-    got, expected = dict(_flat(run.summary)), dict(_flat(reference.summary))
+    got, expected = flatten(run.summary), flatten(reference.summary)
     assert list(got) == list(expected)
     energies = max(abs(v) for k, v in expected.items() if k.startswith('energy.'))
     for key, value in expected.items():

@@ -12,23 +12,18 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Dict
 
-from active_suspension.control.delay import DelayError
 from active_suspension.control.estimators import make_estimator
 from active_suspension.control.laws import make_law
-from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
-from active_suspension.metrics.summary import summarize
-from active_suspension.model.limits import static_axle_loads
-from active_suspension.model.parameters import PLANT_PARAMS
-from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.control.parameters import ESTIMATOR_PARAMS
+from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import MEASUREMENTS, sensor_matrices
-from active_suspension.road import ROAD_PROFILE_PARAMS
-from active_suspension.scenario import load_scenario, Scenario, ScenarioError
+from active_suspension.scenario import load_scenario, Scenario
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               StackedMatrix)
 from active_suspension.sim.closed_loop import LoopConfig
-from active_suspension.sim.offline import (check_consistency, passive_response, plant_road, Run,
-                                           simulate, state_columns)
+from active_suspension.sim.offline import (finish_run, passive_response, plant_road, run_setup,
+                                           simulate)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -121,27 +116,9 @@ def simulate_batch(scenario, overrides, mode='active'):
 
 def _point(scenario, index, overrides, plants):
     """Read a point's parameters as ``simulate`` does; plants of equal configs are shared."""
-    if overrides:
-        sections = {node: dict(values) for node, values in scenario.sections.items()}
-        for node, values in overrides.items():
-            sections[node] = {**sections.get(node, {}), **values}
-        scenario = dataclasses.replace(scenario, sections=sections)
-    road_params = scenario.params(ROAD_PROFILE_PARAMS)
-    plant_params = scenario.params(PLANT_PARAMS)
-    estimator_params = scenario.params(ESTIMATOR_PARAMS)
-    controller_params = scenario.params(CONTROLLER_PARAMS)
-    check_consistency(scenario, road_params, plant_params)
-    config = PlantConfig.from_params(plant_params)
-    plant = plants.get(config)
-    if plant is None:
-        plant = plants[config] = VehiclePlant(config)
-    try:
-        loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
-                                      controller_params, source=str(scenario.path))
-    except DelayError as error:
-        raise ScenarioError(str(error)) from None
-    return Point(index, overrides, road_params, controller_params, plant,
-                 dataclasses.replace(loop, active=True), plant_params['duration'])
+    setup = run_setup(scenario, overrides, plants)
+    return Point(index, overrides, setup.road_params, setup.controller_params, setup.plant,
+                 dataclasses.replace(setup.loop, active=True), setup.plant_params['duration'])
 
 
 def _road_key(point):
@@ -169,19 +146,8 @@ def _response(point, x, u):
 
 def _finish(point, response, counts, mode):
     """Return the Run of a point's response: columns and summary as ``simulate`` makes them."""
-    plant, loop = point.plant, point.loop
-    t = response.t
-    columns = state_columns(plant, response, point.road.height)
-    if np.isfinite(loop.max_force) or np.isfinite(loop.max_rate):
-        for k, axle in enumerate(AXLES):
-            for name in ('saturated', 'rate_limited'):
-                flags = getattr(response, name, None)
-                columns[f'{name}_{axle}'] = (np.zeros(len(t)) if flags is None
-                                             else flags[:, k].astype(float))
-    summary = summarize(columns, static_axle_loads(plant.vehicle), counts)
-    summary['loop_delay'] = loop.loop_steps * plant.dt
-    summary['law'] = point.controller_params['law'] if mode == 'active' else 'passive'
-    return Run(mode, columns, summary)
+    return finish_run(point.plant, point.loop, response, point.road.height, counts, mode,
+                      point.controller_params['law'])
 
 
 def _passive_run(point):

@@ -31,8 +31,9 @@ from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
 from active_suspension.vehicle import AXLES
 import numpy as np
 
-__all__ = ['check_consistency', 'compare', 'limited_response', 'plant_road', 'road_under_axles',
-           'Run', 'simulate', 'state_columns', 'static_axle_loads']
+__all__ = ['check_consistency', 'compare', 'finish_run', 'limited_response', 'plant_road',
+           'road_under_axles', 'Run', 'run_setup', 'RunSetup', 'simulate', 'state_columns',
+           'static_axle_loads']
 
 
 @dataclass
@@ -122,23 +123,9 @@ def simulate(scenario, mode='passive', overrides=None):
         scenario = load_scenario(scenario)
     if mode not in ('passive', 'active'):
         raise ValueError(f'mode {mode!r}: expected passive or active')
-    if overrides:
-        sections = {node: dict(values) for node, values in scenario.sections.items()}
-        for node, values in overrides.items():
-            sections[node] = {**sections.get(node, {}), **values}
-        scenario = dataclasses.replace(scenario, sections=sections)
-    road_params = scenario.params(ROAD_PROFILE_PARAMS)
-    plant_params = scenario.params(PLANT_PARAMS)
-    estimator_params = scenario.params(ESTIMATOR_PARAMS)
-    controller_params = scenario.params(CONTROLLER_PARAMS)
-    check_consistency(scenario, road_params, plant_params)
-    plant = VehiclePlant(PlantConfig.from_params(plant_params))
-    try:
-        loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
-                                      controller_params, source=str(scenario.path))
-    except DelayError as error:
-        raise ScenarioError(str(error)) from None
-    road = plant_road(plant, road_params, plant_params['duration'])
+    setup = run_setup(scenario, overrides)
+    plant, loop, road_params = setup.plant, setup.loop, setup.road_params
+    road = plant_road(plant, road_params, setup.plant_params['duration'])
     t, height = road.t, road.height
     if mode == 'passive':
         response = passive_response(plant, road)
@@ -151,7 +138,58 @@ def simulate(scenario, mode='passive', overrides=None):
         loop = dataclasses.replace(loop, active=True)
         response = run_closed_loop(plant, road, loop, speed=road_params['speed'])
         counts = response.counts
-    columns = state_columns(plant, response, height)
+    return finish_run(plant, loop, response, height, counts, mode,
+                      setup.controller_params['law'])
+
+
+@dataclass
+class RunSetup:
+    """A scenario's validated sections, its plant and its loop, as a run reads them."""
+
+    road_params: dict
+    plant_params: dict
+    controller_params: dict
+    plant: VehiclePlant
+    loop: LoopConfig
+
+
+def run_setup(scenario: Scenario, overrides=None, plants=None) -> RunSetup:
+    """
+    Read a run of ``scenario`` with ``overrides`` (node -> {parameter: value}) over it.
+
+    Every section is validated with its node's table and the sections checked against each
+    other (:class:`ScenarioError` naming the file and key). ``plants`` (a dict by
+    :class:`PlantConfig`), when given, shares one plant between equal configurations.
+
+    """
+    if overrides:
+        sections = {node: dict(values) for node, values in scenario.sections.items()}
+        for node, values in overrides.items():
+            sections[node] = {**sections.get(node, {}), **values}
+        scenario = dataclasses.replace(scenario, sections=sections)
+    road_params = scenario.params(ROAD_PROFILE_PARAMS)
+    plant_params = scenario.params(PLANT_PARAMS)
+    estimator_params = scenario.params(ESTIMATOR_PARAMS)
+    controller_params = scenario.params(CONTROLLER_PARAMS)
+    check_consistency(scenario, road_params, plant_params)
+    config = PlantConfig.from_params(plant_params)
+    plant = None if plants is None else plants.get(config)
+    if plant is None:
+        plant = VehiclePlant(config)
+        if plants is not None:
+            plants[config] = plant
+    try:
+        loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
+                                      controller_params, source=str(scenario.path))
+    except DelayError as error:
+        raise ScenarioError(str(error)) from None
+    return RunSetup(road_params, plant_params, controller_params, plant, loop)
+
+
+def finish_run(plant, loop, response, road_height, counts, mode, law) -> Run:
+    """Return the :class:`Run` of a response: its columns, actuator flags and summary."""
+    t = response.t
+    columns = state_columns(plant, response, road_height)
     if np.isfinite(loop.max_force) or np.isfinite(loop.max_rate):
         for k, axle in enumerate(AXLES):
             for name in ('saturated', 'rate_limited'):
@@ -160,7 +198,7 @@ def simulate(scenario, mode='passive', overrides=None):
                                              else flags[:, k].astype(float))
     summary = summarize(columns, static_axle_loads(plant.vehicle), counts)
     summary['loop_delay'] = loop.loop_steps * plant.dt
-    summary['law'] = controller_params['law'] if mode == 'active' else 'passive'
+    summary['law'] = law if mode == 'active' else 'passive'
     return Run(mode, columns, summary)
 
 

@@ -37,7 +37,7 @@ import warnings
 from active_suspension.control.delay import DelayError
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
-from active_suspension.params import ParameterError
+from active_suspension.params import flatten, ParameterError
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, Scenario, yaml_problem
 from active_suspension.sim.closed_loop import LoopConfig
@@ -360,7 +360,7 @@ def load_study_file(path):
         raise StudyError(f'{path}: vary: expected a mapping of NODE.PARAMETER to values')
     for key, values in vary.items():
         if isinstance(values, dict):      # a node and its parameters, nested
-            for name, inner in _flat(values):
+            for name, inner in flatten(values).items():
                 study['vary'][f'{key}.{name}'] = inner
         else:
             study['vary'][str(key)] = values
@@ -376,14 +376,6 @@ def load_study_file(path):
     elif sample is not None:
         study['sample'] = sample
     return study
-
-
-def _flat(mapping, prefix=''):
-    for key, value in mapping.items():
-        if isinstance(value, dict):
-            yield from _flat(value, f'{prefix}{key}.')
-        else:
-            yield f'{prefix}{key}', value
 
 
 def make_spec(scenario, vary, sample=0, sampler='sobol', seed=0):
