@@ -29,6 +29,11 @@ PACKAGE = 'active_suspension'
 #: The plant's last log line starts so, followed by ``name value`` pairs: the peak
 #: |displacement| [m] of every body point (``suspension bringup`` reads it).
 PEAK_LOG = 'peak |z| [m]:'
+#: A run whose result is not the scenario's (foreign inputs, steps without the command they
+#: needed, a realtime plant that fell behind) ends with a log line that starts so, the
+#: reasons after it, and exit code :data:`EXIT_UNTRUSTED`.
+UNTRUSTED_LOG = 'run not trusted:'
+EXIT_UNTRUSTED = 3
 
 
 # Topics ---------------------------------------------------------------------------------
@@ -122,7 +127,7 @@ class QosSpec:
 
     """
 
-    reliable: bool
+    reliable: object    # True, False, or 'lockstep' (reliable in lockstep only)
     depth: Optional[int]
     description: str
 
@@ -140,10 +145,29 @@ QOS = {
                      "rclpy's, to match any clock publisher"),
     'sim_time': QosSpec(False, 1, "rclpy's /clock subscription of a node with use_sim_time"),
     'status': QosSpec(True, 10, 'few messages: a status, a progress report, a start signal'),
-    'odometry': QosSpec(True, 50, 'odometry from outside the package'),
+    'odometry': QosSpec(False, 50, 'odometry from outside the package: best effort, so '
+                        'that a best-effort (sensor data) publisher matches as well as a '
+                        'reliable one'),
+    'sensors': QosSpec('lockstep', None, 'the sensors as the estimator reads them: reliable '
+                       'in lockstep (a lost sample stalls the step), best effort in '
+                       "realtime (a car's sensor drivers publish best effort), keep last "
+                       'GRAPH_DEPTH of the mode'),
     'recording': QosSpec(True, None, "the recorder's raw subscriptions: keep last its "
                          'queue_depth; best effort once a publisher of the topic is'),
 }
+
+
+#: Liveliness lease [s] offered by the package's publishers of the graph's single-publisher
+#: topics (road/profile, actuator/command, the sensors, the estimates): a subscriber sees a
+#: killed publisher as no longer alive within it, so that a restarted node replaces it
+#: instead of conflicting with it (protocol/publishers.py).
+LIVELINESS_LEASE = 1.0
+
+
+def qos_reliable(kind, lockstep):
+    """Return whether the QoS ``kind`` is reliable in the graph's mode."""
+    reliable = QOS[kind].reliable
+    return bool(lockstep) if reliable == 'lockstep' else bool(reliable)
 
 
 def qos_depth(kind, lockstep, queue_depth=None):
@@ -167,7 +191,7 @@ def qos_depth(kind, lockstep, queue_depth=None):
     """
     if kind not in QOS:
         raise KeyError(f'QoS kind {kind!r}: unknown (known: {", ".join(QOS)})')
-    if kind == 'graph':
+    if kind in ('graph', 'sensors'):
         return GRAPH_DEPTH['lockstep' if lockstep else 'realtime']
     if kind == 'recording':
         return queue_depth if queue_depth is not None else RECORDER_PARAMS['queue_depth'].default
@@ -320,7 +344,8 @@ _PLANT = NodeSpec(
 _ESTIMATOR = NodeSpec(
     'estimator', 'bump_estimator', ESTIMATOR_PARAMS, _entry('estimator'),
     publishes=(_at('estimate/road_force'), _at('estimate/state'), _at('/diagnostics')),
-    subscribes=(_at('sensors/imu'), _at('sensors/suspension'), _at('sensors/road_force'),
+    subscribes=(_at('sensors/imu', 'sensors'), _at('sensors/suspension', 'sensors'),
+                _at('sensors/road_force', 'sensors'),
                 _at('/clock', 'sim_time', SIM_TIME)),
     clients=(_parameters_of('suspension_plant'),),
     waits_for='actuator/command (the controller waits for estimate/road_force, and '

@@ -186,9 +186,9 @@ def _actual(node, clients):
 
 def _expected(node, spec, settings):
     def endpoint(e):
-        qos = contract.QOS[e.qos]
         depth = contract.qos_depth(e.qos, settings['lockstep'], settings.get('queue_depth'))
-        return (node.resolve_topic_name(e.name), e.topic.type, qos.reliable, depth)
+        return (node.resolve_topic_name(e.name), e.topic.type,
+                contract.qos_reliable(e.qos, settings['lockstep']), depth)
 
     def applies(service):
         return service.when is None or service.when.holds(settings)

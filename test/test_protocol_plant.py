@@ -71,6 +71,9 @@ class Log:
     def warning(self, text, throttle=None):
         self.lines.append(text)
 
+    def error(self, text):
+        self.lines.append(text)
+
 
 def make_plant(steps=5, sensor_steps=0, actuator_steps=0, command_timeout=1.0,
                lockstep=True, graph=None, wait_for_recorder=False):
@@ -252,3 +255,103 @@ def test_realtime_steps_with_the_newest_inputs_and_goes_passive_on_stale_command
     plant.road(clock + 200 * MS, *ROAD, 0.07, clock + 70 * MS)
     plant.road(clock - 2000 * MS, *ROAD, 0.07, clock + 70 * MS)
     assert plant.rejected_reasons['road/profile'] == {'stamp': 2}
+
+
+class ReportingGraph(Graph):
+    """A graph that counts the plant's out-of-period status reports."""
+
+    def __init__(self, **counts):
+        super().__init__(**counts)
+        self.reports = 0
+
+    def report(self):
+        self.reports += 1
+
+
+def test_a_lockstep_fallback_is_reported_at_once_and_makes_the_run_untrusted():
+    graph = ReportingGraph()
+    plant, _, log = make_plant(command_timeout=0.3, steps=2, graph=graph)
+    now = start(plant)
+    plant.road(0, *ROAD, now)
+    plant.tick(now + 0.31)
+    # the status goes out when the fallback happens, not at the next period
+    assert graph.reports == 1 and plant.fallback
+    plant.command(MS, np.ones(2), now + 0.32)
+    plant.road(MS, *ROAD, now + 0.33)
+    plant.command(MS, np.ones(2), now + 0.33)
+    assert plant.phase is Phase.FINISHED
+    assert plant.untrusted() == [
+        '1 steps with zero force: no actuator/command within command_timeout 0.3 s']
+
+
+def test_a_clean_lockstep_run_is_trusted():
+    plant, _, _ = make_plant(steps=2)
+    now = start(plant)
+    for k in range(2):
+        plant.road(k * MS, *ROAD, now)
+        plant.command(k * MS, np.zeros(2), now)
+    assert plant.phase is Phase.FINISHED and plant.untrusted() == []
+
+
+def test_a_second_road_publisher_is_foreign_reported_at_once_and_untrusted():
+    graph = ReportingGraph()
+    plant, _, log = make_plant(steps=3, graph=graph)
+    now = start(plant)
+    plant.road(0, *ROAD, now)
+    plant.command(0, np.zeros(2), now)
+    graph.counts['road/profile'] = 2     # a stranger joins
+    plant.tick(now + 0.1)
+    assert graph.reports == 1
+    assert any(line.startswith('foreign publisher on road/profile') for line in log.lines)
+    level, message, values = plant.status(now + 0.1, 'lockstep')
+    assert level == ERROR and '2 publishers on road/profile' in message, message
+    assert values['road/profile foreign publishers'] == 1
+    graph.counts['road/profile'] = 1     # it left: no conflict now, but it was there
+    plant.tick(now + 0.2)
+    level, message, _ = plant.status(now + 0.2, 'lockstep')
+    assert level == ERROR and 'foreign publisher(s) were matched on road/profile' in message
+    assert plant.untrusted()[0].startswith('1 foreign publisher(s) on road/profile')
+
+
+def test_realtime_commands_from_two_live_publishers_are_not_applied():
+    graph = Graph()
+    plant, outbox, log = make_plant(lockstep=False, command_timeout=0.5, steps=100,
+                                    graph=graph)
+    applied = []
+    real_actuate = plant.core.actuate
+    plant.core.actuate = lambda command: applied.append(np.array(command)) or \
+        real_actuate(command)
+    assert plant.start_realtime(0.0)
+    clock = 10 ** 9
+    plant.command(clock, np.array([5.0, 5.0]), 0.0, clock)
+    plant.realtime_step(0.0, clock)
+    graph.counts['actuator/command'] = 2     # a second live publisher
+    plant.check_publishers()
+    plant.command(clock + MS, np.array([7.0, 7.0]), 0.001, clock + MS)
+    plant.realtime_step(0.001, clock + MS)
+    level, message, values = plant.status(0.002, 'realtime')
+    assert level == ERROR and 'commands not applied (zero force)' in message, message
+    graph.counts['actuator/command'] = 1     # it left
+    plant.check_publishers()
+    plant.command(clock + 2 * MS, np.array([9.0, 9.0]), 0.002, clock + 2 * MS)
+    plant.realtime_step(0.002, clock + 2 * MS)
+    assert [list(a) for a in applied] == [[5.0, 5.0], [0.0, 0.0], [9.0, 9.0]]
+    assert plant.conflict_steps == 1 and values['actuator/command foreign publishers'] == 1
+
+
+def test_a_realtime_plant_that_falls_behind_stops_with_an_error():
+    plant, outbox, log = make_plant(lockstep=False, steps=10_000)
+    plant.max_lag = 0.5
+    assert plant.start_realtime(0.0)
+    clock = 10 ** 9
+    now = 0.0
+    while plant.phase is Phase.RUNNING:     # each step takes 2 ms: half of real time
+        plant.command(clock, np.zeros(2), now, clock)
+        plant.realtime_step(now, clock)
+        now += 0.002
+        clock += 2 * MS
+    assert outbox.done and plant.behind and 400 < plant.step < 600, plant.step
+    assert 'behind the wall clock' in log.lines[-1] and 'realtime_max_lag 0.5' in log.lines[-1]
+    assert plant.untrusted()[-1].startswith('stopped 0.50')
+    level, message, _ = plant.status(now, 'realtime')
+    assert level == ERROR and 'behind the wall clock' in message

@@ -70,6 +70,11 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           "step's command in lockstep mode, a new one in realtime mode) before it applies "
           'zero force (passive) and reports stale commands; it resumes when commands '
           'return [s]', 0.001, 3600.0, read_only=True),
+    Param('realtime_max_lag', float, 1.0,
+          'Realtime mode: how far the plant may fall behind the wall clock (a step due this '
+          'long ago and not yet run) before it stops the run with an error: a machine too '
+          'slow for rate_hz would otherwise drive a road that no longer matches the '
+          'simulated time [s]', 0.001, 3600.0, read_only=True),
     Param('input_max_ahead', float, 0.1,
           'A road sample or command stamped further ahead than this of the plant (lockstep: '
           'of its step, and at least 100 steps, for the road look-ahead and pipelined '

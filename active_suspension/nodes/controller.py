@@ -25,8 +25,9 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
-    changed_values, declare_parameters, fetch_parameters, lean_publisher, parameter_values,
+    changed_values, declare_parameters, fetch_parameters, parameter_values,
     run_node)
+from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
     command_message, estimate_from_values, estimate_parsers, queue_depth)
 from active_suspension.nodes.step_node import AnswerMemory, StepNode
@@ -131,7 +132,7 @@ class ControllerNode(StepNode):
             road = fetch_parameters(self, 'road_profile', _ROAD_SPEED)
             speed = road['speed'] if road['speed_source'] == 'parameter' else None
         lockstep = plant_params['clock_mode'] == 'lockstep'
-        publisher = lean_publisher(self, JointState, 'actuator/command', queue_depth(lockstep))
+        publisher = leased_publisher(self, JointState, 'actuator/command', queue_depth(lockstep))
         try:
             plant = VehiclePlant(PlantConfig.from_params(plant_params))
             loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
@@ -145,7 +146,7 @@ class ControllerNode(StepNode):
         self.add_post_set_parameters_callback(self.on_parameters_set)
         inputs = dict.fromkeys(estimate_topics(self.params['law']), JointState)
         self.start_steps(logic, inputs, estimate_parsers(list(plant.model.states)), lockstep,
-                         plant.dt, self.params, 'estimates')
+                         plant.dt, self.params, 'estimates', 'bump_estimator')
         self.get_logger().info(
             f'law {self.params["law"]!r}, {"ON" if logic.core.active else "OFF"}, processing '
             f'delay {loop.controller_steps} steps, loop delay {loop.loop_steps} steps')

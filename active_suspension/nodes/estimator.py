@@ -20,7 +20,8 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
-    declare_parameters, fetch_parameters, lean_publisher, run_node)
+    declare_parameters, fetch_parameters, run_node)
+from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
     estimate_road_force_message, estimate_state_message, measurement_from_values,
     queue_depth, SENSOR_PARSERS)
@@ -116,11 +117,11 @@ class EstimatorNode(StepNode):
         except ValueError as error:
             raise ParameterError(str(error)) from None
         lockstep = plant_params['clock_mode'] == 'lockstep'
-        publishers = {topic: lean_publisher(self, JointState, topic, queue_depth(lockstep))
+        publishers = {topic: leased_publisher(self, JointState, topic, queue_depth(lockstep))
                       for topic in ('estimate/road_force', 'estimate/state')}
         logic = EstimatorStep(self.plant, self.loop, publishers, self.params['method'])
         self.start_steps(logic, SENSOR_INPUTS, SENSOR_PARSERS, lockstep, self.plant.dt,
-                         self.params, 'sensors')
+                         self.params, 'sensors', 'suspension_plant')
         self.get_logger().info(
             f'{self.params["method"]} estimator, processing delay '
             f'{self.loop.estimator_steps} steps, on the plant model of '

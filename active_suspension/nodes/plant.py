@@ -18,7 +18,7 @@ import sys
 import threading
 import time
 
-from active_suspension.contract import PEAK_LOG
+from active_suspension.contract import EXIT_UNTRUSTED, PEAK_LOG, UNTRUSTED_LOG
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -26,6 +26,8 @@ from active_suspension.model.road_input import configured_road, road_problem
 from active_suspension.nodes.common import (
     answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
+from active_suspension.nodes.guard import (
+    describe_publishers, guarded_subscription, leased_publisher, leased_qos, QosProblems)
 from active_suspension.nodes.messages import (
     clock_message, command_values, joint_state, joint_values, queue_depth, sensor_messages,
     stamp_ns, truth_road_force, VALUE_LIMIT)
@@ -33,6 +35,7 @@ from active_suspension.params import ParameterError
 from active_suspension.protocol.inputs import header_stamp
 from active_suspension.protocol.plant import (
     COMMAND, Phase, PlantProtocol, PROGRESS, ROAD, SENSOR_TOPICS, WATCHDOG_PERIOD)
+from active_suspension.protocol.publishers import PublisherGuard
 from active_suspension.protocol.stamps import InputError, StampWindow
 from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.sim.closed_loop import BodyPoints, LoopConfig, PlantCore
@@ -158,21 +161,29 @@ class PlantNode(Node):
                          if lockstep else loop)
         self.finished = Future()
 
+        self.log = NodeLog(self)
+        self.qos_problems = QosProblems(self, self.log)
+
         def publisher(message_type, topic):
-            return lean_publisher(self, message_type, topic, depth)
+            return leased_publisher(self, message_type, topic, depth, self.qos_problems)
 
         publishers = {topic: publisher(message_type, topic) for topic, message_type in (
             ('sensors/imu', Imu), ('sensors/suspension', JointState),
             ('sensors/road_force', JointState), ('suspension/state', JointState),
             ('actuator/state', JointState))}
         if lockstep:
-            publishers['/clock'] = publisher(ClockMessage, '/clock')
+            publishers['/clock'] = lean_publisher(self, ClockMessage, '/clock', depth)
         self.diagnostics_publisher = publisher(DiagnosticArray, '/diagnostics')
         self.outbox = PlantMessages(plant, loop.noise, publishers, self.finished_run)
         self.publishers_by_topic = publishers
+        # Each input has one publisher in a run (the graph's road_profile, controller); the
+        # guard knows every other one (protocol/publishers.py).
+        self.guard = PublisherGuard({ROAD: 'road_profile', COMMAND: 'suspension_controller'},
+                                    self.log, lambda topic: describe_publishers(self, topic))
         self.subscriptions_by_topic = {
-            ROAD: lean_subscription(self, JointState, ROAD, self.on_road, depth),
-            COMMAND: lean_subscription(self, JointState, COMMAND, self.on_command, depth)}
+            topic: guarded_subscription(self, JointState, topic, callback, leased_qos(depth),
+                                        self.guard, self.qos_problems)
+            for topic, callback in ((ROAD, self.on_road), (COMMAND, self.on_command))}
         if lockstep:
             self.subscriptions_by_topic[PROGRESS] = lean_subscription(
                 self, ClockMessage, PROGRESS, self.on_recorder_progress, 10)
@@ -180,8 +191,9 @@ class PlantNode(Node):
         self.protocol = PlantProtocol(
             core, steps, p['rate_hz'], lockstep, loop.sensor_steps, loop.actuator_steps,
             p['command_timeout'], StampWindow(p['input_max_ahead'], p['input_max_age']),
-            graph=self, outbox=self.outbox, log=NodeLog(self),
-            wait_for_recorder=p['wait_for_recorder'], now=time.monotonic())
+            graph=self, outbox=self.outbox, log=self.log,
+            wait_for_recorder=p['wait_for_recorder'], now=time.monotonic(), guard=self.guard,
+            max_lag=p['realtime_max_lag'])
         self.plant = plant
         self.road_client = self.road_request = None
         self.protocol.road_linear = lockstep and p['road_model'] == 'linear'
@@ -207,8 +219,9 @@ class PlantNode(Node):
                                                    clock=steady)
         self.get_logger().info(
             f'{p["clock_mode"]} plant at {p["rate_hz"]:g} Hz for {p["duration"]:g} s '
-            f'({steps} steps), loop delays: sensor {loop.sensor_steps}, actuator '
-            f'{loop.actuator_steps} steps')
+            f'({steps} steps); its part of the loop delay: sensor_delay {loop.sensor_steps}, '
+            f'actuator_delay {loop.actuator_steps} steps (the processing delays are the '
+            "estimator's and controller's)")
 
     def ask_road(self):
         """
@@ -265,6 +278,11 @@ class PlantNode(Node):
         """Return how many publishers the plant's subscription of ``topic`` has matched."""
         subscription = self.subscriptions_by_topic.get(topic)
         return 0 if subscription is None else subscription.get_publisher_count()
+
+    def report(self):
+        """Publish the status now (a fallback to zero force, a foreign publisher)."""
+        if self.context.ok():
+            self.on_diagnostics()
 
     def subscriber_count(self, topic):
         """Return how many subscribers the plant's publisher of ``topic`` has matched."""
@@ -330,13 +348,18 @@ class PlantNode(Node):
                     'messages')
         self.on_diagnostics()
         self.get_logger().info(self.protocol.summary(time.monotonic()))
+        untrusted = self.protocol.untrusted()
+        if untrusted:
+            self.get_logger().error(f'{UNTRUSTED_LOG} ' + '; '.join(untrusted))
         self.get_logger().info(self.outbox.peaks())
-        self.finished.set_result(0)
+        if not self.finished.done():
+            self.finished.set_result(EXIT_UNTRUSTED if untrusted else 0)
 
     def on_diagnostics(self):
         """Publish the plant's health: rate, real-time factor, latencies, misses, drops."""
         level, message, values = self.protocol.status(time.monotonic(),
                                                       self.params['clock_mode'])
+        values.update(self.qos_problems.values())
         self.diagnostics_publisher.publish(
             diagnostic_array(self, 'plant', level, message, values))
 

@@ -21,11 +21,15 @@ Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X
 """
 
 import sys
+import time
 
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, NodeLog, parameter_values, run_node)
+from active_suspension.nodes.guard import (
+    describe_publishers, guarded_subscription, leased_publisher, QosProblems)
 from active_suspension.nodes.messages import joint_state, queue_depth
 from active_suspension.params import ParameterError
+from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
 from active_suspension.protocol.road import RoadClock
 from active_suspension.road import (
     AxleSampler, DistanceIntegrator, profile_from_params, ROAD_PROFILE_PARAMS)
@@ -82,17 +86,23 @@ class RoadProfileNode(Node):
                 JointState, 'suspension/state', self.on_plant_started, 10)
         self.integrator = DistanceIntegrator(self.params['initial_distance'])
         self.odometry_received = 0
+        self.log = NodeLog(self)
+        self.qos_problems = QosProblems(self, self.log)
         if self.params['speed_source'] == 'parameter':
             self.integrator.add(0.0, self.params['speed'])
         else:
-            self.odometry_subscription = self.create_subscription(
-                Odometry, 'odom', self.on_odometry, 50)
+            # Best effort: matches a best-effort (sensor data QoS) odometry publisher, as
+            # most drivers have, as well as a reliable one.
+            self.odometry_subscription = guarded_subscription(
+                self, Odometry, 'odom', self.on_odometry,
+                QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT),
+                problems=self.qos_problems)
 
         # History as deep as the graph's other publishers in that mode (5000 with
         # use_sim_time, lockstep): a recorder falling a few hundred samples behind a
         # faster-than-real-time graph lost road samples with 100 (8311 of 10001 in a bag).
-        self.profile_publisher = self.create_publisher(
-            JointState, 'road/profile', queue_depth(bool(use_sim_time)))
+        self.profile_publisher = leased_publisher(
+            self, JointState, 'road/profile', queue_depth(bool(use_sim_time)), self.qos_problems)
         self.diagnostics_publisher = self.create_publisher(
             DiagnosticArray, '/diagnostics', 10)
         self.samples_published = 0
@@ -106,9 +116,15 @@ class RoadProfileNode(Node):
             # One sample per period of simulated time, taken when /clock reaches it, the
             # first one at the first /clock message (time zero in a lockstep run). Best
             # effort, as rclpy's own /clock subscription, to match any clock publisher.
-            self.clock_subscription = self.create_subscription(
-                ClockMessage, '/clock', self.on_clock,
-                QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+            # One publisher of /clock in a lockstep graph, its plant: any other is foreign
+            # (a second graph on the domain), and nothing at all a set-up mistake.
+            self.clock_guard = PublisherGuard({'/clock': 'suspension_plant'}, self.log,
+                                              lambda topic: describe_publishers(self, topic))
+            self.clock_subscription = guarded_subscription(
+                self, ClockMessage, '/clock', self.on_clock,
+                QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT),
+                self.clock_guard, self.qos_problems)
+            self.clock_watch = ClockWatch(self.log, time.monotonic())
         else:
             self.sample_timer = self.create_timer(1.0 / self.params['rate_hz'], self.on_timer)
         self.diagnostics_timer = self.create_timer(
@@ -204,6 +220,13 @@ class RoadProfileNode(Node):
         elif self.integrator.rejected_count:
             level = DiagnosticStatus.WARN
             message += f', {self.integrator.rejected_count} odometry messages dropped'
+        if self.get_parameter('use_sim_time').value:
+            no_clock = self.clock_watch.check(self.count_publishers('/clock'), time.monotonic())
+            trouble = no_clock or self.clock_guard.trouble()
+            if trouble:
+                level, message = DiagnosticStatus.ERROR, trouble
+        if self.qos_problems.text:
+            level, message = DiagnosticStatus.ERROR, self.qos_problems.trouble()
         t, distance, speed = self._last_sample or (None, self.params['initial_distance'], 0.0)
         values = {
             'profile': self.params['profile'],
@@ -215,6 +238,9 @@ class RoadProfileNode(Node):
             'distance [m]': distance,
             'speed [m/s]': speed,
         }
+        if self.get_parameter('use_sim_time').value:
+            values.update(self.clock_guard.values())
+        values.update(self.qos_problems.values())
         if odometry:
             values['odometry received'] = self.odometry_received
             values['odometry dropped'] = self.integrator.rejected_count

@@ -6,10 +6,14 @@ import collections
 import functools
 import time
 
-from active_suspension.nodes.common import (
-    diagnostic_array, lean_publisher, lean_subscription, NodeLog)
+from active_suspension.contract import NODES, qos_reliable
+from active_suspension.nodes.common import diagnostic_array, lean_publisher, NodeLog
+from active_suspension.nodes.guard import (
+    describe_publishers, guarded_subscription, leased_qos, QosProblems)
 from active_suspension.nodes.messages import queue_depth
 from active_suspension.protocol.inputs import MAX_PENDING, StepInput
+from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
+from active_suspension.protocol.status import ERROR
 from active_suspension.protocol.step import StepProtocol, WATCHDOG_PERIOD
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
@@ -50,12 +54,13 @@ class StepNode(Node):
 
     """
 
-    def start_steps(self, logic, inputs, parsers, lockstep, dt, params, what):
+    def start_steps(self, logic, inputs, parsers, lockstep, dt, params, what, publisher):
         """
         Subscribe ``inputs`` (topic -> message type) and start the step protocol.
 
         ``parsers``: topic -> checked reader of a message; ``params``: the node's
-        ``input_*`` parameters; ``what``: its inputs in the texts (``'sensors'``).
+        ``input_*`` parameters; ``what``: its inputs in the texts (``'sensors'``);
+        ``publisher``: the node expected to publish every input (``suspension_plant``).
 
         """
         self.logic = logic
@@ -71,10 +76,27 @@ class StepNode(Node):
                                      params['input_timeout'], what, NodeLog(self))
         self._clock_ns = lambda: self.get_clock().now().nanoseconds
         self._window = (time.monotonic(), 0)
+        self.log = NodeLog(self)
+        self.qos_problems = QosProblems(self, self.log)
+        self.guard = PublisherGuard({topic: publisher for topic in inputs}, self.log,
+                                    lambda topic: describe_publishers(self, topic))
+        self.clock_watch = ClockWatch(self.log, time.monotonic()) \
+            if self.get_parameter('use_sim_time').value else None
+        # The QoS of each input as the contract gives it (the sensors best effort in
+        # realtime, so that a car's sensor drivers match).
+        spec = next(spec for spec in NODES.values() if spec.name == self.get_name())
+        endpoints = {e.name: e for e in spec.subscribes}
+
+        def qos(topic):
+            endpoint = endpoints.get(topic)
+            kind = endpoint.qos if endpoint is not None else 'graph'
+            return leased_qos(self.depth, qos_reliable(kind, lockstep))
+
         # Subscribed last: a matched subscription tells the plant this node is ready.
         self.input_subscriptions = [
-            lean_subscription(self, message_type, topic,
-                              functools.partial(self.on_input, topic), self.depth)
+            guarded_subscription(self, message_type, topic,
+                                 functools.partial(self.on_input, topic), qos(topic),
+                                 self.guard, self.qos_problems)
             for topic, message_type in inputs.items()]
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.diagnostics_timer = self.create_timer(
@@ -106,5 +128,12 @@ class StepNode(Node):
         if window:
             self._window = (now, steps_now)
         task, message, own = self.logic.describe(level, stale, self.protocol)
-        values = {**own, **values, **inputs}
+        trouble = [self.guard.trouble(), self.qos_problems.trouble()]
+        if self.clock_watch is not None:
+            trouble.append(self.clock_watch.check(self.count_publishers('/clock'), now))
+        trouble = '; '.join(t for t in trouble if t)
+        if trouble:
+            level, message = ERROR, f'{trouble}; {message}'
+        values = {**own, **values, **inputs, **self.guard.values(),
+                  **self.qos_problems.values()}
         self.diagnostics_publisher.publish(diagnostic_array(self, task, level, message, values))

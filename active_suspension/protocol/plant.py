@@ -6,6 +6,7 @@ import enum
 
 from active_suspension.model.road_input import hold_forcing, linear_hold
 from active_suspension.protocol.inputs import InputStatistics
+from active_suspension.protocol.publishers import PublisherGuard
 from active_suspension.protocol.stamps import InputError, StampWindow, step_time_ns
 from active_suspension.protocol.status import ERROR, OK, WARN
 import numpy as np
@@ -111,7 +112,8 @@ class PlantProtocol:
 
     def __init__(self, core, steps, rate_hz, lockstep, sensor_steps, actuator_steps,
                  command_timeout, window: StampWindow, graph, outbox, log,
-                 wait_for_recorder=False, now=0.0, road_table=None):
+                 wait_for_recorder=False, now=0.0, road_table=None, guard=None,
+                 max_lag=1.0):
         self.core, self.steps, self.rate_hz = core, int(steps), float(rate_hz)
         # lockstep: the road of each step from the configured profile (a RoadInput), the
         # road/profile samples its check
@@ -162,7 +164,15 @@ class PlantProtocol:
         self.rejected = {ROAD: 0, COMMAND: 0}
         self.rejected_reasons = {ROAD: {}, COMMAND: {}}
         self.other_steps = {ROAD: 0, COMMAND: 0}
-        self.publisher_counts = {ROAD: 0, COMMAND: 0}
+        #: the publishers of the inputs (foreign ones, conflicts); the node feeds it DDS's
+        #: matched and liveliness statuses, the watchdog the publisher counts
+        self.guard = guard if guard is not None else PublisherGuard(
+            {ROAD: 'road_profile', COMMAND: 'suspension_controller'}, log)
+        self.guard.on_foreign = self._foreign
+        self.conflict_steps = 0     # realtime: steps at zero force for a command conflict
+        self.max_lag = float(max_lag)   # realtime: how far behind the wall clock [s]
+        self.lag = 0.0                  # realtime: the largest lag seen [s]
+        self.behind = False             # realtime: stopped for falling behind
         self.inputs = {ROAD: InputStatistics(self.dt), COMMAND: InputStatistics(self.dt)}
         self.rate_window = (now, 0)
 
@@ -327,11 +337,12 @@ class PlantProtocol:
         elif self.phase is Phase.COMMAND:
             if now - self.phase_since > self.command_timeout:
                 if not self.fallback:
-                    self.log.warning(
+                    self.log.error(
                         f'no actuator/command for step {self.waiting_for} within '
                         f'{self.command_timeout:g} s: zero force until commands return')
                     self.fallback = True
                     self.fallbacks += 1
+                    self._report_now()
                 self.commands[self.waiting_for] = None      # stale: zero force
                 self.advance(now)
             elif now - self.last_resend > RESEND_PERIOD:
@@ -460,14 +471,44 @@ class PlantProtocol:
             self.log.warning(text)
 
     def check_publishers(self):
-        """Report more than one publisher on an input (a rogue node or a second graph)."""
+        """Give the guard the publisher counts now (the node's DDS events give it more)."""
         for topic in (ROAD, COMMAND):
-            count = self.graph.publisher_count(topic)
-            if count > 1 and count != self.publisher_counts[topic]:
-                self.log.warning(
-                    f'{count} publishers on {topic}: their messages conflict (the actuator '
-                    'model limits the applied force whoever sends it)')
-            self.publisher_counts[topic] = count
+            self.guard.poll(topic, self.graph.publisher_count(topic))
+
+    def _foreign(self):
+        # A foreign publisher matched on an input: said at once (the guard logged it).
+        self._report_now()
+
+    def _report_now(self):
+        report = getattr(self.graph, 'report', None)
+        if report is not None:
+            report()
+
+    def untrusted(self):
+        """
+        Return why the run's result is not the scenario's (texts; empty: it is).
+
+        Foreign publishers on an input (either mode); in lockstep, steps that went on with
+        zero force for want of their command; in realtime, no command in the whole run, or
+        a plant that fell more than ``realtime_max_lag`` behind the wall clock. A realtime
+        fallback to zero force is what a car does and is reported, not a reason.
+
+        """
+        reasons = []
+        for topic in self.guard.foreign_topics():
+            entry = self.guard.inputs[topic]
+            reasons.append(f'{entry.foreign} foreign publisher(s) on {topic} '
+                           f'({", ".join(entry.names) or "gone"})')
+        if self.lockstep and self.stale_steps:
+            reasons.append(f'{self.stale_steps} steps with zero force: no actuator/command '
+                           f'within command_timeout {self.command_timeout:g} s')
+        if not self.lockstep and self.latest_command is None and self.step > 0:
+            reasons.append('no actuator/command in the whole run (a controller on '
+                           'use_sim_time without /clock? a controller not running?)')
+        if self.behind:
+            reasons.append(f'stopped {self.lag:.3f} s behind the wall clock at step '
+                           f'{self.step} of {self.steps}')
+        return reasons
 
     # Realtime -------------------------------------------------------------------------
 
@@ -519,12 +560,30 @@ class PlantProtocol:
             force, received = self.latest_command
             if now - received <= self.command_timeout:
                 command, stale = force, False
-        if stale and self.latest_command is not None and not self.fallback:
-            self.log.warning(
+        if not stale and COMMAND in self.guard.conflicting():
+            # Two live publishers of commands: which is the controller's cannot be told,
+            # so neither is applied (passive, the safe state) while both are there.
+            command, stale = np.zeros(2), True
+            self.conflict_steps += 1
+        elif stale and self.latest_command is not None and not self.fallback:
+            self.log.error(
                 f'no new actuator/command for {self.command_timeout:g} s: zero force')
             self.fallback = True
             self.fallbacks += 1
+            self._report_now()
         self._finish_step(command, stale, now)
+        lag = now - self.deadline()
+        self.lag = max(self.lag, lag)
+        if lag > self.max_lag and self.phase is not Phase.FINISHED:
+            self.behind = True
+            self.log.error(
+                f'{lag:.3f} s behind the wall clock at step {self.step} (realtime_max_lag '
+                f'{self.max_lag:g} s): this machine cannot run the graph at '
+                f'{self.rate_hz:g} Hz in real time; stopping (lockstep mode runs at any '
+                'speed)')
+            self.phase = Phase.FINISHED
+            self.finished_at = now
+            self.outbox.finished_run()
 
     # Both modes -----------------------------------------------------------------------
 
@@ -551,7 +610,8 @@ class PlantProtocol:
         return (f'scenario finished: {self.steps} steps in {elapsed:.3f} s wall time '
                 f'(real-time factor {self.steps * self.dt / max(elapsed, 1e-9):.3f}), '
                 f'{self.stale_steps} without a command, {self.late_steps} late, '
-                f'{self.resends} resends')
+                f'{self.resends} resends'
+                + ('' if self.lockstep else f', largest lag {self.lag * 1e3:.1f} ms'))
 
     def status(self, now, clock_mode):
         """
@@ -568,8 +628,7 @@ class PlantProtocol:
         self.check_publishers()
         level, message = OK, self.phase.value
         stall = self.stall(now)
-        conflicts = [f'{count} publishers on {topic}'
-                     for topic, count in self.publisher_counts.items() if count > 1]
+        trouble = self.guard.trouble()
         if self.phase is Phase.STARTING:
             level, message = WARN, 'waiting for ' + ', '.join(
                 self.missing_peers(now) or ['the first step'])
@@ -580,14 +639,21 @@ class PlantProtocol:
         elif stall:     # held for a slow recorder: a warning; a missing road: an error
             level = WARN if self.phase is Phase.RECORDER else ERROR
             message = stall
-        elif conflicts:
-            level, message = WARN, ', '.join(conflicts) + ': conflict'
+        elif trouble:
+            level, message = ERROR, trouble + (
+                ': commands not applied (zero force)' if not self.lockstep and
+                COMMAND in self.guard.conflicting() else '')
         elif any(self.rejected.values()):
             level, message = WARN, f'{self.phase.value}, messages dropped'
         elif self.road_mismatches:
             level, message = WARN, 'road/profile differs from the configured road'
+        elif self.behind:
+            level, message = ERROR, f'stopped: {self.lag:.3f} s behind the wall clock'
         elif not self.lockstep and self.phase is Phase.RUNNING and rate < 0.9 * self.rate_hz:
-            level, message = WARN, 'running below rate_hz'
+            level, message = ERROR, (
+                f'running below rate_hz ({rate:.0f} of {self.rate_hz:g} Hz), '
+                f'{max(now - self.deadline(), 0.0):.3f} s '
+                'behind the wall clock')
         values = {
             'clock_mode': clock_mode,
             'step': self.step,
@@ -616,9 +682,12 @@ class PlantProtocol:
             values[f'{topic} dropped'] = self.rejected[topic]
             for reason, count in sorted(self.rejected_reasons[topic].items()):
                 values[f'{topic} dropped {reason}'] = count
-            values[f'{topic} publishers'] = self.publisher_counts[topic]
             if self.lockstep:
                 values[f'{topic} for other steps'] = self.other_steps[topic]
+        values.update(self.guard.values())
+        if not self.lockstep:
+            values['steps at zero force for a command conflict'] = self.conflict_steps
+            values['largest lag behind the wall clock [s]'] = self.lag
         values.update(limit_values(self.core.limit_counts()))
         return level, message, values
 
