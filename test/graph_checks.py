@@ -72,14 +72,15 @@ def direct_metrics(columns, acceleration=None):
     """
     Compute the measures straight from the columns, without the report or the summary.
 
-    ``acceleration``: the centre's acceleration for Wk; by default the central difference of
-    ``v_center``, as a bag gives it. Travel: body minus road (the paper's model, no wheels).
+    ``acceleration``: the centre's acceleration for Wk; by default the mean over each step,
+    the difference of ``v_center`` over the step. Travel: body minus road (the paper's model,
+    no wheels).
     Actuator energies: the steps of the simulator's exact work ``W_act_*`` split by sign.
 
     """
     fs = 1.0 / (columns['t'][1] - columns['t'][0])
     if acceleration is None:
-        acceleration = np.gradient(columns['v_center'], 1.0 / fs)
+        acceleration = np.diff(columns['v_center']) * fs
     result = {name: (peak(columns[name]), rms(columns[name]))
               for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'pitch')}
     result['a_w'] = weighted_rms('Wk', acceleration, fs)

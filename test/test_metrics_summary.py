@@ -15,7 +15,7 @@ import json
 import math
 from pathlib import Path
 
-from active_suspension.metrics import frequency_weighting
+from active_suspension.metrics import frequency_weighting, weighted_rms
 from active_suspension.metrics.summary import complete_columns, summarize, time_step
 from active_suspension.sim.offline import simulate
 import numpy as np
@@ -179,6 +179,34 @@ def test_comfort_of_a_sine_and_what_a_short_record_lacks():
     short = summarize({'t': t[:500], 'a_center': accel[:500]})
     assert short['comfort']['mtvv'] is None              # shorter than the 1 s window
     json.dumps(short, allow_nan=False)
+
+
+def test_comfort_weights_the_mean_acceleration_of_each_step_not_its_samples():
+    """
+    A held force that cancels a smooth one at every step's start: the samples there say 0.
+
+    The acceleration ``A (sin(w t) - sin(w t[k]))`` over step k (a spring force and a force
+    held from the step's start, as an actuator's) is zero at every ``t[k]+``, yet the body
+    feels ``A w (t - t[k]) cos(w t[k])``, about ``A w dt / 2 cos(w t)`` averaged over each
+    step. Its a_w, weighted at 50 times the rate, is what the step means of the exact
+    velocity give, to 1e-4 (the box filter of one step is 6e-5 low at 6 Hz; measured 2e-6).
+
+    """
+    amplitude, w, dt, steps, fine = 1.0, 2 * np.pi * 6.0, 1.0 / FS, 20000, 50
+    t = np.arange(steps + 1) * dt
+    start = t[:-1]
+    gain = -amplitude / w * (np.cos(w * t[1:]) - np.cos(w * start)) \
+        - amplitude * dt * np.sin(w * start)
+    velocity = np.concatenate(([0.0], np.cumsum(gain)))
+    held = np.repeat(np.sin(w * start), fine)
+    inside = np.repeat(start, fine) + np.tile((np.arange(fine) + 0.5) / fine * dt, steps)
+    truth = weighted_rms('Wk', amplitude * (np.sin(w * inside) - held), FS * fine)
+    columns = {'t': t, 'v_center': velocity, 'a_center': np.zeros_like(t)}
+    comfort = summarize(columns)['comfort']
+    assert comfort['signal'] == 'v_center: mean acceleration over each step'
+    assert truth > 0.01 * amplitude
+    assert comfort['a_w'] == pytest.approx(truth, rel=1e-4)
+    assert summarize({'t': t, 'a_center': columns['a_center']})['comfort']['a_w'] == 0.0
 
 
 def test_tire_load_relative_to_static_and_the_smallest_tire_force():

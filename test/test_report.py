@@ -8,7 +8,8 @@ of an offline run directory must give its ``summary.json`` again, every number; 
 are also computed here a second time straight from ``timeseries.csv`` with
 :mod:`active_suspension.metrics`. A bag of the same runs is written by another writer
 (rosbags directly, sqlite3 storage) and its report must give the offline run's numbers where
-the bag carries or derives them exactly, and the acceleration's where it derives it.
+the bag carries or derives them exactly: the comfort measures too, which weight the mean
+acceleration over each step, exact from the velocity samples.
 
 """
 
@@ -32,6 +33,7 @@ from rosbags.typesys import get_typestore, Stores
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIO = REPO / 'config' / 'paper_bump.yaml'
+SEDAN_ISO = REPO / 'config' / 'sedan_iso_c.yaml'
 POINTS = ('front', 'center', 'rear')
 AXLES = ('front', 'rear')
 MIN_PNG_BYTES = 10_000
@@ -156,7 +158,7 @@ def test_offline_report_equals_metrics_of_its_timeseries(offline_runs, offline_r
     for name, values in runs[mode].columns.items():     # the CSV holds the run exactly
         np.testing.assert_array_equal(columns[name], values)
     metrics = offline_report.metrics[mode]
-    assert_metrics_equal(metrics, direct_metrics(columns, columns['a_center']), rtol=1e-9)
+    assert_metrics_equal(metrics, direct_metrics(columns), rtol=1e-9)
     summary = json.loads((out / mode / 'summary.json').read_text())
     assert metrics == run_description(summary)          # every number, bit for bit
     assert metrics['samples'] == 10001
@@ -209,10 +211,6 @@ def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, tmp_pat
     metrics = report.metrics[run.label]
     assert_metrics_equal(metrics, direct_metrics(columns), rtol=1e-9)
     assert_bag_gives_the_summary(metrics, runs[mode].summary)
-    # the acceleration derived from the velocity: not the exact one (see complete_columns)
-    exact = runs[mode].summary['comfort']
-    for name in ('a_w', 'vdv'):
-        assert metrics['comfort'][name] == pytest.approx(exact[name], rel=0.01)
 
 
 def assert_bag_gives_the_summary(metrics, summary):
@@ -222,6 +220,7 @@ def assert_bag_gives_the_summary(metrics, summary):
         for name, value in summary[block].items():    # pitch from the IMU's quaternion
             assert metrics[block][name] == (pytest.approx(value, rel=1e-12)
                                             if name == 'pitch' else value), (block, name)
+    assert metrics['comfort'] == summary['comfort']    # the step means of the same velocity
     assert metrics['travel'] == summary['travel']
     assert metrics['road_power'] == summary['road_power']
     for axle in AXLES:
@@ -288,6 +287,46 @@ def test_bag_of_a_sedan_run_derives_the_deflection_and_has_no_tire_load(sedan_ru
         assert metrics['travel'] == summary['travel']
         assert metrics['actuator']['total']['energy_net'] == pytest.approx(
             summary['actuator']['total']['energy_net'], rel=1e-9)
+
+
+@pytest.fixture(scope='module')
+def sedan_iso_run(tmp_path_factory):
+    """Simulate the sedan over the ISO 8608 class C road, active, 5 s of it; write it."""
+    out = tmp_path_factory.mktemp('sedan_iso_c') / 'active'
+    run = simulate(SEDAN_ISO, mode='active', overrides={'suspension_plant': {'duration': 5.0}})
+    run.write(out)
+    return out, run
+
+
+def test_simulate_and_report_give_one_answer_for_a_run_directory_and_its_bag(
+        sedan_iso_run, tmp_path):
+    """
+    One run, three paths (simulate's summary.json, its directory, a bag of it): one answer.
+
+    The bag carries the run's states bit for bit, so every measure made of them is equal bit
+    for bit: the comfort measures weight the mean acceleration over each step, which the
+    velocity samples give exactly, and travel is the deflection, body minus wheel.
+
+    """
+    directory, run = sedan_iso_run
+    summary = json.loads((directory / 'summary.json').read_text())
+    bag = write_bag_with_rosbags(tmp_path / 'iso_active_bag', run.columns)
+    report = write_report([directory, bag], tmp_path / 'report')
+    offline, recorded = (report.metrics[label] for label in ('active', 'iso_active_bag'))
+    assert offline == run_description(summary)
+    assert recorded['comfort'] == summary['comfort']
+    assert recorded['travel'] == summary['travel']
+    for block in ('peak_abs', 'rms'):
+        for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'v_center', 'v_rear'):
+            assert recorded[block][name] == summary[block][name], (block, name)
+    deflection = run.columns['deflection_front']
+    assert summary['travel']['front']['max_abs'] == np.max(np.abs(deflection))
+    # body minus road also holds the tire's deflection: not the suspension travel
+    body_minus_road = np.max(np.abs(run.columns['z_front'] - run.columns['z_road_front']))
+    assert abs(body_minus_road / np.max(np.abs(deflection)) - 1.0) > 0.01
+    row = next(line for line in report.markdown_path.read_text().splitlines()
+               if line.startswith('| a_w, Wk-weighted'))
+    assert row.count(f'| {summary["comfort"]["a_w"]:.4g} ') == 2, row
 
 
 def test_a_bag_with_a_missing_state_is_refused(offline_runs, tmp_path):

@@ -182,9 +182,8 @@ def complete_columns(columns, wheelbase=None):
       of a bag's equivalent force (Eq. 2), not the offline column;
     * ``a_center``: the central difference of ``v_center`` (``numpy.gradient``, one-sided at
       the ends): the mean acceleration over the two steps around ``t[k]``, not the
-      acceleration at ``t[k]+``; it smooths what the held inputs make jump at each step, so
-      its Wk-weighted measures differ from the exact ones (0.05 % passive, 1.2 % active on
-      the sedan over the ISO C road, whose active loop feeds sensor noise to the actuators);
+      acceleration at ``t[k]+``; the comfort measures weight neither, but the mean over
+      each step (:func:`comfort_acceleration`), which the velocity gives exactly;
     * ``pitch``, ``pitch_rate``: ``(z_rear - z_front) / wheelbase`` and its rate, exact for
       the rigid body, when a wheelbase is given.
 
@@ -230,6 +229,47 @@ def complete_columns(columns, wheelbase=None):
     return col, derived
 
 
+def comfort_acceleration(columns):
+    """
+    Return the vertical acceleration of the mass centre that the comfort measures weight.
+
+    Parameters
+    ----------
+    columns : dict of str -> ndarray
+        A run's columns: ``t`` and ``v_center`` (or, without it, ``a_center``).
+
+    Returns
+    -------
+    (ndarray, ndarray, str) or None
+        Times [s], accelerations [m/s^2] and what they are; None without ``v_center`` and
+        ``a_center``. With ``v_center``: the mean acceleration over each step,
+        ``(v_center[k+1] - v_center[k]) / dt``, at the step's middle (one value fewer than
+        samples); else the ``a_center`` samples.
+
+    Notes
+    -----
+    The step means are exact wherever the velocity samples are (an offline run and a bag
+    of it give the same bits), and they are the acceleration averaged over each step: a
+    box filter of one step, ``sin(pi f dt) / (pi f dt)``, 2e-4 low at 10 Hz and 7e-4 at
+    20 Hz for 1 kHz. Samples of the acceleration at ``t[k]+`` are not an average: the
+    actuator force is held over each step while the spring and damper forces move, so the
+    samples see the two half a step apart. Where the two nearly cancel (an active run) that
+    counts: for the sedan over the ISO C road (30 s, active) the a_w of the ``t[k]+``
+    samples is 1.2 % below that of the acceleration drawn linearly between its exact values
+    at both ends of each step (weighted at 20 kHz); the step means are 1.6e-4 below it, a
+    central difference of the velocity (a bag's ``a_center``) 6e-4.
+
+    """
+    if 'v_center' in columns:
+        t, velocity = columns['t'], columns['v_center']
+        dt = time_step(t)
+        return (0.5 * (t[:-1] + t[1:]), np.diff(velocity) / dt,
+                'v_center: mean acceleration over each step')
+    if 'a_center' in columns:
+        return columns['t'], columns['a_center'], 'a_center samples'
+    return None
+
+
 def summarize(columns, static_loads=None, counts=None):
     """
     Summarise a run: peaks, r.m.s. values, comfort, travel, tire load, actuator, energies.
@@ -252,10 +292,11 @@ def summarize(columns, static_loads=None, counts=None):
         JSON-ready (no NaN: a measure that does not exist is None).
         ``samples``; ``dt``, ``duration`` [s];
         ``peak_abs``, ``rms``: per signal of :data:`SIGNALS` [m, m/s, rad];
-        ``comfort`` (with ``a_center``): ISO 2631-1 measures of the vertical acceleration of
-        the mass centre with the Wk weighting, whose filter starts at rest with the record:
-        ``a_w`` (weighted r.m.s. [m/s^2]), ``vdv`` [m/s^1.75], ``mtvv`` (1 s running r.m.s.;
-        None for less than 1 s), ``peak`` (of the weighted signal), ``crest_factor``, and
+        ``comfort`` (with ``v_center`` or ``a_center``): ISO 2631-1 measures of the vertical
+        acceleration of the mass centre (:func:`comfort_acceleration`, named in ``signal``)
+        with the Wk weighting, whose filter starts at rest with the record: ``a_w``
+        (weighted r.m.s. [m/s^2]), ``vdv`` [m/s^1.75], ``mtvv`` (1 s running r.m.s.; None
+        for less than 1 s), ``peak`` (of the weighted signal), ``crest_factor``, and
         of the unweighted acceleration ``rms_unweighted`` and ``peak_unweighted``;
         ``travel``: per axle ``max_abs``, ``peak_to_peak``, ``rms`` of ``deflection_*`` [m];
         ``tire_load``: per axle ``rms``, ``peak`` [N], ``relative_rms``, ``relative_peak``
@@ -293,8 +334,9 @@ def summarize(columns, static_loads=None, counts=None):
         if name in columns:
             summary['peak_abs'][name] = peak(columns[name])
             summary['rms'][name] = rms(columns[name])
-    if 'a_center' in columns:
-        summary['comfort'] = _comfort(columns['a_center'], 1.0 / dt)
+    accel = comfort_acceleration(columns)
+    if accel is not None:
+        summary['comfort'] = _comfort(accel[1], 1.0 / dt, accel[2])
     if _have(columns, 'deflection_{}'):
         summary['travel'] = {axle: asdict(suspension_travel(columns[f'deflection_{axle}']))
                              for axle in AXLES}
@@ -334,9 +376,9 @@ def _finite(value):
     return value if math.isfinite(value) else None
 
 
-def _comfort(accel, fs):
+def _comfort(accel, fs, signal):
     measures = comfort_metrics('Wk', accel, fs)
-    return {'weighting': 'Wk', 'a_w': measures.rms, 'vdv': measures.vdv,
+    return {'weighting': 'Wk', 'signal': signal, 'a_w': measures.rms, 'vdv': measures.vdv,
             'mtvv': _finite(measures.mtvv), 'peak': measures.peak,
             'crest_factor': _finite(measures.crest_factor),
             'rms_unweighted': rms(accel), 'peak_unweighted': peak(accel)}
