@@ -24,17 +24,26 @@ import signal
 import threading
 import time
 
+from active_suspension.contract import EXIT_UNTRUSTED, LIVELINESS_LEASE, UNTRUSTED_LOG
 from diagnostic_msgs.msg import DiagnosticArray
 from graph_checks import (
     assert_equals_offline, bad_joint_states, latest_status, level_of, wait_status)
 import numpy as np
 import pytest
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.duration import Duration
+from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from ros_process import (
     describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.slow
+
+#: What a publisher of the plant's inputs must offer to be heard: reliable, a liveliness
+#: lease (the plant's subscriptions ask for one, docs/faults.md); a publisher without one
+#: does not match, and is named on /diagnostics as incompatible QoS.
+PLANT_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                             liveliness=LivelinessPolicy.AUTOMATIC,
+                             liveliness_lease_duration=Duration(seconds=LIVELINESS_LEASE))
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 DURATION = 2.0  # [s] simulated, lockstep
@@ -76,7 +85,7 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
         'suspension_plant': {'duration': DURATION, 'command_timeout': 10.0}})
     state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    qos = PLANT_INPUT_QOS
     bad = plant_injections()
     publishers = {topic: probe.node.create_publisher(JointState, f'/{topic}', qos)
                   for topic in bad}
@@ -87,7 +96,13 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
         describe_all(processes)
     inject(publishers, bad)
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
-    assert plant.wait(5.0) == 0, plant.describe()
+    # The test's publishers are foreign to the graph: the run, equal to the offline one as
+    # every bad message was dropped, still ends untrusted, naming them.
+    assert plant.wait(5.0) == EXIT_UNTRUSTED, plant.describe()
+    untrusted = next(line for line in plant.output.splitlines() if UNTRUSTED_LOG in line)
+    for topic in bad:
+        assert f'1 foreign publisher(s) on {topic}' in untrusted, untrusted
+    assert '/test_probe (gid ' in untrusted, untrusted
 
     error, _ = assert_equals_offline(state.settled(), scenario, 'active')
     status = wait_for(lambda: latest_status(diagnostics, PLANT), 5.0)
@@ -104,7 +119,8 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
         print(f'  {topic}: injected {sum(expected.values())}, dropped '
               f'{values[f"{topic} dropped"]} ({expected})')
         assert int(values[f'{topic} publishers']) == 2     # the test's and the node's
-    assert level_of(level) == 1 and 'dropped' in message or 'publishers' in message, message
+        assert int(values[f'{topic} foreign publishers']) == 1
+    assert level_of(level) == 2 and 'publishers on' in message, message
 
 
 def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(
@@ -175,6 +191,8 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
     scenario = scenario_copy(PAPER, tmp_path / 'realtime_step.yaml', {
         'road_profile': {'profile': 'step', 'step.height': 0.05, 'step.start_distance': -10.0},
         'suspension_plant': {'clock_mode': 'realtime', 'duration': 120.0,
+                             # a fault test, not a timing one: room for a loaded machine
+                             'realtime_max_lag': 30.0,
                              'command_timeout': COMMAND_TIMEOUT,
                              'actuator': {'max_force': MAX_FORCE, 'max_rate': MAX_RATE}}})
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
@@ -187,7 +205,7 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
         describe_all(processes)
 
     # A rogue publisher: +-1 MN alternating, stamped now, at about 1 kHz for 1 s.
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    qos = PLANT_INPUT_QOS
     rogue = probe.node.create_publisher(JointState, '/actuator/command', qos)
     assert wait_for(lambda: rogue.get_subscription_count() > 0, 20.0)
     start = time.monotonic()
@@ -239,5 +257,9 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
     seen, status = wait_status(diagnostics, PLANT, lambda s: level_of(s[0]) < 2, 20.0,
                                len(diagnostics.snapshot()))
     assert seen, status
+    # the restarted controller replaced the killed one (its liveliness lease ran out): not
+    # a conflict, not foreign
+    assert int(status[2]['actuator/command foreign publishers']) == 1, status  # the rogue
+    assert int(status[2]['actuator/command replaced publishers']) == 1, status
     print(f'controller restarted: the law back {back - restarted:.2f} s later, plant '
           f'{status[1]!r}')

@@ -74,6 +74,8 @@ def run_graph(launcher, scenario, relay):
 def test_loss_and_jitter_degrade_the_realtime_loop_gracefully(launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': DURATION,
+                             # a fault test, not a timing one: room for a loaded machine
+                             'realtime_max_lag': 30.0,
                              'command_timeout': 0.05},
         'road_profile': {'pulse.start_distance': BUMP_AT}})
     passive = simulate(scenario, mode='passive').summary['peak_abs']

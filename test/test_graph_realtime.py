@@ -28,6 +28,9 @@ RATE = 1000.0  # [Hz]
 def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': DURATION,
+                             # the test reports the lag (a loaded machine falls
+                             # behind at times); a plant that stops for it fails it
+                             'realtime_max_lag': 30.0,
                              # a command older than this is not applied (nor
                              # after this long without one): room for a loaded machine
                              'command_timeout': 0.2}})

@@ -19,6 +19,11 @@ from rclpy.qos import (
     DurabilityPolicy, LivelinessPolicy, QoSPolicyKind, QoSProfile, ReliabilityPolicy)
 
 
+#: The liveliness lease a leased input asks for [s]: the publishers' own
+#: (LIVELINESS_LEASE) and any up to twice as long match.
+REQUESTED_LEASE = 2.0 * LIVELINESS_LEASE
+
+
 def _policy_name(enum, value):
     try:
         return enum(value).name
@@ -113,6 +118,28 @@ def guarded_subscription(node, message_type, topic, callback, qos, guard=None, p
         use_default_callbacks=False)
     return node.create_subscription(message_type, topic, callback, qos,
                                     event_callbacks=events, raw=raw)
+
+
+def input_qos(depth, reliable=True, lease=False):
+    """
+    Return keep-last ``depth`` QoS for an input subscription.
+
+    ``lease`` False: no liveliness lease asked for (the default, infinite), so that it
+    matches every publisher, with or without one (the estimator's and controller's inputs,
+    which sensor drivers of a car may publish). ``lease`` True: a lease of
+    :data:`REQUESTED_LEASE` asked for, which DDS needs to tell the subscription when a
+    publisher is no longer alive (a killed controller, replaced by its restart); a
+    publisher that offers none (or a longer one) does not match, and is reported as
+    incompatible QoS by name (the plant's road/profile and actuator/command, which only the
+    graph's nodes publish).
+
+    """
+    qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE if reliable
+                     else ReliabilityPolicy.BEST_EFFORT)
+    if lease:
+        qos.liveliness = LivelinessPolicy.AUTOMATIC
+        qos.liveliness_lease_duration = Duration(seconds=REQUESTED_LEASE)
+    return qos
 
 
 def leased_qos(depth, reliable=True):

@@ -27,7 +27,7 @@ from active_suspension.nodes.common import (
     answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
 from active_suspension.nodes.guard import (
-    describe_publishers, guarded_subscription, leased_publisher, leased_qos, QosProblems)
+    describe_publishers, guarded_subscription, input_qos, leased_publisher, QosProblems)
 from active_suspension.nodes.messages import (
     clock_message, command_values, joint_state, joint_values, queue_depth, sensor_messages,
     stamp_ns, truth_road_force, VALUE_LIMIT)
@@ -181,7 +181,8 @@ class PlantNode(Node):
         self.guard = PublisherGuard({ROAD: 'road_profile', COMMAND: 'suspension_controller'},
                                     self.log, lambda topic: describe_publishers(self, topic))
         self.subscriptions_by_topic = {
-            topic: guarded_subscription(self, JointState, topic, callback, leased_qos(depth),
+            topic: guarded_subscription(self, JointState, topic, callback,
+                                        input_qos(depth, lease=True),
                                         self.guard, self.qos_problems)
             for topic, callback in ((ROAD, self.on_road), (COMMAND, self.on_command))}
         if lockstep:

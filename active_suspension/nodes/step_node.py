@@ -9,7 +9,7 @@ import time
 from active_suspension.contract import NODES, qos_reliable
 from active_suspension.nodes.common import diagnostic_array, lean_publisher, NodeLog
 from active_suspension.nodes.guard import (
-    describe_publishers, guarded_subscription, leased_qos, QosProblems)
+    describe_publishers, guarded_subscription, input_qos, QosProblems)
 from active_suspension.nodes.messages import queue_depth
 from active_suspension.protocol.inputs import MAX_PENDING, StepInput
 from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
@@ -90,7 +90,7 @@ class StepNode(Node):
         def qos(topic):
             endpoint = endpoints.get(topic)
             kind = endpoint.qos if endpoint is not None else 'graph'
-            return leased_qos(self.depth, qos_reliable(kind, lockstep))
+            return input_qos(self.depth, qos_reliable(kind, lockstep))
 
         # Subscribed last: a matched subscription tells the plant this node is ready.
         self.input_subscriptions = [

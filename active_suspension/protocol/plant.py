@@ -607,8 +607,8 @@ class PlantProtocol:
         """Return the end-of-run log line: steps, wall time, real-time factor, counts."""
         end = self.finished_at if self.finished_at is not None else now
         elapsed = end - (self.started_at if self.started_at is not None else end)
-        return (f'scenario finished: {self.steps} steps in {elapsed:.3f} s wall time '
-                f'(real-time factor {self.steps * self.dt / max(elapsed, 1e-9):.3f}), '
+        return (f'scenario finished: {self.step} steps in {elapsed:.3f} s wall time '
+                f'(real-time factor {self.step * self.dt / max(elapsed, 1e-9):.3f}), '
                 f'{self.stale_steps} without a command, {self.late_steps} late, '
                 f'{self.resends} resends'
                 + ('' if self.lockstep else f', largest lag {self.lag * 1e3:.1f} ms'))
@@ -640,9 +640,11 @@ class PlantProtocol:
             level = WARN if self.phase is Phase.RECORDER else ERROR
             message = stall
         elif trouble:
-            level, message = ERROR, trouble + (
-                ': commands not applied (zero force)' if not self.lockstep and
-                COMMAND in self.guard.conflicting() else '')
+            # a conflict now, or in lockstep a run that took foreign inputs: an error; a
+            # realtime stranger that has left: a warning (the run's end says it)
+            level = ERROR if self.lockstep or self.guard.conflicting() else WARN
+            message = trouble + (': commands not applied (zero force)' if not self.lockstep
+                                 and COMMAND in self.guard.conflicting() else '')
         elif any(self.rejected.values()):
             level, message = WARN, f'{self.phase.value}, messages dropped'
         elif self.road_mismatches:
