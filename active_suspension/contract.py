@@ -34,6 +34,10 @@ PEAK_LOG = 'peak |z| [m]:'
 #: reasons after it, and exit code :data:`EXIT_UNTRUSTED`.
 UNTRUSTED_LOG = 'run not trusted:'
 EXIT_UNTRUSTED = 3
+#: Every PROGRESS_PERIOD of wall time while it steps, the plant logs a line that starts so:
+#: ``progress: 3.000 of 10.000 s simulated, real-time factor 0.41`` (bringup prints it).
+PROGRESS_LOG = 'progress:'
+PROGRESS_PERIOD = 5.0
 
 
 # Topics ---------------------------------------------------------------------------------

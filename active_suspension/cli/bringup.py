@@ -39,6 +39,7 @@ import os
 from pathlib import Path
 import random
 import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -47,10 +48,13 @@ from active_suspension import contract
 from active_suspension.cli.processes import (  # noqa: F401 (find_executable: for bench/)
     find_executable, node_environment, NodeProcess, require_executable, ros_command,
     stop_all)
-from active_suspension.contract import PEAK_LOG
+from active_suspension.contract import (
+    EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
+from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
-from active_suspension.scenario import load_scenario
+from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
+from active_suspension.scenario import load_scenario, ScenarioError
 
 #: Start order of a run's four nodes (the controller last, so the lockstep plant starts once
 #: the others listen), by executable.
@@ -64,8 +68,17 @@ PARAMETER_TABLES = {executable: spec.parameters for executable, spec in contract
 #: lockstep paper scenario runs at a real-time factor of about 0.25 on a loaded 2-core
 #: machine, 40 s for its 10 s).
 TIMEOUT_BASE, TIMEOUT_PER_SECOND = 60.0, 20.0
-#: Exit code of a run ended by ``--timeout``.
-EXIT_TIMEOUT = 3
+#: Exit code of a run that failed or cannot be trusted: ended by ``--timeout``, a node that
+#: died, foreign publishers on the graph's inputs, no ``/clock``, steps without their
+#: command (the reason is printed, and in the ``--summary``).
+EXIT_TIMEOUT = EXIT_FAILED = EXIT_UNTRUSTED
+#: Exit code of a run stopped by Ctrl-C (the shell's for SIGINT).
+EXIT_INTERRUPTED = 130
+#: Log lines of a node that end a run at once: a foreign publisher, no /clock.
+STOP_LOGS = (FOREIGN_LOG, NO_CLOCK_LOG)
+#: Wall time bringup lets such a node go on, to name what it found [s] (the plant's status
+#: and its refreshed names come once a second).
+STOP_NAMING_WAIT = 1.5
 #: What the plant waits for from each node, in the graph's lockstep order.
 WAITS_FOR = contract.waits_for()
 
@@ -87,6 +100,10 @@ def add_arguments(parser):
                         help="directory for the nodes' output (default: a temporary one)")
     parser.add_argument('--summary', default=None,
                         help="write the run's summary (peaks, exit codes) as JSON to this file")
+    parser.add_argument('--shared-domain', action='store_true',
+                        help='start even if the domain has a graph of the package running '
+                             '(its nodes would see each other: the runs stop, naming the '
+                             'foreign publishers)')
     parser.add_argument('--timeout', type=float, default=None, metavar='S',
                         help='wall time a run may take, start-up included, before bringup '
                              'stops it and names what the plant waits for (default: '
@@ -177,18 +194,24 @@ class Graph:
         """Return what a node printed."""
         return (self.log_dir / f'{name}.log').read_text(errors='replace')
 
-    def wait(self, timeout=None):
+    def wait(self, timeout=None, progress=None):
         """
         Wait until the plant ends, a node dies or ``timeout`` [s] of wall time passes.
+
+        ``progress(text)`` is called with the plant's newest progress line every
+        :data:`~active_suspension.contract.PROGRESS_PERIOD` (or what the plant waits for
+        before it runs).
 
         Returns
         -------
         (str, int) or None
             The failing node and its exit code (``('timeout', EXIT_TIMEOUT)`` after the
-            timeout), or None when the plant ended the scenario.
+            timeout; ``(node, 'stop')`` for a node that logged one of :data:`STOP_LOGS`),
+            or None when the plant ended the scenario.
 
         """
         deadline = None if not timeout else time.monotonic() + timeout
+        said = time.monotonic()
         while True:
             for name, process in self.processes.items():
                 code = process.poll()
@@ -197,9 +220,49 @@ class Graph:
                 if name == 'plant' and code == 0:
                     return None
                 return name, code
+            if self.stop_line() is not None:
+                # a moment for the node to name the publisher (discovery may tell its
+                # node's name a little after it matched)
+                time.sleep(STOP_NAMING_WAIT)
+                return self.stop_line()[0], 'stop'
             if deadline is not None and time.monotonic() > deadline:
                 return 'timeout', EXIT_TIMEOUT
+            if progress is not None and time.monotonic() - said >= PROGRESS_PERIOD:
+                said = time.monotonic()
+                progress(self.progress_line())
             time.sleep(POLL_PERIOD)
+
+    def stop_line(self):
+        """Return ``(node, text)`` of a node that logged a STOP_LOGS line (its last), or None."""
+        for name in self.processes:
+            try:
+                text = self.output(name)
+            except OSError:
+                continue
+            lines = [line for line in text.splitlines()
+                     if any(marker in line for marker in STOP_LOGS)]
+            if lines:
+                return name, lines[-1].split(']: ', 1)[-1].strip()
+        return None
+
+    def last_line(self, name, marker):
+        """Return the text after ``marker`` in the last line of ``name`` that has it, or None."""
+        try:
+            lines = self.output(name).splitlines()
+        except OSError:
+            return None
+        for line in reversed(lines):
+            if marker in line:
+                return line.split(marker, 1)[1].strip()
+        return None
+
+    def progress_line(self):
+        """Return the plant's newest progress line, or what it says it waits for."""
+        text = self.last_line('plant', PROGRESS_LOG)
+        if text is not None:
+            return text
+        last = self.plant_last_message()
+        return f'starting: {last}' if last else 'starting the nodes'
 
     def states(self):
         """Return each running process's state letter from /proc (``'T'``: stopped)."""
@@ -262,8 +325,48 @@ def _peaks(plant_output):
     return {}
 
 
+def bag_note(record):
+    """Return what is known of the bag ``record`` after a run: closed and its messages."""
+    metadata = Path(record) / 'metadata.yaml'
+    try:
+        import yaml
+        info = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
+        return f'bag closed: {int(info["message_count"])} messages in {record}'
+    except (OSError, KeyError, TypeError, ValueError):
+        return (f'bag {record} not closed (no metadata.yaml): `suspension reindex {record}` '
+                'rebuilds it')
+    except Exception as error:  # noqa: B902 (yaml's errors: the file is unreadable)
+        return f'bag {record}: metadata.yaml unreadable ({error})'
+
+
+def failure_reason(graph, failure, timeout):
+    """Return the one-line reason of a failed run (``failure``: what Graph.wait returned)."""
+    name, code = failure
+    if name == 'timeout':
+        return graph.stall_report(timeout)
+    if name == 'Ctrl-C':
+        return 'stopped by Ctrl-C'
+    if code == 'stop':
+        return f'{name}: {graph.stop_line()[1]}'
+    if name == 'plant' and code == EXIT_UNTRUSTED:
+        reasons = graph.last_line('plant', UNTRUSTED_LOG)
+        return f'the plant ran, but {UNTRUSTED_LOG} {reasons or "(see its output)"}'
+    how = f'exit code {code}'
+    if code is not None and code < 0:
+        how += f', killed by {signal.Signals(-code).name}'
+    return f'{name} failed ({how})'
+
+
 def run_graph(file, lockstep, mode, args, log_dir):
-    """Run the graph once; return (exit code, summary)."""
+    """
+    Run the graph once; return (exit code, summary).
+
+    The summary (peaks, exit codes, wall time, the bag) is written also for a run that
+    failed, with ``failure``: the reason in one line. The exit code is 0, or
+    :data:`EXIT_FAILED` for a run that failed or cannot be trusted (the reason printed),
+    or :data:`EXIT_INTERRUPTED` after Ctrl-C.
+
+    """
     record = args.record
     if record and args.mode == 'both':
         record = f'{record}_{mode}'
@@ -271,47 +374,58 @@ def run_graph(file, lockstep, mode, args, log_dir):
                   graph_environment(args.domain_id), log_dir)
     timeout = args.timeout
     started = time.monotonic()
-    print(f'{mode or "scenario"}: starting {", ".join(graph.commands)} on ROS_DOMAIN_ID '
+    label = mode or 'scenario'
+    print(f'{label}: starting {", ".join(graph.commands)} on ROS_DOMAIN_ID '
           f'{graph.environment["ROS_DOMAIN_ID"]} (output in {log_dir})', flush=True)
+
+    def progress(text):
+        print(f'{label}: {time.monotonic() - started:.0f} s: {text}', flush=True)
+
     failure = None
     try:
         graph.start()
-        failure = graph.wait(timeout)
-        if failure is not None and failure[0] == 'timeout':
-            stall = graph.stall_report(timeout)
+        failure = graph.wait(timeout, progress)
     except KeyboardInterrupt:
-        failure = ('Ctrl-C', 130)
+        failure = ('Ctrl-C', EXIT_INTERRUPTED)
     finally:
-        codes = graph.stop()
+        try:
+            codes = graph.stop()
+        except KeyboardInterrupt:     # a second Ctrl-C: stop harder, say so
+            codes = graph.stop()
     elapsed = time.monotonic() - started
     summary = {'mode': mode, 'exit_codes': codes, 'wall_time': elapsed,
                'peak_abs_displacement': _peaks(graph.output('plant')), 'log_dir': str(log_dir)}
     if record:
         summary['bag'] = record
-    if failure is not None and failure[0] == 'timeout':
-        summary['timeout'] = stall
-        print(f'suspension bringup: {stall}; every process stopped', file=sys.stderr)
-        return EXIT_TIMEOUT, summary
     if failure is not None:
-        name, code = failure
-        killed = ''
-        if code is not None and code < 0:
-            killed = f', killed by {signal.Signals(-code).name}'
-        print(f'suspension bringup: {name} failed (exit code {code}{killed})',
-              file=sys.stderr)
-        if name in graph.processes:
+        reason = failure_reason(graph, failure, timeout)
+        summary['failure'] = reason
+        if failure[0] == 'timeout':
+            summary['timeout'] = reason
+        if failure[0] == 'Ctrl-C':
+            print('suspension bringup: stopped by Ctrl-C'
+                  + (f'; {bag_note(record)}' if record else ''), file=sys.stderr)
+            return EXIT_INTERRUPTED, summary
+        print(f'suspension bringup: {reason}; every process stopped; no result'
+              + (f'; {bag_note(record)}' if record else ''), file=sys.stderr)
+        name = failure[0]
+        if name in graph.processes and failure[1] != 'stop' and \
+                not (name == 'plant' and failure[1] == EXIT_UNTRUSTED):
             print(f'--- output of {name} ---\n{graph.output(name)}', file=sys.stderr)
-        return (code or 1), summary
+        return EXIT_FAILED, summary
     failed = {name: code for name, code in codes.items()
               if name != 'plant' and code not in (0, -signal.SIGINT)}
     for name, code in failed.items():
         print(f'suspension bringup: {name} did not stop cleanly (exit code {code})\n'
               f'--- output of {name} ---\n{graph.output(name)}', file=sys.stderr)
+    if failed:
+        summary['failure'] = ', '.join(f'{name} did not stop cleanly (exit code {code})'
+                                       for name, code in failed.items())
     peaks = summary['peak_abs_displacement']
-    print(f'{mode or "scenario"}: finished in {elapsed:.1f} s; peak |z| ' + ', '.join(
+    print(f'{label}: finished in {elapsed:.1f} s; peak |z| ' + ', '.join(
         f'{name} {value * 1e3:.3f} mm' for name, value in peaks.items())
-        + (f'; bag: {record}' if record else ''), flush=True)
-    return (1 if failed else 0), summary
+        + (f'; {bag_note(record)}' if record else ''), flush=True)
+    return (EXIT_FAILED if failed else 0), summary
 
 
 def check_scenario(scenario):
@@ -333,10 +447,47 @@ def default_timeout(duration):
     return TIMEOUT_BASE + TIMEOUT_PER_SECOND * duration
 
 
+def write_summary(path, summaries, modes):
+    """Write the ``--summary`` JSON: the one run's, or both runs' and their ratios."""
+    if not path:
+        return
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(
+        summaries if len(modes) > 1 else summaries.get(modes[0] or 'scenario', {}),
+        indent=2) + '\n')
+
+
+def other_graph(environment):
+    """
+    Return the package's nodes already running on the domain of ``environment`` (names).
+
+    Asked of the domain by :mod:`active_suspension.nodes.domain_probe`, a process of its
+    own (bringup itself imports no rclpy); an empty list when the probe cannot run.
+
+    """
+    try:
+        result = subprocess.run(
+            [sys.executable, '-m', 'active_suspension.nodes.domain_probe'],
+            env=environment, capture_output=True, text=True, timeout=30.0)
+    except (OSError, subprocess.TimeoutExpired):
+        return []
+    return [line.strip() for line in result.stdout.splitlines() if line.strip()]
+
+
+def check_road(scenario):
+    """Build the scenario's road as road_profile will (a CSV or OpenCRG file is read)."""
+    road = scenario.params(ROAD_PROFILE_PARAMS)
+    try:
+        profile_from_params(road)
+    except (OSError, ValueError) as error:
+        raise ScenarioError(f'{scenario.path}: road_profile: {error}') from None
+
+
 def run(args):
     """Run ``suspension bringup``; return the exit code."""
     scenario = load_scenario(args.file)
     plant = check_scenario(scenario)
+    check_road(scenario)
     lockstep = plant['clock_mode'] == 'lockstep'
     if args.duration is not None:
         try:
@@ -349,6 +500,16 @@ def run(args):
         print(f'suspension bringup: error: --timeout: {args.timeout:g} is not a number of '
               'seconds >= 0', file=sys.stderr)
         return 2
+    if (args.domain_id is not None or os.environ.get('ROS_DOMAIN_ID')) and \
+            not args.shared_domain:
+        environment = graph_environment(args.domain_id)
+        running = other_graph(environment)
+        if running:
+            print(f'suspension bringup: ROS_DOMAIN_ID {environment["ROS_DOMAIN_ID"]} has a '
+                  f'graph of the package running ({", ".join(running)}): a second one '
+                  'would take its inputs; not starting (another --domain-id, unset '
+                  'ROS_DOMAIN_ID for a private one, or --shared-domain)', file=sys.stderr)
+            return EXIT_FAILED
     file = Path(args.file).resolve()
     modes = ['passive', 'active'] if args.mode == 'both' else [args.mode]
     base = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix='bringup_'))
@@ -358,6 +519,7 @@ def run(args):
         log_dir.mkdir(parents=True, exist_ok=True)
         code, summaries[mode or 'scenario'] = run_graph(file, lockstep, mode, args, log_dir)
         if code:
+            write_summary(args.summary, summaries, modes)
             return code
     if len(modes) > 1:
         passive, active = summaries['passive'], summaries['active']
@@ -366,8 +528,5 @@ def run(args):
         summaries['passive_over_active_peak'] = ratios
         print('node graph: active peak |z| smaller by: ' + ', '.join(
             f'{name} {ratio:.1f}x' for name, ratio in ratios.items() if ratio is not None))
-    if args.summary:
-        Path(args.summary).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.summary).write_text(json.dumps(
-            summaries if len(modes) > 1 else summaries[modes[0] or 'scenario'], indent=2) + '\n')
+    write_summary(args.summary, summaries, modes)
     return 0

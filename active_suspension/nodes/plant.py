@@ -18,7 +18,8 @@ import sys
 import threading
 import time
 
-from active_suspension.contract import EXIT_UNTRUSTED, PEAK_LOG, UNTRUSTED_LOG
+from active_suspension.contract import (
+    EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -358,9 +359,20 @@ class PlantNode(Node):
 
     def on_diagnostics(self):
         """Publish the plant's health: rate, real-time factor, latencies, misses, drops."""
-        level, message, values = self.protocol.status(time.monotonic(),
-                                                      self.params['clock_mode'])
+        now = time.monotonic()
+        self.guard.refresh()
+        level, message, values = self.protocol.status(now, self.params['clock_mode'])
         values.update(self.qos_problems.values())
+        protocol = self.protocol
+        if protocol.started_at is not None and protocol.phase is not Phase.FINISHED:
+            logged, step = getattr(self, '_progress', (protocol.started_at, 0))
+            if now - logged >= PROGRESS_PERIOD:
+                factor = (protocol.step - step) * protocol.dt / (now - logged)
+                self.get_logger().info(
+                    f'{PROGRESS_LOG} {protocol.step * protocol.dt:.3f} of '
+                    f'{(protocol.steps - 1) * protocol.dt:.3f} s simulated, real-time factor '
+                    f'{factor:.2f}')
+                self._progress = (now, protocol.step)
         self.diagnostics_publisher.publish(
             diagnostic_array(self, 'plant', level, message, values))
 

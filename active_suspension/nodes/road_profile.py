@@ -221,6 +221,7 @@ class RoadProfileNode(Node):
             level = DiagnosticStatus.WARN
             message += f', {self.integrator.rejected_count} odometry messages dropped'
         if self.get_parameter('use_sim_time').value:
+            self.clock_guard.refresh()
             no_clock = self.clock_watch.check(self.count_publishers('/clock'), time.monotonic())
             trouble = no_clock or self.clock_guard.trouble()
             if trouble:

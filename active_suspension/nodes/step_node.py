@@ -127,6 +127,7 @@ class StepNode(Node):
         level, stale, inputs = self.protocol.status(now, self._clock_ns(), window)
         if window:
             self._window = (now, steps_now)
+        self.guard.refresh()
         task, message, own = self.logic.describe(level, stale, self.protocol)
         trouble = [self.guard.trouble(), self.qos_problems.trouble()]
         if self.clock_watch is not None:

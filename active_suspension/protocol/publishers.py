@@ -33,6 +33,8 @@ from typing import Dict, List, Optional
 #: The line a node logs (at ERROR) when a foreign publisher is matched on one of its inputs;
 #: bringup reads it from the node's output.
 FOREIGN_LOG = 'foreign publisher on'
+#: What rmw gives as a node's name before discovery has told it.
+UNKNOWN_NAME = '_NODE_NAME_UNKNOWN_'
 
 
 @dataclass
@@ -138,6 +140,22 @@ class PublisherGuard:
         return (f'{FOREIGN_LOG} {entry.topic}: {entry.matched_now} publishers matched, one '
                 f'expected (from {entry.expected}); publishers: {names} (another graph or '
                 'node on this ROS_DOMAIN_ID?)')
+
+    def refresh(self):
+        """
+        Name foreign publishers again where DDS had not yet told their node's name.
+
+        A publisher is often matched before its participant's names are discovered
+        (``_NODE_NAME_UNKNOWN_``); the line about it is logged again once they are.
+
+        """
+        for entry in self.inputs.values():
+            if entry.foreign and any(UNKNOWN_NAME in name for name in entry.names):
+                names = self.describe(entry.topic)
+                if names and names != entry.names and \
+                        not any(UNKNOWN_NAME in name for name in names):
+                    entry.names = names
+                    self.log.error(self.foreign_text(entry))
 
     # What the node reports ----------------------------------------------------------
 

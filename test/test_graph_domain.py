@@ -1,0 +1,184 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Strangers on the domain: a second graph, a flood of valid-looking inputs.
+
+A lockstep run either equals the offline simulator exactly or ``suspension bringup`` exits
+non-zero naming the foreign publisher; never a different number with exit 0:
+
+* a second ``bringup`` on a domain where a graph runs refuses to start, and the first one
+  is not disturbed;
+* two bringups started together on one domain (``--shared-domain``) each end correctly or
+  stop with the reason;
+* a second process publishing JointState on ``road/profile`` and ``actuator/command`` at
+  full speed during a run, stamped after ``/clock`` or after the wall clock: with the
+  plant's QoS (a liveliness lease) it is matched and the run stops naming it; without one
+  it does not match, and the run is the offline one.
+
+"""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+import threading
+import time
+
+from active_suspension.contract import LIVELINESS_LEASE
+from active_suspension.nodes.messages import joint_state
+from active_suspension.sim.offline import simulate
+import numpy as np
+import pytest
+from rclpy.duration import Duration
+from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from ros_process import GraphProbe, private_domain_id, scenario_copy, wait_for
+from sensor_msgs.msg import JointState
+
+pytestmark = pytest.mark.slow
+
+PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
+SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
+DURATION = 1.5  # [s] simulated
+RUN_TIMEOUT = 150.0  # [s] wall
+POINTS = ('front', 'center', 'rear')
+
+
+def start_bringup(scenario, domain_id, tmp_path, tag, *extra):
+    """Start ``suspension bringup`` (active, DURATION) as a process; return it."""
+    return subprocess.Popen(
+        [SUSPENSION, 'bringup', str(scenario), '--mode', 'active', '--duration',
+         str(DURATION), '--domain-id', str(domain_id), '--log-dir', str(tmp_path / tag),
+         '--summary', str(tmp_path / f'{tag}.json'), *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+
+
+def finish(process):
+    """Wait for a bringup process; return (exit code, stdout, stderr)."""
+    try:
+        stdout, stderr = process.communicate(timeout=RUN_TIMEOUT)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    return process.returncode, stdout, stderr
+
+
+@pytest.fixture(scope='module')
+def offline_peaks(tmp_path_factory):
+    short = scenario_copy(PAPER, tmp_path_factory.mktemp('offline') / 'paper.yaml',
+                          {'suspension_plant': {'duration': DURATION}})
+    peaks = simulate(short, 'active').summary['peak_abs']
+    return {point: peaks[f'z_{point}'] for point in POINTS}
+
+
+def assert_correct_or_stopped(code, stdout, stderr, summary_file, offline_peaks):
+    """A run that exits 0 has the offline peaks; any other ends 3 with its reason."""
+    summary = json.loads(Path(summary_file).read_text())
+    if code == 0:
+        for point in POINTS:
+            np.testing.assert_allclose(summary['peak_abs_displacement'][point],
+                                       offline_peaks[point], rtol=1e-8)
+        return 'correct'
+    assert code == 3, (code, stdout, stderr)
+    assert summary['failure'] and 'no result' in stderr, (summary, stderr)
+    return summary['failure']
+
+
+def test_a_second_bringup_on_a_busy_domain_refuses_and_the_first_is_undisturbed(
+        tmp_path, offline_peaks):
+    domain_id = 100 + private_domain_id()
+    first = start_bringup(PAPER, domain_id, tmp_path, 'first')
+    try:
+        plant_log = tmp_path / 'first' / 'plant.log'
+        assert wait_for(lambda: first.poll() is not None or (
+            plant_log.exists() and 'graph connected' in plant_log.read_text()), 60.0)
+        assert first.poll() is None, finish(first)
+        second = subprocess.run(
+            [SUSPENSION, 'bringup', str(PAPER), '--duration', '1', '--domain-id',
+             str(domain_id)], capture_output=True, text=True, timeout=60.0,
+            stdin=subprocess.DEVNULL)
+        assert second.returncode == 3, second.stdout + second.stderr
+        # naming the nodes it found (discovery may have listed some of the four by then)
+        assert f'ROS_DOMAIN_ID {domain_id} has a graph of the package running (/' in \
+            second.stderr, second.stderr
+        assert 'starting' not in second.stdout      # no node of its own started
+    finally:
+        code, stdout, stderr = finish(first)
+    assert assert_correct_or_stopped(code, stdout, stderr, tmp_path / 'first.json',
+                                     offline_peaks) == 'correct', stderr
+
+
+def test_two_bringups_started_together_on_one_domain_never_print_a_wrong_number(
+        tmp_path, offline_peaks):
+    domain_id = 100 + private_domain_id()
+    runs = [start_bringup(PAPER, domain_id, tmp_path, tag, '--shared-domain')
+            for tag in ('a', 'b')]
+    outcomes = [assert_correct_or_stopped(*finish(process), tmp_path / f'{tag}.json',
+                                          offline_peaks)
+                for process, tag in zip(runs, ('a', 'b'))]
+    print(f'\ntwo graphs on ROS_DOMAIN_ID {domain_id}: {outcomes}')
+    for outcome in outcomes:
+        assert outcome == 'correct' or 'foreign publisher on' in outcome, outcomes
+
+
+LEASED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                    liveliness=LivelinessPolicy.AUTOMATIC,
+                    liveliness_lease_duration=Duration(seconds=LIVELINESS_LEASE))
+PLAIN = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.mark.parametrize('qos, stamps', [(LEASED, 'clock'), (LEASED, 'wall'), (PLAIN, 'clock')],
+                         ids=['plant-qos-clock-stamps', 'plant-qos-wall-stamps',
+                              'default-qos-clock-stamps'])
+def test_a_flood_of_foreign_inputs_stops_the_run_or_leaves_it_exact(
+        tmp_path, offline_peaks, qos, stamps):
+    domain_id = 100 + private_domain_id()
+    probe = GraphProbe(domain_id, name='stranger')
+    try:
+        latest = {'clock': None}
+        probe.node.create_subscription(
+            Clock, '/clock', lambda m: latest.update(clock=m.clock),
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        publishers = [probe.node.create_publisher(JointState, topic, qos)
+                      for topic in ('/road/profile', '/actuator/command')]
+        run = start_bringup(PAPER, domain_id, tmp_path, 'run')
+        assert wait_for(lambda: latest['clock'] is not None or run.poll() is not None, 90.0)
+        stop = threading.Event()
+        sent = [0]
+
+        def flood():
+            # valid-looking values: a 2 cm road and 500 N commands
+            while not stop.is_set() and time.monotonic() < start + 5.0:
+                stamp = latest['clock'] if stamps == 'clock' else \
+                    probe.node.get_clock().now().to_msg()
+                road = joint_state(('front', 'rear'), 0, position=[0.02] * 2,
+                                   velocity=[0.0] * 2)
+                command = joint_state(('front', 'rear'), 0, effort=[500.0] * 2)
+                if stamp is not None:
+                    road.header.stamp = command.header.stamp = stamp
+                publishers[0].publish(road)
+                publishers[1].publish(command)
+                sent[0] += 2
+
+        start = time.monotonic()
+        thread = threading.Thread(target=flood, daemon=True)
+        thread.start()
+        code, stdout, stderr = finish(run)
+        stop.set()
+        thread.join(10.0)
+    finally:
+        probe.shutdown()
+    outcome = assert_correct_or_stopped(code, stdout, stderr, tmp_path / 'run.json',
+                                        offline_peaks)
+    print(f'\nflood of {sent[0]} messages ({stamps} stamps): {outcome}')
+    if qos is LEASED:
+        # matched: the run stops, naming the stranger
+        assert code == 3 and 'foreign publisher on' in outcome and '/stranger' in outcome, \
+            (outcome, stderr)
+    else:
+        # not matched (no liveliness lease): the run is the offline one, and the plant
+        # names the incompatible publisher
+        assert outcome == 'correct', outcome
+        plant_log = (tmp_path / 'run' / 'plant.log').read_text()
+        assert 'incompatible QoS' in plant_log, plant_log
