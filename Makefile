@@ -9,12 +9,19 @@ PYTEST_ARGS ?=
 
 venv: $(STAMP)
 
+# The install prints a line per step and pip's own line per package (about a minute and a
+# half on a fresh clone: numpy, scipy, matplotlib, dask, pyarrow, rclpy and its messages).
 $(STAMP): requirements.txt setup.py setup.cfg package.xml
+	@echo 'make: 1/4 creating the virtual environment $(VENV)'
 	$(PYTHON) -m venv $(VENV)
+	@echo 'make: 2/4 pip itself'
 	$(BIN)/pip install --quiet --upgrade 'pip==26.3'
-	$(BIN)/pip install --quiet -r requirements.txt
+	@echo 'make: 3/4 the requirements (requirements.txt), one line per package'
+	$(BIN)/pip install --progress-bar off -r requirements.txt
+	@echo 'make: 4/4 the package itself (editable)'
 	$(BIN)/pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
+	@echo 'make: $(VENV) ready'
 
 test: $(STAMP)
 	$(BIN)/python -m pytest $(PYTEST_ARGS)
