@@ -58,3 +58,21 @@ def test_launch_file_names_only_entry_points_and_existing_files(launch_file):
     assert paths, 'the launch file names no file'
     for path in paths:
         assert (ROOT / path).is_file(), path
+
+
+@pytest.mark.parametrize('launch_file', LAUNCH_FILES, ids=lambda p: p.name)
+def test_launch_file_puts_every_node_in_its_namespace_argument(launch_file):
+    # ros2 launch ... namespace:=car1: rcl then applies the file's /car1/..., /**/... keys
+    tree = ast.parse(launch_file.read_text())
+    declared = {call.args[0].value for call in ast.walk(tree) if isinstance(call, ast.Call)
+                and getattr(call.func, 'id', None) == 'DeclareLaunchArgument'}
+    assert 'namespace' in declared
+    bound = {target.id for node in ast.walk(tree) if isinstance(node, ast.Assign)
+             and isinstance(node.value, ast.Call)
+             and getattr(node.value.func, 'id', None) == 'LaunchConfiguration'
+             and node.value.args[0].value == 'namespace' for target in node.targets}
+    for call in ast.walk(tree):
+        if isinstance(call, ast.Call) and getattr(call.func, 'id', None) == 'Node':
+            given = {k.arg: k.value for k in call.keywords}
+            assert isinstance(given.get('namespace'), ast.Name), ast.dump(call)
+            assert given['namespace'].id in bound
