@@ -114,13 +114,25 @@ class Param:
         if not math.isfinite(value):
             raise ParameterError(f'{value!r} is not finite')
         if self.min is not None and value < self.min:
-            raise ParameterError(f'{_fmt(value)} is below the minimum {_fmt(self.min)}')
+            raise ParameterError(f'{exact(value)} is below the minimum {exact(self.min)}')
         if self.max is not None and value > self.max:
-            raise ParameterError(f'{_fmt(value)} is above the maximum {_fmt(self.max)}')
+            raise ParameterError(f'{exact(value)} is above the maximum {exact(self.max)}')
 
 
 def _fmt(number):
     return f'{number:g}'
+
+
+def exact(number):
+    """
+    Return a number as given, every digit it has (``10.000001``; ``10`` for ``10.0``).
+
+    A refusal must show the value as sent: ``10.000001`` is above the maximum 10, which
+    ``'%g'`` would print as ``10``.
+
+    """
+    text = repr(number)
+    return text[:-2] if text.endswith('.0') else text
 
 
 class ParamTable:

@@ -43,10 +43,12 @@ KINDS = {
         'test_contract', 'test_executor', 'test_fault_config', 'test_fault_containment',
         'test_fault_inputs_graph', 'test_fault_plant', 'test_fault_stall', 'test_graph_domain',
         'test_fault_transport', 'test_graph_bringup', 'test_graph_lockstep',
-        'test_graph_realtime', 'test_graph_runtime', 'test_node_shutdown', 'test_recorder',
-        'test_road_profile_node'),
+        'test_graph_realtime', 'test_graph_runtime', 'test_node_shutdown',
+        'test_parameter_changes', 'test_recorder',
+        'test_road_profile_node', 'test_scenario_keys'),
     'packaging': (
-        'test_colcon_build', 'test_copyright', 'test_flake8', 'test_launch_file',
+        'test_colcon_build', 'test_copyright', 'test_first_hour', 'test_flake8',
+        'test_launch_file',
         'test_layers', 'test_layout', 'test_package_xml', 'test_pep257', 'test_readme',
         'test_ros2_run'),
 }

@@ -312,7 +312,8 @@ RUNTIME_CASES = [
     ('speed', float('nan'), ['speed']),
     ('rate_hz', 500.0, ['read-only']),
     ('wheelbase', 3.0, ['read-only']),
-    ('spede', 12.0, ['undeclared']),   # rclpy names no parameter: '...(s): []'
+    ('spede', 12.0, ['/road_profile: spede: unknown parameter']),   # rclpy's: '...(s): []'
+    ('speed', 100.0000001, ['speed: 100.0000001 is above the maximum 100']),
     ('profile', 'cobblestones', ['profile', 'not one of']),
 ]
 
@@ -332,7 +333,7 @@ def test_parameter_service_refuses_bad_changes_with_the_reason(launcher, probe):
 
     results = call(setter, SetParameters.Request(parameters=[
         ParameterMessage(name=name, value=_value(value)) for name, value, _ in RUNTIME_CASES]
-        + [ParameterMessage(name='speed', value=_value(12.0))])).results
+        + [ParameterMessage(name='speed', value=_value(12))])).results   # int, as files
     assert len(results) == len(RUNTIME_CASES) + 1
     for (name, value, words), result in zip(RUNTIME_CASES, results):
         assert not result.successful, (name, value)

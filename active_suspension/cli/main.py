@@ -1,7 +1,7 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The ``suspension`` command line.
+The suspension command: offline runs, studies and the node graph of a scenario file.
 
 ``suspension simulate FILE --mode passive|active|both --out DIR``: run a scenario offline,
 write ``DIR/timeseries.csv`` and ``DIR/summary.json`` (``both``: ``DIR/passive``,
@@ -73,12 +73,15 @@ def limits_line(summary):
 def cmd_simulate(args):
     """Run a scenario offline and write its time series and summary."""
     import json
+    from active_suspension.scenario import load_scenario, sections_needed
     from active_suspension.sim.offline import compare, simulate
     out = Path(args.out)
     modes = ['passive', 'active'] if args.mode == 'both' else [args.mode]
+    scenario = load_scenario(args.file, namespace=args.namespace)
+    scenario.require(sections_needed(modes), allow_defaults=args.defaults)
     runs = {}
     for mode in modes:
-        runs[mode] = simulate(args.file, mode=mode)
+        runs[mode] = simulate(scenario, mode=mode)
         directory = out / mode if args.mode == 'both' else out
         runs[mode].write(directory)
         peaks = runs[mode].summary['peak_abs']
@@ -172,20 +175,57 @@ def cmd_readme(args):
     return 0
 
 
+#: What ``suspension --help`` says after the list of commands.
+EPILOG = ('A bad input (scenario, netlist, missing file) ends with one line naming the file, '
+          'the key and the problem, and exit code 2. "suspension COMMAND --help" describes '
+          'each command.')
+
+
+def add_defaults_argument(parser):
+    """Add ``--defaults``: run nodes whose section the scenario lacks on their defaults."""
+    parser.add_argument('--defaults', action='store_true',
+                        help='run a node the scenario has no section for on its defaults '
+                             '(without it such a scenario is refused: a missing section '
+                             "silently gives another car's numbers)")
+
+
 def build_parser():
     """Build the argument parser of ``suspension``."""
-    parser = argparse.ArgumentParser(prog='suspension', description=__doc__.split('\n\n')[0])
-    sub = parser.add_subparsers(dest='command', required=True)
-    p = sub.add_parser('simulate', help='run a scenario file offline')
+    parser = argparse.ArgumentParser(prog='suspension', description=__doc__.split('\n\n')[0],
+                                     epilog=EPILOG)
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+    p = sub.add_parser('simulate', help='run a scenario file offline',
+                       description='Run a scenario file offline: DIR/timeseries.csv and '
+                                   'DIR/summary.json (with --mode both, DIR/passive, '
+                                   'DIR/active and the ratios in DIR/summary.json).')
     p.add_argument('file', help='scenario (ROS 2 parameters file)')
-    p.add_argument('--mode', choices=['passive', 'active', 'both'], default='passive')
+    p.add_argument('--mode', choices=['passive', 'active', 'both'], default='passive',
+                   help='passive: the active system OFF (zero actuator force); active: the '
+                        "scenario's estimator and controller in the loop; both: one run of "
+                        'each and their ratios (default: passive)')
+    p.add_argument('--namespace', default='/', metavar='NS',
+                   help='read the file as the nodes in this namespace get it (as '
+                        'ros2 run ... -r __ns:=NS does: /NS/node and wildcard keys; '
+                        'default: /)')
+    add_defaults_argument(p)
     p.add_argument('--out', required=True, help='output directory')
     p.set_defaults(run=cmd_simulate)
-    p = sub.add_parser('sweep', help='sweep the loop delay of the active system')
+    p = sub.add_parser('sweep', help='sweep the loop delay of the active system',
+                       description='The active system against its loop delay: the passive '
+                                   'run and one active run per delay (the whole delay at the '
+                                   'actuator), each row printed as its point completes; '
+                                   'OUT/sweep.csv and the study in OUT/study.')
     p.add_argument('file', help='scenario (ROS 2 parameters file)')
-    p.add_argument('--step', type=float, default=0.001, help='delay step [s]')
-    p.add_argument('--max', type=float, default=0.1, help='largest loop delay [s]')
-    p.add_argument('--factor', type=float, default=10.0, help='improvement to look for')
+    p.add_argument('--step', type=float, default=0.001,
+                   help='loop delay step: the delays are STEP, 2 STEP, ... up to MAX [s] '
+                        '(default 0.001)')
+    p.add_argument('--max', type=float, default=0.1,
+                   help='largest loop delay [s] (default 0.1)')
+    p.add_argument('--factor', type=float, default=10.0,
+                   help='improvement to look for: the last line names the largest delay '
+                        'with every peak |z| this many times smaller than passive '
+                        '(default 10)')
+    add_defaults_argument(p)
     p.add_argument('--out', required=True, help='output directory')
     study.add_cluster_arguments(p)
     p.set_defaults(run=study.run_sweep)
@@ -194,7 +234,10 @@ def build_parser():
     p.set_defaults(run=study.run)
     p = sub.add_parser('netlist', help="write a scenario's vehicle as a YAML netlist")
     p.add_argument('file', help='scenario (ROS 2 parameters file)')
-    p.add_argument('--body', choices=['coupled', 'star', 'levers'], default='coupled')
+    p.add_argument('--body', choices=['coupled', 'star', 'levers'], default='coupled',
+                   help="how the body's inertia is written: coupled (the Eq. 11 mass "
+                        'matrix), star (Fig. 3b) or levers (rigid body, Eqs. 5-6); '
+                        'default: coupled')
     p.add_argument('--out', help='netlist file (default: standard output)')
     p.add_argument('--check', action='store_true',
                    help='FILE is a netlist: load and compile it, print its states')
@@ -209,7 +252,7 @@ def build_parser():
     report.add_arguments(p)
     p.set_defaults(run=report.run)
     p = sub.add_parser('readme', help="regenerate README's parameter tables")
-    p.add_argument('--file', default='README.md')
+    p.add_argument('--file', default='README.md', help='the README (default: README.md)')
     p.add_argument('--check', action='store_true', help='only check; exit 1 when stale')
     p.set_defaults(run=cmd_readme)
     return parser

@@ -14,7 +14,11 @@ what is missing. Then ``DIR/results.parquet``, ``results.csv``, the figures and
 """
 
 from pathlib import Path
+import threading
+import time
 
+#: Longest a sweep stays silent: it prints how far it is when no row came for this long [s].
+SWEEP_HEARTBEAT = 5.0
 #: Exit code of a study stopped by Ctrl-C (128 + SIGINT), its finished batches written.
 INTERRUPTED = 130
 #: Exit code of a study the cluster failed (a lost scheduler), its finished batches written.
@@ -53,6 +57,9 @@ def add_arguments(parser):
     parser.add_argument('--keep-timeseries', action='store_true',
                         help="also write each point's time series (DIR/timeseries/)")
     parser.add_argument('--no-figures', action='store_true', help='no figures, no report.md')
+    parser.add_argument('--defaults', action='store_true',
+                        help='run a node the scenario has no section for on its defaults '
+                             '(without it such a scenario is refused)')
     add_cluster_arguments(parser)
 
 
@@ -80,6 +87,18 @@ def spec_from_arguments(args):
     return make_spec(scenario, list(vary.items()), **options)
 
 
+def _require(scenario, points, args):
+    # every section the study's points need (a missing one would run on its defaults)
+    from active_suspension.scenario import sections_needed
+    from active_suspension.study.spec import StudyError
+    from active_suspension.params import ParameterError
+    try:
+        scenario.require(sections_needed(sorted({point.mode for point in points})),
+                         allow_defaults=getattr(args, 'defaults', False))
+    except ParameterError as error:
+        raise StudyError(str(error)) from None
+
+
 def _check_cluster(args):
     from active_suspension.study.spec import StudyError
     if args.scheduler and args.workers is not None:
@@ -91,13 +110,16 @@ def _check_cluster(args):
             raise StudyError(f'study: --{name.replace("_", "-")}: {value} is too small')
 
 
-def _run(scenario, points, varied, out, description, args, keep_timeseries=False):
+def _run(scenario, points, varied, out, description, args, keep_timeseries=False,
+         on_batch=None):
     """Run the study; return its table, or the exit code of a study that did not finish."""
     from active_suspension.study.runner import run_study, StudyInterrupted, StudyStopped
     try:
         return run_study(scenario, points, varied, out, description, scheduler=args.scheduler,
                          workers=args.workers, batch_size=args.batch_size,
-                         keep_timeseries=keep_timeseries, progress=not args.no_progress)
+                         keep_timeseries=keep_timeseries,
+                         progress=not args.no_progress and on_batch is None,
+                         on_batch=on_batch)
     except StudyInterrupted:
         return INTERRUPTED
     except StudyStopped:
@@ -110,6 +132,7 @@ def run(args):
     spec = spec_from_arguments(args)
     _check_cluster(args)
     scenario, points = load(spec)
+    _require(scenario, points, args)
     table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
                  args.keep_timeseries)
     if isinstance(table, int):
@@ -131,14 +154,17 @@ def run_sweep(args):
     The study (``OUT/study``) has the passive run of the file and one active run per loop
     delay, the whole delay at the actuator (:func:`~active_suspension.sim.sweep.
     loop_delay_overrides`); ``OUT/sweep.csv`` holds passive / active peak |z| per point.
+    Each row is printed as soon as its point (and the passive one) is computed.
 
     """
-    from active_suspension.scenario import load_scenario
-    from active_suspension.sim.sweep import improvement_factors, loop_delay_overrides, POINTS
+    from active_suspension.scenario import load_scenario, sections_needed
+    from active_suspension.sim.sweep import loop_delay_overrides, SweepRows
     from active_suspension.study.spec import build_points, LAW_KEY
     _check_cluster(args)
     delays = [k * args.step for k in range(1, int(round(args.max / args.step)) + 1)]
     scenario = load_scenario(args.file)
+    scenario.require(sections_needed(['passive', 'active']),
+                     allow_defaults=getattr(args, 'defaults', False))
     values = [{LAW_KEY: 'passive'}] + [
         {f'{node}.{name}': value for node, section in loop_delay_overrides(delay).items()
          for name, value in section.items()} for delay in delays]
@@ -147,25 +173,69 @@ def run_sweep(args):
     out = Path(args.out)
     description = {'scenario': str(args.file), 'sweep': 'loop delay',
                    'loop_delays': delays, 'points': len(points)}
-    table = _run(scenario, points, varied, out / 'study', description, args)
+    heartbeat = Heartbeat(SWEEP_HEARTBEAT)
+    rows = SweepRows([point.key for point in points], delays, args.factor, heartbeat.say)
+    rows.start()
+    with heartbeat.running(lambda: f'sweep: {len(rows.peaks)} of {len(points)} points '
+                                   'computed'):
+        table = _run(scenario, points, varied, out / 'study', description, args,
+                     on_batch=rows.take)
     if isinstance(table, int):
         return table
-    peaks = [{p: table[f'peak_abs.{p}'][k].as_py() for p in POINTS}
-             for k in range(table.num_rows)]
-    lines = ['loop_delay [s],' + ','.join(f'passive/active {p}' for p in POINTS)]
-    best = None
-    for delay, active in zip(delays, peaks[1:]):
-        factors = improvement_factors(peaks[0], active)
-        lines.append(f'{delay:.6g},' + ','.join(f'{factors[p]:.6g}' for p in POINTS))
-        if min(factors.values()) >= args.factor:
-            best = delay
+    rows.take([point.key for point in points], [
+        {name: table[name][k].as_py() for name in table.column_names
+         if name.startswith('peak_abs.')} for k in range(table.num_rows)])
     out.mkdir(parents=True, exist_ok=True)
-    (out / 'sweep.csv').write_text('\n'.join(lines) + '\n')
-    for line in lines:
-        print(line)
+    (out / 'sweep.csv').write_text('\n'.join(rows.lines) + '\n')
+    best = rows.best()
     print(f'largest loop delay with every peak |z| {args.factor:g}x smaller: '
           f'{best if best is None else f"{best * 1e3:.0f} ms"} -> {out / "sweep.csv"}')
     return 0
+
+
+class Heartbeat:
+    """
+    Lines to standard output, and one saying how far a run is whenever none came for a while.
+
+    Parameters
+    ----------
+    period : float
+        The longest silence [s].
+
+    """
+
+    def __init__(self, period):
+        self.period = period
+        self.last = time.monotonic()
+        self.lock = threading.Lock()
+        self.start = self.last
+
+    def say(self, line):
+        """Print ``line`` now."""
+        with self.lock:
+            print(line, flush=True)
+            self.last = time.monotonic()
+
+    def running(self, status):
+        """Return a context in which ``status()`` is printed after each silence of a period."""
+        heartbeat = self
+
+        class _Running:
+            def __enter__(self):
+                self.stop = threading.Event()
+                self.thread = threading.Thread(target=self.beat, daemon=True)
+                self.thread.start()
+
+            def beat(self):
+                while not self.stop.wait(min(1.0, heartbeat.period / 5)):
+                    if time.monotonic() - heartbeat.last >= heartbeat.period:
+                        elapsed = time.monotonic() - heartbeat.start
+                        heartbeat.say(f'{status()} ({elapsed:.0f} s)')
+
+            def __exit__(self, *exc):
+                self.stop.set()
+                self.thread.join()
+        return _Running()
 
 
 def report_study(directory, out):

@@ -4,7 +4,9 @@
 The rclpy glue every node of the package shares.
 
 * :func:`declare_parameters` declares a node's parameters from its
-  :class:`~active_suspension.params.ParamTable` (description with unit, range, read-only);
+  :class:`~active_suspension.params.ParamTable` (description with unit, range, read-only),
+  warns when no section of its parameters files applies to it, and makes ``set_parameters``
+  take what files take (an integer for a float) and name an unknown parameter;
 * :func:`parameter_values` reads them back as a flat dict;
 * :func:`changed_values` checks a ``set_parameters`` request against the table, for a node's
   ``on_set_parameters`` callback;
@@ -14,7 +16,8 @@ The rclpy glue every node of the package shares.
   a wait-set entry on every spin; at 1 kHz they cost more than the messages);
 * :func:`fetch_parameters` reads another node's parameters through its standard
   ``get_parameters`` service (how the estimator and controller get the plant's vehicle);
-* :func:`run_node` is the standard ``main``: init, spin (in the
+* :func:`init` is ``rclpy.init`` keeping the arguments (the ``--params-file`` paths);
+* :func:`run_node` is the standard ``main``: ``--help``, init, spin (in the
   :class:`~active_suspension.nodes.executor.LeanExecutor`), a stop on SIGINT or SIGTERM
   within its grace also on a loaded machine, and a start-up
   :class:`~active_suspension.params.ParameterError` logged as one line with exit code 1.
@@ -26,10 +29,13 @@ import ctypes
 import math
 import re
 import signal
+import sys
 import time
 
+from active_suspension.contract import NODES
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import Param, ParameterError, ParamTable
+from active_suspension.scenario import looked_for, merge_keys, read_keys
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
@@ -37,6 +43,7 @@ from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import ParameterNotDeclaredException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
@@ -88,8 +95,12 @@ def declare_parameters(node: Node, table: ParamTable):
 
     Values given on the command line or in a parameters file override the defaults; they
     are checked as the offline simulator checks a scenario file: an unknown name is an
-    error, and an integer given for a float parameter (``speed: 10``) is taken as that
-    float.
+    error (but for a name a wildcard key such as ``/**`` gives every node: one of another
+    node's), and an integer given for a float parameter (``speed: 10``) is taken as that
+    float. When the node was given parameters files of which no section applies to it
+    (:func:`parameter_files`), a WARN names the files and the keys looked for: the node
+    runs on its defaults. A later ``set_parameters`` takes an integer for a float too, and
+    refuses an unknown name naming it (:func:`_prepare_change`).
 
     Returns
     -------
@@ -103,7 +114,9 @@ def declare_parameters(node: Node, table: ParamTable):
         type, out of its range, or not one of the choices.
 
     """
-    _check_overrides(node, table)
+    _check_overrides(node, table, _files_check(node, table))
+    node.add_pre_set_parameters_callback(
+        lambda parameters: _prepare_change(node, table, parameters))
     for param in table:
         default = list(map(float, param.default)) if param.type is list else param.default
         try:
@@ -121,7 +134,52 @@ def declare_parameters(node: Node, table: ParamTable):
 _RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 
 
-def _check_overrides(node, table):
+def parameter_files(arguments):
+    """
+    Return the ``--params-file`` paths of a command line, in order.
+
+    Only those among ROS arguments count: after ``--ros-args``, up to ``--`` (rcl's rule).
+
+    """
+    files, ros = [], False
+    arguments = list(arguments or ())
+    for index, argument in enumerate(arguments):
+        if argument == '--ros-args':
+            ros = True
+        elif argument == '--':
+            ros = False
+        elif ros and argument == '--params-file' and index + 1 < len(arguments):
+            files.append(arguments[index + 1])
+    return files
+
+
+def _files_check(node, table):
+    # The parameters files the node was started with (init keeps the arguments on the
+    # context): warn when no section of them applies to the node; return the names only a
+    # wildcard key gives it (they may be another node's parameters)
+    files = parameter_files(getattr(node.context, 'ros_arguments', None))
+    if not files:
+        return set()
+    try:
+        keys = merge_keys(*(read_keys(path) for path in files))
+    except ParameterError as error:      # rcl read it: a file it reads another way
+        raise ParameterError(f'{table.node}: {error}') from None
+    name = node.get_fully_qualified_name()
+    applying = [entry for entry in keys if entry.matches(name)]
+    specific = [entry for entry in applying if not entry.wildcard]
+    if not specific and not any(parameter in table for entry in applying
+                                for parameter in entry.parameters):
+        namespace = node.get_namespace()
+        node.get_logger().warning(
+            f'no section of {", ".join(files)} applies to {name} (looked for '
+            f'{", ".join(looked_for(node.get_name(), namespace))} or a wildcard such as /**): '
+            'running on the defaults')
+    named = {parameter for entry in specific for parameter in entry.parameters}
+    return {parameter for entry in applying if entry.wildcard
+            for parameter in entry.parameters} - named
+
+
+def _check_overrides(node, table, wildcard_only=()):
     # The values given on the command line or in a parameters file are checked against the
     # table first, so that a problem reads as it does in the offline simulator (and an
     # unknown name, a typo, is refused instead of silently ignored). rclpy refuses an
@@ -133,7 +191,8 @@ def _check_overrides(node, table):
         return
     for name, given in list(overrides.items()):
         if name not in table:
-            if name in _RCLPY_PARAMETERS or name.startswith('qos_overrides.'):
+            if name in _RCLPY_PARAMETERS or name.startswith('qos_overrides.') or \
+                    name in wildcard_only:
                 continue
             raise ParameterError(
                 f'{table.node}.{name}: unknown parameter '
@@ -148,6 +207,37 @@ def _check_overrides(node, table):
         elif param.type is list and given.type_ == Parameter.Type.INTEGER_ARRAY:
             overrides[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY,
                                         [float(v) for v in given.value])
+
+
+class UnknownParameter(ParameterNotDeclaredException):
+    """A ``set_parameters`` request for a name the node does not have, naming it."""
+
+    def __init__(self, text):
+        Exception.__init__(self, text)
+
+
+def _prepare_change(node, table, parameters):
+    # rclpy's pre-set callback: an integer for a float parameter becomes that float (as a
+    # file's `gain: 10` does); an undeclared name is refused with the name and the node
+    # (rclpy's own message lists none: "Invalid access to undeclared parameter(s): []")
+    unknown = [p.name for p in parameters if not node.has_parameter(p.name)]
+    if unknown:
+        raise UnknownParameter(
+            f'{node.get_fully_qualified_name()}: {", ".join(unknown)}: unknown parameter '
+            f'(known: {", ".join(sorted(p.name for p in table))})')
+    return [_widened(table, parameter) for parameter in parameters]
+
+
+def _widened(table, parameter):
+    if parameter.name not in table:
+        return parameter
+    kind = table[parameter.name].type
+    if kind is float and parameter.type_ == Parameter.Type.INTEGER:
+        return Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+    if kind is list and parameter.type_ == Parameter.Type.INTEGER_ARRAY:
+        return Parameter(parameter.name, Parameter.Type.DOUBLE_ARRAY,
+                         [float(v) for v in parameter.value])
+    return parameter
 
 
 def _reason(error):
@@ -235,6 +325,7 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0):
     """
     client = node.create_client(GetParameters, f'{peer}/get_parameters')
     names = [param.name for param in table]
+    waiting = f'{client.srv_name} (the {peer} node)'
     try:
         while True:
             while not client.wait_for_service(timeout_sec=log_period):
@@ -252,9 +343,25 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0):
             node.get_logger().info(f'no answer from {client.srv_name} yet: asking again')
             node.destroy_client(client)
             client = node.create_client(GetParameters, f'{peer}/get_parameters')
+    except (KeyboardInterrupt, ExternalShutdownException, RuntimeError) as error:
+        # SIGINT or SIGTERM (or the context shut down under rclpy's wait: an RCLError)
+        if isinstance(error, RuntimeError) and node.context.ok() and not _stopping():
+            raise
+        raise WaitStopped(f'stopped while waiting for {waiting}') from None
     finally:
-        node.destroy_client(client)
+        try:
+            node.destroy_client(client)
+        except RuntimeError:    # the context is gone already
+            pass
     return answered_parameters(future.result().values, table, peer)
+
+
+class WaitStopped(ExternalShutdownException):
+    """A node stopped (SIGINT, SIGTERM) while it waited for a peer: what it waited for."""
+
+
+def _stopping():
+    return _STOP is not None and _STOP.requested
 
 
 def answered_parameters(values, table: ParamTable, peer: str):
@@ -357,6 +464,10 @@ TEARDOWN_TIMEOUT = 3.0
 SPIN_PERIOD = 0.1
 
 
+#: The stop request of the running node (see :func:`run_node`), for the waits that end by it.
+_STOP = None
+
+
 class _StopRequest:
     """
     SIGINT and SIGTERM as a request to stop: once the node spins, a flag, never an exception.
@@ -372,13 +483,17 @@ class _StopRequest:
     """
 
     def __init__(self):
+        global _STOP
         self.requested = False
         self.spinning = False
+        self.signal = None
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, self._handle)
+        _STOP = self
 
     def _handle(self, number, frame):
         self.requested = True
+        self.signal = signal.Signals(number).name
         signal.signal(number, signal.SIG_DFL)
         if not self.spinning:
             raise KeyboardInterrupt
@@ -430,6 +545,55 @@ def _interrupt_after(seconds):
     return disarm
 
 
+def init(args=None, context=None, **options):
+    """
+    Initialise rclpy (``rclpy.init``) and keep the arguments on the context.
+
+    :func:`declare_parameters` reads the ``--params-file`` paths from them
+    (``context.ros_arguments``); rclpy keeps none of them where Python can read them.
+
+    """
+    rclpy.init(args=args, context=context, **options)
+    target = context if context is not None else rclpy.utilities.get_default_context()
+    target.ros_arguments = list(sys.argv if args is None else args)
+
+
+def help_requested(args=None):
+    """Return True when ``-h`` or ``--help`` comes before ``--ros-args`` (or without it)."""
+    arguments = list(sys.argv if args is None else args)[1:]
+    before = arguments[:arguments.index('--ros-args')] if '--ros-args' in arguments \
+        else arguments
+    return '-h' in before or '--help' in before
+
+
+def usage(node_name, job=''):
+    """Return the ``--help`` text of a node: its job, how to run it, its parameters."""
+    spec = next(spec for spec in NODES.values() if spec.name == node_name)
+    lines = [
+        f'usage: {spec.executable} [-h] [--ros-args --params-file FILE [-r __ns:=/NS] '
+        '[-p NAME:=VALUE ...]]', '',
+        f'The {node_name} node of active_suspension' + (f': {job}' if job else '.'), '',
+        'Run it as ROS 2 runs any node, with a scenario file (or give parameters with -p):',
+        f'  ros2 run active_suspension {spec.executable} --ros-args --params-file '
+        'config/paper_bump.yaml', '',
+        f'The file configures it in a section {node_name}: (in a namespace /NS: /NS/{node_name}:'
+        f' or /**/{node_name}:, or /**: for every node); with no section it warns and runs on '
+        'its defaults.', '',
+        f'Parameters of {node_name} (README.md, "Parameters", has the full table):']
+    for param in spec.parameters:
+        default = param.default if not isinstance(param.default, str) else repr(param.default)
+        extra = ', '.join(part for part in (
+            f'default {default}', param.range_text(), 'read-only' if param.read_only else '')
+            if part)
+        lines.append(f'  {param.name} ({param.type_name}; {extra}): {param.description}')
+    return '\n'.join(lines) + '\n'
+
+
+def _job(node_class):
+    text = (getattr(node_class, '__doc__', None) or '').strip()
+    return ' '.join(text.split('\n\n')[0].split()).rstrip('.') if text else ''
+
+
 def run_node(node_class, args=None, node_name=None):
     """
     Run one node until Ctrl-C or shutdown: the body of every node's ``main``.
@@ -446,7 +610,8 @@ def run_node(node_class, args=None, node_name=None):
     Returns
     -------
     int
-        0 after a normal shutdown, :data:`EXIT_PARAMETER_ERROR` when rcl refused the
+        0 after ``--help`` (or ``-h``) before any ``--ros-args``: the usage printed, no ROS
+        started; 0 after a normal shutdown, :data:`EXIT_PARAMETER_ERROR` when rcl refused the
         arguments (a params file it cannot read) or the node refused its parameters (the
         problem is logged as one error line, without a traceback), or the
         integer result of the node's ``finished`` future.
@@ -460,10 +625,13 @@ def run_node(node_class, args=None, node_name=None):
     ends with SIGINT's default action (exit status -2, what a stop by Ctrl-C gives).
 
     """
+    if help_requested(args) and node_name is not None:
+        sys.stdout.write(usage(node_name, _job(node_class)))
+        return 0
     stop = _StopRequest()
     try:
         # after _StopRequest: rclpy's handlers wake its waits, then call ours
-        rclpy.init(args=args)
+        init(args=args)
     except RuntimeError as error:   # rcl's RCLError: e.g. a params file it cannot read
         rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
             f'invalid arguments, not starting: {rcl_reason(error)}')
@@ -491,6 +659,10 @@ def run_node(node_class, args=None, node_name=None):
         logger = rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node'))
         logger.error(f'invalid parameters, not starting: {error}')
         code = EXIT_PARAMETER_ERROR
+    except WaitStopped as error:
+        by = f' by {stop.signal}' if stop.signal else ''
+        rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).info(
+            f'{error}{by}: not started')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

@@ -29,6 +29,59 @@ def improvement_factors(passive_peaks, active_peaks):
     return {point: 1.0 / (active_peaks[point] / passive_peaks[point]) for point in POINTS}
 
 
+class SweepRows:
+    """
+    The rows of ``suspension sweep``, each given to ``emit`` as soon as it can be written.
+
+    A row needs its point's and the passive point's peaks; rows go out in delay order.
+
+    Parameters
+    ----------
+    keys : list of str
+        The points' keys: the passive point, then one per delay.
+    delays : list of float
+        The loop delays [s].
+    factor : float
+        The improvement looked for (:meth:`best`).
+    emit : callable
+        Takes each line (the header first, from :meth:`start`).
+
+    """
+
+    def __init__(self, keys, delays, factor, emit):
+        self.keys, self.delays, self.factor, self.emit = list(keys), list(delays), factor, emit
+        self.peaks = {}
+        self.lines = ['loop_delay [s],' + ','.join(f'passive/active {p}' for p in POINTS)]
+        self.factors = []
+
+    def start(self):
+        """Emit the header."""
+        self.emit(self.lines[0])
+
+    def take(self, keys, rows):
+        """Take finished points (summary rows with ``peak_abs.<point>``); emit what is due."""
+        for key, row in zip(keys, rows):
+            self.peaks[key] = {p: row[f'peak_abs.{p}'] for p in POINTS}
+        passive = self.peaks.get(self.keys[0])
+        while passive is not None and len(self.factors) < len(self.delays):
+            active = self.peaks.get(self.keys[1 + len(self.factors)])
+            if active is None:
+                return
+            factors = improvement_factors(passive, active)
+            self.factors.append(factors)
+            delay = self.delays[len(self.factors) - 1]
+            self.lines.append(f'{delay:.6g},' + ','.join(f'{factors[p]:.6g}' for p in POINTS))
+            self.emit(self.lines[-1])
+
+    def best(self):
+        """Return the largest delay with every factor at least ``factor`` (None: none)."""
+        best = None
+        for delay, factors in zip(self.delays, self.factors):
+            if min(factors.values()) >= self.factor:
+                best = delay
+        return best
+
+
 def _scenario(scenario):
     return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
 

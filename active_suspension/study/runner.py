@@ -211,7 +211,7 @@ def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=N
     keep_timeseries : bool
         Also write each point's time series.
     progress : callable, optional
-        Called with the number of points of each batch written.
+        Called with each batch written (its :class:`BatchResult`: keys, rows).
     log : callable
         For the lines that say where the study runs.
 
@@ -242,7 +242,7 @@ def _write(store, batcher, batch, result, progress):
     store.write_batch(result.keys, result.rows, result.timeseries)
     batcher.observe(batch, result)
     if progress is not None:
-        progress(len(result.keys))
+        progress(result)
 
 
 def _in_process(scenario, batcher, store, keep_timeseries, progress):
@@ -345,7 +345,8 @@ def _submit_all(client, as_completed, scenario, batcher, store, parallel, keep_t
 
 
 def run_study(scenario, points, varied, directory, description, scheduler=None, workers=None,
-              batch_size=None, keep_timeseries=False, progress=True, log=print):
+              batch_size=None, keep_timeseries=False, progress=True, log=print,
+              on_batch=None):
     """
     Run a study into ``directory``: the points not done yet, then the table of all.
 
@@ -370,6 +371,9 @@ def run_study(scenario, points, varied, directory, description, scheduler=None, 
     log : callable
         Takes the lines that say what runs: ``study: N points, D done before, T to
         compute``, where, and the end.
+    on_batch : callable, optional
+        Called with the keys and summary rows of each batch as it is written (how
+        ``suspension sweep`` prints its rows as they come).
 
     Returns
     -------
@@ -396,9 +400,14 @@ def run_study(scenario, points, varied, directory, description, scheduler=None, 
         from tqdm import tqdm
         bar = tqdm(total=len(todo), unit='point', desc='study', file=sys.stderr,
                    disable=not progress, mininterval=0.5, smoothing=0.1)
+
+        def advance(result):
+            bar.update(len(result.keys))
+            if on_batch is not None:
+                on_batch(result.keys, result.rows)
         try:
             batches = run_points(scenario, todo, store, scheduler, workers, batch_size,
-                                 keep_timeseries, bar.update, log)
+                                 keep_timeseries, advance, log)
         except (StudyInterrupted, StudyStopped) as error:
             bar.close()
             why = f'stopped: {error}' if isinstance(error, StudyStopped) else 'interrupted'
