@@ -51,7 +51,8 @@ def offline_runs(tmp_path_factory):
     return out, runs
 
 
-def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
+def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3, command_delay=None,
+                           clock=False):
     """
     Write a run's columns as the graph's topics, serialized by rosbags, not by rclpy.
 
@@ -59,7 +60,9 @@ def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
     front, center, rear (position z, velocity v, effort the road force under the point: front,
     rear, their sum), and wheel_front, wheel_rear when the run has wheels (effort the road
     force under the axle); for the pitch, sensors/imu; road/profile: z_road; actuator/state:
-    effort. Stamps t [ns].
+    effort. Stamps t [ns], recorded 1 us later. With ``command_delay`` [s] also
+    actuator/command (the actuator force, stamped as its measurement) recorded that much
+    after its stamp; with ``clock`` /clock at every step, as a lockstep plant sends it.
 
     """
     store = get_typestore(Stores.ROS2_JAZZY)
@@ -107,15 +110,23 @@ def write_bag_with_rosbags(path, columns, storage=StoragePlugin.SQLITE3):
             stamps[k], AXLES, [0.0, 0.0], [0.0, 0.0],
             [columns[f'F_act_{a}'][k] for a in AXLES]),
     }
+    delays = dict.fromkeys(topics, 1000)
+    if command_delay is not None:
+        topics['/actuator/command'] = topics['/actuator/state']
+        delays['/actuator/command'] = int(round(command_delay * 1e9))
     types = dict.fromkeys(topics, 'sensor_msgs/msg/JointState')
     types['/sensors/imu'] = 'sensor_msgs/msg/Imu'
+    if clock:
+        Clock = store.types['rosgraph_msgs/msg/Clock']
+        topics['/clock'] = lambda k: Clock(clock=header(stamps[k]).stamp)
+        types['/clock'], delays['/clock'] = 'rosgraph_msgs/msg/Clock', 1000
     with Writer(path, version=9, storage_plugin=storage) as writer:
         connections = {topic: writer.add_connection(topic, types[topic], typestore=store)
                        for topic in topics}
         for k, stamp in enumerate(stamps):
             for topic, make in topics.items():
                 data = store.serialize_cdr(make(k), types[topic])
-                writer.write(connections[topic], int(stamp) + 1000, data)
+                writer.write(connections[topic], int(stamp) + delays[topic], data)
     return path
 
 
@@ -360,6 +371,44 @@ def test_report_of_mcap_bag_and_sweep_from_the_command_line(offline_runs, tmp_pa
     text = (tmp_path / 'report' / 'report.md').read_text()
     assert '## Loop delay sweep (sweep)' in text and '| 20 | 20.9x | 30.8x | 23.1x |' in text
     assert (tmp_path / 'report' / 'sweep_improvement.png').stat().st_size > MIN_PNG_BYTES
+
+
+@pytest.mark.parametrize('clock_mode', ['lockstep', 'realtime'])
+def test_a_report_gives_loop_latency_only_where_it_is_latency(offline_runs, tmp_path,
+                                                              clock_mode):
+    """
+    Realtime: the latency from the stamps. Lockstep: arrival times are not loop time.
+
+    The issue's lockstep bag showed a p99 of 132 ms for a 5 ms loop: the recorder's arrival
+    times in simulated time. The report says so instead, and gives the configured loop delay
+    of the offline run beside it.
+
+    """
+    out, runs = offline_runs
+    columns = {name: values[:2001] for name, values in runs['active'].columns.items()}
+    delay = 0.132 if clock_mode == 'lockstep' else 0.003
+    bag = write_bag_with_rosbags(tmp_path / f'{clock_mode}_active', columns,
+                                 command_delay=delay, clock=clock_mode == 'lockstep')
+    report = write_report([out / 'active', bag], tmp_path / 'report')
+    (run,) = [run for run in report.runs if run.kind == 'bag']
+    assert run.clock_mode == clock_mode
+    text = report.markdown_path.read_text()
+    document = json.loads((tmp_path / 'report' / 'metrics.json').read_text())
+    recorded = document['runs'][run.label]
+    assert recorded['clock_mode'] == clock_mode
+    law = runs['active'].summary['law']
+    assert runs['active'].summary['loop_delay'] == pytest.approx(0.005)
+    assert f'| active | {law} | 5 | 5 |' in text          # configured: 5 ms, 5 steps
+    if clock_mode == 'lockstep':
+        assert recorded['latency'] is None
+        assert 'latency [ms]' not in text and '132' not in text
+        assert f'{run.label}: a lockstep run (the bag holds /clock)' in text
+        assert 'not loop time' in text
+    else:
+        assert recorded['latency']['stamp_to_command']['p99'] == pytest.approx(delay)
+        assert '| measurement age at command, median | 3 |' in text
+        assert '| sensor to command, p99 | 2.999 |' in text     # the sensor recorded 1 us late
+        assert 'not loop time' not in text
 
 
 def test_an_input_that_is_no_run_is_refused(tmp_path, capsys):

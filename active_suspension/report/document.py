@@ -5,7 +5,9 @@ The report: inputs in, ``report.md``, ``metrics.json`` and PNG figures out.
 
 ``report.md`` holds the inputs, a table of every run's measures, the passive against active
 comparison (each active run against a passive run of the same kind, offline or bag, when
-there is one), the loop latencies of bags, the delay sweep, and the figures with captions.
+there is one), the configured loop delays and the loop latencies of realtime bags (a lockstep bag's
+recording times are not loop time: the report says so), the delay sweep, and the figures
+with captions.
 ``metrics.json`` holds the same numbers in full precision.
 
 """
@@ -270,12 +272,12 @@ def markdown(report):
                          f'{m["samples"]} | {m["duration"]:.4g} | {"; ".join(run.notes)} |')
         lines += ['', '## Measures', '',
                   'The measures of `suspension simulate` (its summary.json), over the whole '
-                  'run: the comfort measures weight the vertical acceleration at the mass '
-                  'centre (a_center) with ISO 2631-1 Wk; suspension travel is the deflection, '
-                  'body minus wheel (minus road without a wheel); road power is road force '
-                  'times the velocity where it acts. A bag lacks the acceleration, the '
-                  'deflection and the powers: they are derived from its states (see each '
-                  "run's notes; the acceleration as d v_center / dt).", '',
+                  'run: the comfort measures weight the vertical acceleration of the mass '
+                  'centre, its mean over each step (the difference of v_center), with '
+                  'ISO 2631-1 Wk; suspension travel is the deflection, body minus wheel '
+                  '(minus road without a wheel); road power is road force times the velocity '
+                  'where it acts. A bag lacks the deflection and the powers: they are '
+                  "derived from its states (see each run's notes).", '',
                   '| measure | ' + ' | '.join(run.label for run in runs) + ' |',
                   '|---|' + '---|' * len(runs)]
         for label, keys, scale, unit in TABLE_ROWS:
@@ -300,18 +302,7 @@ def markdown(report):
                              f'{_number(values["ratio"])} | '
                              f'{_factor(values["improvement"])} |')
             lines.append('')
-    with_latency = [run for run in runs if run.latency]
-    if with_latency:
-        lines += ['## Loop latency', '',
-                  'From the stamps of `actuator/command` (each carries the stamp of the '
-                  'measurement it was computed from) and the recording times, in the '
-                  "recording's clock (simulated time when the recorder uses sim time).", '',
-                  '| latency [ms] | ' + ' | '.join(r.label for r in with_latency) + ' |',
-                  '|---|' + '---|' * len(with_latency)]
-        for label, keys in LATENCY_ROWS:
-            lines.append(f'| {label} | ' + ' | '.join(
-                _number(lookup(r.latency, keys), 1e3) for r in with_latency) + ' |')
-        lines.append('')
+    lines += _loop_section(runs)
     for sweep in report.sweeps:
         points = list(sweep.factors)
         lines += [f'## Loop delay sweep ({sweep.label})', '',
@@ -331,11 +322,54 @@ def markdown(report):
     return '\n'.join(lines)
 
 
+#: What a lockstep bag's recording times are, said instead of a latency.
+LOCKSTEP_NOTE = ('a lockstep run (the bag holds /clock): its recording times are the '
+                 'simulated time at which the recorder received each message, transport and '
+                 'scheduling, not loop time. A lockstep loop waits for each message, so its '
+                 'delay is the configured one, exact in whole steps: the plant and the '
+                 'controller log it at start-up ("loop delay N steps"), an offline run of '
+                 'the same scenario states it (loop delay, above).')
+
+
+def _loop_section(runs):
+    """Return the lines on loop delays and latencies: configured, measured where it is."""
+    configured = [run for run in runs if run.summary.get('loop_delay') is not None]
+    lockstep = [run for run in runs if run.clock_mode == 'lockstep']
+    realtime = [run for run in runs if run.loop_latency]
+    if not (configured or lockstep or realtime):
+        return []
+    lines = ['## Loop delay and latency', '']
+    if configured:
+        lines += ['Configured loop delay of the offline runs (sensor, processing and '
+                  'actuator delays, in whole steps: the delay the law works with):', '',
+                  '| run | law | loop delay [ms] | steps |', '|---|---|---|---|']
+        for run in configured:
+            delay, dt = run.summary['loop_delay'], run.summary.get('dt')
+            steps = f'{delay / dt:.0f}' if dt else ''
+            lines.append(f'| {run.label} | {run.summary.get("law", "")} | '
+                         f'{_number(delay, 1e3)} | {steps} |')
+        lines.append('')
+    for run in lockstep:
+        lines += [f'{run.label}: {LOCKSTEP_NOTE}', '']
+    if realtime:
+        lines += ['Loop latency of the realtime runs, from the stamps of `actuator/command` '
+                  '(each carries the stamp of the measurement it was computed from) and the '
+                  "recording times (the recorder's clock, the plant's wall clock).", '',
+                  '| latency [ms] | ' + ' | '.join(r.label for r in realtime) + ' |',
+                  '|---|' + '---|' * len(realtime)]
+        for label, keys in LATENCY_ROWS:
+            lines.append(f'| {label} | ' + ' | '.join(
+                _number(lookup(r.loop_latency, keys), 1e3) for r in realtime) + ' |')
+        lines.append('')
+    return lines
+
+
 def _metrics_document(report):
     return {
         'runs': {run.label: {'path': str(run.path), 'kind': run.kind, 'mode': run.mode,
                              'notes': run.notes, 'topics': run.topics,
-                             'latency': run.latency, 'metrics': report.metrics[run.label]}
+                             'clock_mode': run.clock_mode, 'latency': run.loop_latency,
+                             'metrics': report.metrics[run.label]}
                  for run in report.runs},
         'comparisons': [asdict(c) for c in report.comparisons],
         'sweeps': {s.label: {'loop_delay': s.delays.tolist(),

@@ -61,7 +61,12 @@ class RunData:
     summary : dict
         The offline run's ``summary.json`` (empty for a bag).
     latency : dict, optional
-        Loop latencies measured from a bag's stamps (see :func:`bag.loop_latency`).
+        What :func:`bag.loop_latency` measures of a bag's stamps and recording times: the
+        loop latency of a realtime run only (see ``clock_mode``).
+    clock_mode : str, optional
+        A bag's: ``'lockstep'`` when it holds ``/clock`` (the lockstep plant publishes it;
+        the recording times are then simulated time, when the recorder received each
+        message: transport and scheduling, not loop time), else ``'realtime'``.
     notes : list of str
         Where columns came from, what was missing.
 
@@ -76,6 +81,12 @@ class RunData:
     latency: Optional[Dict[str, object]] = None
     notes: list = field(default_factory=list)
     topics: Dict[str, int] = field(default_factory=dict)
+    clock_mode: Optional[str] = None
+
+    @property
+    def loop_latency(self):
+        """Return the loop latencies of a realtime bag, None otherwise (lockstep, offline)."""
+        return self.latency if self.clock_mode == 'realtime' else None
 
 
 @dataclass
@@ -205,7 +216,20 @@ def load_bag(path, namespace=None, decoder=None, label=None):
     backends = sorted({decoder.backend(s.msgtype) for s in series.values()} - {None})
     notes.append(f'deserialized with {", ".join(backends)}')
     return RunData(label or path.name, path, 'bag', mode, columns, latency=loop_latency(series),
-                   notes=notes, topics=counts)
+                   notes=notes, topics=counts, clock_mode=clock_mode(counts))
+
+
+def clock_mode(topics):
+    """
+    Return a bag's clock mode from its topics: ``'lockstep'`` with ``/clock``, else realtime.
+
+    Only the lockstep plant publishes ``/clock`` (a namespaced graph's ``/car1/clock`` when
+    remapped); a realtime run follows the wall clock and publishes none.
+
+    """
+    clocked = any(topic == '/clock' or topic.endswith('/clock') for topic, count in
+                  topics.items() if count)
+    return 'lockstep' if clocked else 'realtime'
 
 
 def complete(run, wheelbase=None):
