@@ -10,6 +10,7 @@ mid-run ends the run at once, with its exit code and the signal.
 
 """
 
+import json
 import os
 from pathlib import Path
 import signal
@@ -26,7 +27,9 @@ pytestmark = pytest.mark.slow
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
 TIMEOUT = 20.0  # [s] bringup's --timeout in these tests
-MARGIN = 20.0  # [s] for stopping the processes on a loaded machine
+# [s] for the domain probe before the start (a --domain-id is checked for another graph)
+# and stopping the processes, on a loaded machine
+MARGIN = 30.0
 
 
 def start_bringup(tmp_path, domain_id, *extra):
@@ -92,7 +95,8 @@ def test_a_paused_road_profile_stalls_the_plant_and_bringup_names_it(tmp_path):
 
 def test_a_killed_controller_ends_bringup_at_once_with_the_signal(tmp_path):
     domain_id = 100 + private_domain_id()
-    process = start_bringup(tmp_path, domain_id, '--timeout', 120)
+    process = start_bringup(tmp_path, domain_id, '--timeout', 120, '--summary',
+                            tmp_path / 'summary.json')
     try:
         wait_connected(tmp_path, process)
         controller = child_pid(process.pid, 'controller')
@@ -105,7 +109,10 @@ def test_a_killed_controller_ends_bringup_at_once_with_the_signal(tmp_path):
             process.kill()
             process.wait()
     print(f'\nbringup ended {time.monotonic() - killed:.1f} s after SIGKILL: {stderr[:200]}')
-    assert process.returncode not in (0, None), stdout + stderr
+    # the failure by name (exit 3), not the signal's number as an exit status (247)
+    assert process.returncode == bringup_cli.EXIT_FAILED == 3, stdout + stderr
     assert 'controller failed (exit code -9, killed by SIGKILL)' in stderr
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    assert summary['failure'] == 'controller failed (exit code -9, killed by SIGKILL)'
     assert 'Traceback' not in stderr
     assert processes_on_domain(domain_id) == []

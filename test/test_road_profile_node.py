@@ -23,6 +23,7 @@ import pytest
 from rcl_interfaces.msg import Parameter as ParameterMessage
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
+from rclpy.qos import qos_profile_sensor_data
 from ros_process import wait_for, write_params_file
 from rosgraph_msgs.msg import Clock
 from scipy import integrate
@@ -400,3 +401,28 @@ def test_set_parameters_refuses_bad_values_with_the_reason(launcher, graph):
     assert set_parameter(client, 'step.height', 0.02).successful
     assert wait_for(lambda: recorder.samples and recorder.samples[-1][2] == [0.02, 0.02], 5.0)
     assert process.running, process.describe()
+
+
+def test_a_best_effort_odometry_publisher_is_heard(launcher, graph, ramp_csv):
+    # Most drivers publish odometry with the sensor-data QoS (best effort): a reliable
+    # subscription would not match it, and the road would never move.
+    process = launcher.start('road_profile', parameters={
+        'speed_source': 'odom', 'profile': 'csv', 'csv.file': str(ramp_csv),
+        'rate_hz': 200.0})
+    odometry = graph.node.create_publisher(Odometry, '/odom', qos_profile_sensor_data)
+    connect(graph, process, [odometry])
+    statuses = []
+    graph.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                   lambda m: statuses.extend(m.status), 10)
+
+    def received():
+        return max([int(kv.value) for s in statuses for kv in s.values
+                    if kv.key == 'odometry received'] or [0])
+
+    def heard():
+        message = Odometry()
+        message.twist.twist.linear.x = 2.0
+        odometry.publish(message)
+        return received() >= 1
+
+    assert wait_for(heard, 20.0), process.describe()

@@ -381,10 +381,12 @@ def run_graph(file, lockstep, mode, args, log_dir):
     def progress(text):
         print(f'{label}: {time.monotonic() - started:.0f} s: {text}', flush=True)
 
-    failure = None
+    failure = stall = None
     try:
         graph.start()
         failure = graph.wait(timeout, progress)
+        if failure is not None and failure[0] == 'timeout':
+            stall = graph.stall_report(timeout)     # before the processes are stopped
     except KeyboardInterrupt:
         failure = ('Ctrl-C', EXIT_INTERRUPTED)
     finally:
@@ -398,7 +400,7 @@ def run_graph(file, lockstep, mode, args, log_dir):
     if record:
         summary['bag'] = record
     if failure is not None:
-        reason = failure_reason(graph, failure, timeout)
+        reason = stall or failure_reason(graph, failure, timeout)
         summary['failure'] = reason
         if failure[0] == 'timeout':
             summary['timeout'] = reason
