@@ -1,7 +1,7 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Strangers on the domain: a second graph, a flood of valid-looking inputs.
+Strangers on the domain (a second graph, a flood of valid-looking inputs), and no clock.
 
 A lockstep run either equals the offline simulator exactly or ``suspension bringup`` exits
 non-zero naming the foreign publisher; never a different number with exit 0:
@@ -13,7 +13,9 @@ non-zero naming the foreign publisher; never a different number with exit 0:
 * a second process publishing JointState on ``road/profile`` and ``actuator/command`` at
   full speed during a run, stamped after ``/clock`` or after the wall clock: with the
   plant's QoS (a liveliness lease) it is matched and the run stops naming it; without one
-  it does not match, and the run is the offline one.
+  it does not match, and the run is the offline one;
+* a realtime plant with the other nodes on ``use_sim_time``: they say that nothing
+  publishes ``/clock``, and the plant's run (no command at all) ends untrusted, exit 3.
 
 """
 
@@ -24,8 +26,9 @@ import sys
 import threading
 import time
 
-from active_suspension.contract import LIVELINESS_LEASE
+from active_suspension.contract import EXIT_UNTRUSTED, LIVELINESS_LEASE, UNTRUSTED_LOG
 from active_suspension.nodes.messages import joint_state
+from active_suspension.protocol.publishers import NO_CLOCK_LOG
 from active_suspension.sim.offline import simulate
 import numpy as np
 import pytest
@@ -182,3 +185,22 @@ def test_a_flood_of_foreign_inputs_stops_the_run_or_leaves_it_exact(
         assert outcome == 'correct', outcome
         plant_log = (tmp_path / 'run' / 'plant.log').read_text()
         assert 'incompatible QoS' in plant_log, plant_log
+
+
+def test_nodes_on_sim_time_without_a_clock_say_so_and_the_run_is_not_trusted(
+        launcher, tmp_path):
+    # A realtime plant publishes no /clock; the other nodes left on use_sim_time (as for
+    # a lockstep graph) stand still: no estimate, no command, a passive run that looked
+    # like a result with exit 0 before.
+    scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
+        'suspension_plant': {'clock_mode': 'realtime', 'duration': 4.0,
+                             'realtime_max_lag': 30.0}})
+    nodes = {name: launcher.start(name, scenario, {'use_sim_time': True})
+             for name in ('road_profile', 'estimator', 'controller')}
+    plant = launcher.start('plant', scenario)
+    assert wait_for(lambda: not plant.running, 90.0), plant.describe()
+    assert plant.wait(5.0) == EXIT_UNTRUSTED, plant.describe()
+    assert f'{UNTRUSTED_LOG} no actuator/command in the whole run' in plant.output, \
+        plant.output
+    for name, process in nodes.items():
+        assert wait_for(lambda: NO_CLOCK_LOG in process.output, 20.0), process.describe()
