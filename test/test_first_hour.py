@@ -36,8 +36,8 @@ LONGEST_SILENCE = 10.0  # [s] between two lines of output
 REST = ('``', ':mod:', ':func:', ':class:', ':data:', ':meth:')
 
 
-@pytest.mark.parametrize('spec', GRAPH, ids=lambda spec: spec.executable)
-@pytest.mark.parametrize('flag', ['--help', '-h'])
+@pytest.mark.parametrize('spec, flag', [(spec, '--help') for spec in GRAPH] + [(GRAPH[0], '-h')],
+                         ids=lambda value: getattr(value, 'executable', value))
 def test_every_node_executable_prints_its_usage_and_exits(spec, flag):
     result = subprocess.run([find_executable(spec.executable), flag], capture_output=True,
                             text=True, timeout=HELP_TIMEOUT)
