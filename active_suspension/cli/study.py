@@ -13,10 +13,14 @@ what is missing. Then ``DIR/results.parquet``, ``results.csv``, the figures and
 
 """
 
+import os
 from pathlib import Path
+import sys
 import threading
 import time
 
+#: Longest a study stays silent where it cannot draw its progress bar [s].
+STUDY_HEARTBEAT = 10.0
 #: Longest a sweep stays silent: it prints how far it is when no row came for this long [s].
 SWEEP_HEARTBEAT = 5.0
 #: Exit code of a study stopped by Ctrl-C (128 + SIGINT), its finished batches written.
@@ -133,8 +137,14 @@ def run(args):
     _check_cluster(args)
     scenario, points = load(spec)
     _require(scenario, points, args)
-    table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
-                 args.keep_timeseries)
+    if args.no_progress or bar_visible():
+        table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
+                     args.keep_timeseries)
+    else:       # no terminal to draw the bar on: a line after each silence instead
+        heartbeat, computed = Heartbeat(STUDY_HEARTBEAT), []
+        with heartbeat.running(lambda: f'study: {len(computed)} points computed'):
+            table = _run(scenario, points, spec.keys, args.out, spec.describe(), args,
+                         args.keep_timeseries, on_batch=lambda keys, rows: computed.extend(keys))
     if isinstance(table, int):
         return table
     if not args.no_figures:
@@ -191,6 +201,14 @@ def run_sweep(args):
     print(f'largest loop delay with every peak |z| {args.factor:g}x smaller: '
           f'{best if best is None else f"{best * 1e3:.0f} ms"} -> {out / "sweep.csv"}')
     return 0
+
+
+def bar_visible():
+    """Return True when standard error is a terminal with columns to draw a progress bar on."""
+    try:
+        return sys.stderr.isatty() and os.get_terminal_size(sys.stderr.fileno()).columns > 0
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 class Heartbeat:
