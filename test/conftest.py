@@ -34,9 +34,9 @@ KINDS = {
         'test_metrics', 'test_metrics_summary', 'test_metrics_weighting', 'test_netlists',
         'test_network_eigen', 'test_network_energy', 'test_network_equivalence',
         'test_network_errors', 'test_observer', 'test_paper_quantities',
-        'test_physical_limits', 'test_report', 'test_road_exact', 'test_road_iso8608',
-        'test_road_profiles', 'test_simulate_cli', 'test_study', 'test_study_cluster',
-        'test_study_spec'),
+        'test_physical_limits', 'test_repair', 'test_report', 'test_road_exact',
+        'test_road_iso8608', 'test_road_profiles', 'test_simulate_cli', 'test_study',
+        'test_study_cluster', 'test_study_spec'),
     'protocol': ('test_protocol_graph', 'test_protocol_plant',
                  'test_protocol_publishers'),
     'graph': (

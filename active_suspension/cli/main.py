@@ -16,7 +16,8 @@ and the problem, and exit code 2.
 ``suspension demo``: the paper's scenario, with its headline numbers.
 ``suspension bringup FILE``: the node graph of a scenario as processes
 (:mod:`active_suspension.cli.bringup`); ``suspension report``: bags or offline runs into
-numbers and figures (:mod:`active_suspension.cli.report`).
+numbers and figures (:mod:`active_suspension.cli.report`); ``suspension reindex BAG``:
+rebuild a bag whose recording was cut (:mod:`active_suspension.cli.bag`).
 ``suspension readme [--check]``: regenerate (or check) README's parameter tables.
 
 """
@@ -25,7 +26,7 @@ import argparse
 from pathlib import Path
 import sys
 
-from active_suspension.cli import bringup, report, study
+from active_suspension.cli import bag, bringup, report, study
 from active_suspension.network import NetworkError
 from active_suspension.params import ParameterError
 
@@ -251,6 +252,9 @@ def build_parser():
     p = sub.add_parser('report', help='turn bags or offline runs into numbers and figures')
     report.add_arguments(p)
     p.set_defaults(run=report.run)
+    p = sub.add_parser('reindex', help='rebuild a bag whose recording was cut (killed recorder)')
+    bag.add_arguments(p)
+    p.set_defaults(run=bag.run)
     p = sub.add_parser('readme', help="regenerate README's parameter tables")
     p.add_argument('--file', default='README.md', help='the README (default: README.md)')
     p.add_argument('--check', action='store_true', help='only check; exit 1 when stale')

@@ -28,6 +28,7 @@ def add_arguments(parser):
 
 def run(args):
     """Write the report; return the exit code (2 for an input that cannot be reported)."""
+    from active_suspension.report.bag import CUT_NOTE
     from active_suspension.report.document import write_report
     from active_suspension.report.runs import ReportError
     from active_suspension.study.results import is_study
@@ -48,6 +49,9 @@ def run(args):
         text = ', '.join(f'{name[2:]} {peaks[name] * 1e3:.3f} mm'
                          for name in ('z_front', 'z_center', 'z_rear') if name in peaks)
         print(f'{run_data.label} ({run_data.kind}, {run_data.mode}): peak |z| {text}')
+        for note in run_data.notes:
+            if note.startswith(CUT_NOTE):
+                print(f'{run_data.label}: the recording was cut: {note}')
     for line in report.headline():
         print(line)
     print(f'report: {report.markdown_path} ({len(report.figures)} figures)')

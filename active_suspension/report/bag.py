@@ -38,10 +38,19 @@ the actuator's work) is derived by
 A problem with the bag raises :class:`BagError`; :mod:`active_suspension.report.runs`, which
 reads a bag into a run, names the bag in it.
 
+A bag whose recording was cut (a killed recorder: no ``metadata.yaml``, one that says it was
+still being recorded, an MCAP file without its footer) is read as
+:mod:`active_suspension.report.repair` recovers it, in memory (the bag is left as it is;
+``suspension reindex BAG`` rebuilds it on disk); :func:`read_topics` says so in
+:attr:`BagSeries.notes`, and :func:`bag_columns` puts that first in its notes, with the time
+the run ends.
+
 """
 
 from pathlib import Path
 
+from active_suspension.report.repair import bag_state, recovered_connections, RepairError
+from active_suspension.report.repair import scan_mcap
 from active_suspension.ros.deserialize import MessageDecoder
 from active_suspension.vehicle import AXLES
 import numpy as np
@@ -54,8 +63,32 @@ REPORT_TOPICS = ('suspension/state', 'road/profile', 'sensors/road_force', 'actu
                  'actuator/command') + SENSOR_TOPICS[1:]
 
 
+#: How the note on a cut recording begins (:func:`bag_columns`' first note).
+CUT_NOTE = 'bag cut'
+
+
 class BagError(ValueError):
     """A bag that cannot be read into a run: says what is missing or wrong."""
+
+
+class BagSeries(dict):
+    """
+    Relative topic name -> :class:`TopicSeries`, and how the bag's recording ended.
+
+    Attributes
+    ----------
+    cut : bool
+        True for a recording that did not end cleanly (read as recovered, or rebuilt by
+        ``suspension reindex``).
+    notes : list of str
+        What the reader found about the recording (the cut, what was recovered).
+
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.cut = False
+        self.notes = []
 
 
 class TopicSeries:
@@ -158,19 +191,34 @@ def read_topics(path, relative_names=REPORT_TOPICS, namespace=None, decoder=None
 
     Returns
     -------
-    series : dict of str -> TopicSeries
-        Relative name -> its messages, for the topics present.
+    series : BagSeries
+        Relative name -> its messages, for the topics present; whether the recording was
+        cut, in its notes.
     counts : dict of str -> int
-        Every topic of the bag -> its message count (from the bag's index).
+        Every topic of the bag -> its message count (from the bag's index; of a cut bag,
+        the messages recovered).
 
     """
     from rosbags.rosbag2 import Reader, ReaderError
     decoder = decoder or MessageDecoder()
-    try:
-        reader = Reader(Path(path))
-        reader.open()
-    except (ReaderError, OSError) as error:
-        raise BagError(f'cannot read the bag ({error})') from None
+    series = BagSeries()
+    state = bag_state(path)
+    if state.cut and state.storage is not None and state.storage.suffix == '.mcap':
+        reader = _RecoveredBag(state)
+        series.cut = True
+        series.notes.append(reader.note())
+    else:
+        try:
+            reader = Reader(Path(path))
+            reader.open()
+        except (ReaderError, OSError) as error:
+            raise BagError(f'cannot read the bag ({error})') from None
+        if state.cut:
+            series.cut = True
+            series.notes.append(f'{CUT_NOTE} ({state.reason}): read as its storage holds it')
+        elif state.repaired is not None:
+            series.cut = True
+            series.notes.append(_repaired_note(state.repaired))
     try:
         by_topic = {}
         for connection in reader.connections:
@@ -189,7 +237,6 @@ def read_topics(path, relative_names=REPORT_TOPICS, namespace=None, decoder=None
             received[connection.topic].append(timestamp)
     finally:
         reader.close()
-    series = {}
     for topic, relative in wanted.items():
         if not messages[topic]:
             continue
@@ -202,6 +249,43 @@ def read_topics(path, relative_names=REPORT_TOPICS, namespace=None, decoder=None
             _fill_imu(one, messages[topic])
         series[relative] = one
     return series, counts
+
+
+class _RecoveredBag:
+    """A cut bag read as :func:`~active_suspension.report.repair.scan_mcap` recovers it."""
+
+    def __init__(self, state):
+        try:
+            self.scan = scan_mcap(state.storage)
+            self.connections = recovered_connections(self.scan, state.metadata)
+        except RepairError as error:
+            raise BagError(f'a cut bag ({state.reason}) that cannot be read: {error}') from None
+        self.state = state
+
+    def note(self):
+        """Return the note on the cut: why, where, what was recovered."""
+        scan = self.scan
+        return (f'{CUT_NOTE} ({self.state.reason}; {scan.problem}): '
+                f'{len(scan.messages)} messages of {len(self.connections)} topics recovered '
+                f'in memory, {scan.recovered_end} of {scan.size} bytes; the bag is unchanged '
+                f'(suspension reindex {self.state.storage.parent} rebuilds it)')
+
+    def messages(self, connections):
+        """Yield (connection, bag time [ns], data) of the recovered messages, in file order."""
+        by_id = {c.id: c for c in connections}
+        for channel_id, log_time, data in self.scan.messages:
+            connection = by_id.get(channel_id)
+            if connection is not None:
+                yield connection, log_time, data
+
+    def close(self):
+        """Nothing to close: the scan read the file whole."""
+
+
+def _repaired_note(summary):
+    return (f'{CUT_NOTE}, rebuilt by suspension reindex ({summary.get("problem")}): '
+            f'{summary.get("messages_recovered")} messages recovered from '
+            f'{summary.get("file")}')
 
 
 def _hold(series_stamps, values, base_stamps):
@@ -235,7 +319,10 @@ def bag_columns(series):
     stamps = state.stamps[order]
     keep = np.concatenate(([True], np.diff(stamps) > 0))  # a repeated sample counts once
     rows, stamps = order[keep], stamps[keep]
-    notes = []
+    notes = list(getattr(series, 'notes', []))
+    if getattr(series, 'cut', False):
+        notes[0] += (f'; suspension/state ends at t = {(stamps[-1] - stamps[0]) / 1e9:.3f} s '
+                     f'({len(rows)} samples)')
     if len(rows) < len(state):
         notes.append(f'suspension/state: {len(state) - len(rows)} repeated stamps dropped')
     columns = {'t': (stamps - stamps[0]) / 1e9}

@@ -19,6 +19,7 @@ import re
 from typing import Dict, List
 
 from active_suspension.report import figures as plots
+from active_suspension.report.bag import CUT_NOTE
 from active_suspension.report.metrics import compare_metrics, COMPARED, lookup, run_metrics
 from active_suspension.report.runs import load_inputs, ReportError
 
@@ -270,6 +271,8 @@ def markdown(report):
             m = report.metrics[run.label]
             lines.append(f'| {run.label} | {run.kind} | {run.mode} | `{run.path}` | '
                          f'{m["samples"]} | {m["duration"]:.4g} | {"; ".join(run.notes)} |')
+        lines += [line for run in runs for note in run.notes if note.startswith(CUT_NOTE)
+                  for line in ('', f'**{run.label}: the recording was cut.** {note}.')]
         lines += ['', '## Measures', '',
                   'The measures of `suspension simulate` (its summary.json), over the whole '
                   'run: the comfort measures weight the vertical acceleration of the mass '

@@ -255,7 +255,8 @@ def complete(run, wheelbase=None):
 
 
 def _is_bag(path):
-    return (path / 'metadata.yaml').exists()
+    # or the MCAP file a killed recorder left without metadata.yaml (report/repair.py)
+    return (path / 'metadata.yaml').exists() or any(path.glob('*.mcap'))
 
 
 def load_inputs(paths, namespace=None, wheelbase=None):
