@@ -194,6 +194,8 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
     metadata = yaml.safe_load((bag / 'metadata.yaml').read_text())
     information = metadata['rosbag2_bagfile_information']
     assert information['version'] == 9 and information['storage_identifier'] == 'mcap'
+    # the recording ended cleanly, and the bag says so (a killed one says 'recording')
+    assert information['custom_data'] == {'active_suspension.recording': 'closed'}
     assert information['message_count'] == sum(len(v) for v in decoded.values())
     offered = {entry['topic_metadata']['name']: entry['topic_metadata']['offered_qos_profiles']
                for entry in information['topics_with_message_count']}

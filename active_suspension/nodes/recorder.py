@@ -25,9 +25,17 @@ Every topic named by the ``topics`` parameter is recorded as ``ros2 bag record``
   first report before its first step, and holds a step while the newest state written is
   more than ``RECORDER_LAG_STEPS`` behind: so a recorder slower than the graph loses
   nothing (a bag of the paper's 10 s held 6662 of 10001 states without it);
+* bounded loss: at least every :data:`FLUSH_PERIOD` (wall time, and bag time) it puts what
+  it holds in memory into the bag's file (the MCAP chunk closed, the file flushed, then
+  synced to the disk by a thread of its own) and rewrites ``metadata.yaml`` (written when
+  the bag is opened, kept current: at a new topic and every :data:`METADATA_PERIOD`,
+  ``custom_data`` ``active_suspension.recording: recording``); so a recorder killed with
+  SIGKILL loses at most the last :data:`FLUSH_PERIOD` of what it had received, and
+  ``suspension reindex BAG`` (:mod:`active_suspension.report.repair`) rebuilds the bag;
 * on SIGINT or SIGTERM the recorder takes what the middleware has already received on every
   subscription (up to ``drain_timeout``), writes it, then closes the bag: the storage file is
-  finalized and ``metadata.yaml`` written, so no message received before the stop is lost.
+  finalized and ``metadata.yaml`` written (``active_suspension.recording: closed``: the
+  recording ended cleanly), so no message received before the stop is lost.
 
 The bag is written through :class:`rosbags.rosbag2.Writer` (rosbag2 format version 9, Jazzy's);
 message definitions and type hashes come from the rosbags Jazzy typestore, the hash checked
@@ -39,6 +47,7 @@ Run: ``ros2 run active_suspension recorder --ros-args -p bag:=out/run1``.
 
 from functools import partial
 import importlib
+import os
 import signal
 import struct
 import sys
@@ -49,6 +58,7 @@ from active_suspension.contract import RECORDED_TOPICS, RECORDER_PARAMS, split_t
 from active_suspension.nodes.common import declare_parameters, EXIT_PARAMETER_ERROR
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import ParameterError
+from active_suspension.report.repair import CLOSED, flush_writer, RECORDING_KEY, write_metadata
 from builtin_interfaces.msg import Time
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -65,6 +75,12 @@ from rosgraph_msgs.msg import Clock as ClockMessage
 _STORAGE_PLUGINS = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 #: ``recorder/progress`` goes out every this many ``suspension/state`` messages written.
 PROGRESS_EVERY = 50
+#: What the recorder holds in memory goes to the bag's file at least this often, in wall
+#: time and in the bag's time (the reception stamps) [s]: what a SIGKILL can lose of it.
+FLUSH_PERIOD = 0.1
+#: ``metadata.yaml`` is rewritten at a flush at most this often (wall time), and at once
+#: for a new topic [s]: about a millisecond each time.
+METADATA_PERIOD = 1.0
 
 
 def offered_qos(profile):
@@ -141,6 +157,42 @@ class _Recording:
         return self.subscription is not None and self.subscription.get_publisher_count() > 0
 
 
+class _DiskSync(threading.Thread):
+    """
+    Puts a file's data on the disk (``os.fsync``) after each flush, off the executor's thread.
+
+    A flush leaves the data in the kernel, safe from a killed process; this bounds what a
+    lost machine loses too (an fsync takes milliseconds, a flush microseconds).
+
+    """
+
+    def __init__(self, fileno):
+        super().__init__(name='recorder-fsync', daemon=True)
+        self.fileno = fileno
+        self.wanted = threading.Event()
+        self.stopping = False
+        self.error = None
+
+    def run(self):
+        """Sync each time one is wanted, until :meth:`finish`."""
+        while True:
+            self.wanted.wait()
+            self.wanted.clear()
+            if self.stopping:
+                return
+            try:
+                os.fsync(self.fileno)
+            except OSError as error:
+                self.error = error
+                return
+
+    def finish(self):
+        """Stop the thread (before the file is closed)."""
+        self.stopping = True
+        self.wanted.set()
+        self.join(timeout=5.0)
+
+
 class RecorderNode(Node):
     """Subscribes raw to the topics to record and writes every message to a bag."""
 
@@ -158,6 +210,15 @@ class RecorderNode(Node):
         self.writer = Writer(self.bag_path, version=9,
                              storage_plugin=_STORAGE_PLUGINS[self.params['storage']])
         self.writer.open()
+        self._flush_due = time.monotonic() + FLUSH_PERIOD
+        self._pending_since = None  # bag time of the first message not yet flushed [ns]
+        self._metadata_due = time.monotonic() + METADATA_PERIOD
+        write_metadata(self.writer)
+        storage_file = getattr(self.writer.storage, 'bio', None)
+        self._disk_sync = None
+        if storage_file is not None:
+            self._disk_sync = _DiskSync(storage_file.fileno())
+            self._disk_sync.start()
         self.recordings = {}  # resolved topic -> _Recording
         self.ignored = set()
         self.state_topic = self.resolve_topic_name('suspension/state')
@@ -179,6 +240,8 @@ class RecorderNode(Node):
         self.discovery_timer = self.create_timer(
             self.params['discovery_period'], self.on_discovery,
             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.flush_timer = self.create_timer(
+            FLUSH_PERIOD / 2, self.on_flush_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'recording {", ".join(sorted(self.wanted))} to {self.bag_path} '
             f'({self.params["storage"]})')
@@ -271,6 +334,7 @@ class RecorderNode(Node):
             for stamp_ns, data in recording.pending:
                 self.writer.write(recording.connection, stamp_ns, data)
             recording.pending = []
+            self._flush(metadata=True)    # the new channel in the file and metadata.yaml
         self.get_logger().info(
             f'recording {recording.topic} ({recording.msgtype}), '
             f'{recording.subscription.get_publisher_count()} publishers matched')
@@ -295,6 +359,11 @@ class RecorderNode(Node):
                 recording.pending.append((stamp_ns, bytes(data)))
             else:
                 self.writer.write(recording.connection, stamp_ns, bytes(data))
+                if self._pending_since is None:
+                    self._pending_since = stamp_ns
+                elif (stamp_ns - self._pending_since >= FLUSH_PERIOD * 1e9
+                      or time.monotonic() >= self._flush_due):
+                    self._flush()
             self.message_count += 1
         if recording.topic == self.state_topic:
             self.states_written += 1
@@ -302,6 +371,25 @@ class RecorderNode(Node):
             if self.states_written % PROGRESS_EVERY == 0:
                 self.report_progress(data)
         return True
+
+    def on_flush_timer(self):
+        """Flush what waits since :data:`FLUSH_PERIOD` (when no new message came to do it)."""
+        if time.monotonic() >= self._flush_due:
+            with self._lock:
+                if self.writer is not None and self._pending_since is not None:
+                    self._flush()
+
+    def _flush(self, metadata=False):
+        """Put the bag's pending messages into its file, and ``metadata.yaml`` when due."""
+        flush_writer(self.writer)
+        if self._disk_sync is not None:
+            self._disk_sync.wanted.set()
+        now = time.monotonic()
+        if metadata or now >= self._metadata_due:
+            write_metadata(self.writer)
+            self._metadata_due = now + METADATA_PERIOD
+        self._pending_since = None
+        self._flush_due = now + FLUSH_PERIOD
 
     def report_progress(self, data):
         """Publish ``recorder/progress``: the header stamp of a state just written (CDR)."""
@@ -340,7 +428,13 @@ class RecorderNode(Node):
                 self.add_connection(recording, [])       # publishers gone: QoS unknown
         with self._lock:
             writer, self.writer = self.writer, None
+        if self._disk_sync is not None:
+            self._disk_sync.finish()
+            if self._disk_sync.error is not None:
+                self.get_logger().error(f'{self.bag_path}: fsync failed: '
+                                        f'{self._disk_sync.error}')
         if writer is not None:
+            writer.set_custom_data(RECORDING_KEY, CLOSED)
             writer.close()
             self.get_logger().info(f'wrote {self.message_count} messages to {self.bag_path}')
 
