@@ -219,6 +219,11 @@ class RecorderNode(Node):
         if storage_file is not None:
             self._disk_sync = _DiskSync(storage_file.fileno())
             self._disk_sync.start()
+        else:
+            self.get_logger().warning(
+                f'{self.params["storage"]} storage: nothing reaches the file before the bag '
+                'is closed (a killed recorder loses the bag); mcap flushes every '
+                f'{FLUSH_PERIOD} s')
         self.recordings = {}  # resolved topic -> _Recording
         self.ignored = set()
         self.state_topic = self.resolve_topic_name('suspension/state')
