@@ -19,6 +19,7 @@ import sys
 import time
 
 from active_suspension.cli.bringup import node_commands, PEAK_LOG
+from active_suspension.contract import PROGRESS_PERIOD
 from active_suspension.nodes import plant as plant_node
 from active_suspension.sim.offline import simulate
 import numpy as np
@@ -89,22 +90,70 @@ def test_ctrl_c_stops_every_process(tmp_path):
     domain_id = 100 + private_domain_id()
     process = subprocess.Popen(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
-         '--log-dir', str(tmp_path / 'logs')], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True, stdin=subprocess.DEVNULL)
+         '--log-dir', str(tmp_path / 'logs'), '--record', str(tmp_path / 'bag'),
+         '--summary', str(tmp_path / 'summary.json')], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
     try:
         plant_log = tmp_path / 'logs' / 'plant.log'
         assert wait_for(lambda: plant_log.exists() and 'graph connected' in
                         plant_log.read_text(), 60.0, interval=0.1)
-        time.sleep(0.5)
+        time.sleep(1.0)
         process.send_signal(signal.SIGINT)
-        stdout, stderr = process.communicate(timeout=30.0)
+        stdout, stderr = process.communicate(timeout=40.0)
     finally:
         if process.poll() is None:
             process.kill()
             process.wait()
     assert process.returncode == 130, stdout + stderr
-    assert 'Ctrl-C' in stderr
+    # the last line says what happened: stopped, and the bag closed with its messages
+    last = stderr.strip().splitlines()[-1]
+    found = re.fullmatch(r'suspension bringup: stopped by Ctrl-C; bag closed: (\d+) messages '
+                         r'in .*', last)
+    assert found and int(found.group(1)) > 0, stderr
+    assert 'failed' not in stderr, stderr
+    assert json.loads((tmp_path / 'summary.json').read_text())['failure'] == 'stopped by Ctrl-C'
     assert processes_on_domain(domain_id) == []
+
+
+def test_bringup_shows_progress_at_least_every_10_s(tmp_path):
+    # Under a pseudo-terminal, as a person runs it: a line at the start, one every few
+    # seconds while the graph runs (simulated time, real-time factor), one at the end.
+    domain_id = 100 + private_domain_id()
+    controller, terminal = os.openpty()
+    process = subprocess.Popen(
+        [SUSPENSION, 'bringup', str(PAPER), '--duration', '4', '--domain-id', str(domain_id),
+         '--log-dir', str(tmp_path / 'logs')], stdout=terminal, stderr=terminal,
+        stdin=subprocess.DEVNULL, close_fds=True)
+    os.close(terminal)
+    lines, buffer = [], b''
+    try:
+        while True:
+            try:
+                chunk = os.read(controller, 4096)
+            except OSError:         # the terminal closed: the process ended
+                break
+            if not chunk:
+                break
+            buffer += chunk
+            while b'\n' in buffer:
+                line, buffer = buffer.split(b'\n', 1)
+                lines.append((time.monotonic(), line.decode(errors='replace').strip()))
+        process.wait(RUN_TIMEOUT)
+    finally:
+        os.close(controller)
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 0, lines
+    times = [t for t, _ in lines]
+    gaps = np.diff(times)
+    print(f'\nbringup under a terminal: {len(lines)} lines over {times[-1] - times[0]:.1f} s, '
+          f'longest gap {gaps.max():.1f} s')
+    assert gaps.max() <= 10.0, lines
+    if times[-1] - times[0] > PROGRESS_PERIOD + 2.0:    # (a machine fast enough may not)
+        assert any('s simulated, real-time factor' in text or 'starting:' in text
+                   for _, text in lines[1:-1]), lines
+    assert 'finished in' in lines[-1][1], lines
 
 
 def test_a_killed_bringup_takes_its_nodes_with_it(tmp_path):
