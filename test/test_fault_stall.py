@@ -116,3 +116,41 @@ def test_a_killed_controller_ends_bringup_at_once_with_the_signal(tmp_path):
     assert summary['failure'] == 'controller failed (exit code -9, killed by SIGKILL)'
     assert 'Traceback' not in stderr
     assert processes_on_domain(domain_id) == []
+
+
+def test_a_killed_recorder_ends_bringup_with_its_summary_and_a_bag_that_reindexes(tmp_path):
+    domain_id = 100 + private_domain_id()
+    bag = tmp_path / 'bag'
+    process = start_bringup(tmp_path, domain_id, '--record', bag, '--summary',
+                            tmp_path / 'summary.json')
+    try:
+        wait_connected(tmp_path, process)
+        time.sleep(2.0)         # a part of the run in the bag
+        recorder = child_pid(process.pid, 'recorder')
+        assert recorder is not None
+        os.kill(recorder, signal.SIGKILL)
+        stdout, stderr = finish(process, 60.0)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == 3, stdout + stderr
+    assert 'recorder failed (exit code -9, killed by SIGKILL)' in stderr, stderr
+    assert f'`suspension reindex {bag}` rebuilds it' in stderr, stderr
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    assert summary['failure'] == 'recorder failed (exit code -9, killed by SIGKILL)'
+    assert summary['bag'] == str(bag)
+    assert processes_on_domain(domain_id) == []
+    # the repair, then an independent reader and the report
+    reindex = subprocess.run([SUSPENSION, 'reindex', str(bag)], capture_output=True,
+                             text=True, timeout=120.0)
+    assert reindex.returncode == 0, reindex.stdout + reindex.stderr
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        topics = {connection.topic for connection in reader.connections}
+        assert {'/suspension/state', '/road/profile', '/actuator/command'} <= topics, topics
+        assert sum(1 for _ in reader.messages()) > 100
+    report = subprocess.run([SUSPENSION, 'report', str(bag), '--out', str(tmp_path / 'r')],
+                            capture_output=True, text=True, timeout=300.0)
+    assert report.returncode == 0, report.stdout + report.stderr
+    assert 'cut' in (tmp_path / 'r' / 'report.md').read_text()

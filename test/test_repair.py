@@ -19,7 +19,7 @@ import shutil
 
 from active_suspension.cli.main import main as suspension_main
 from active_suspension.report import repair
-from active_suspension.report.bag import read_topics
+from active_suspension.report.bag import read_topics, UNTRUSTED_NOTE
 from active_suspension.report.document import write_report
 import numpy as np
 import pytest
@@ -250,3 +250,18 @@ def test_reindex_from_the_command_line(good_bag, tmp_path, capsys):
     (empty / 'metadata.yaml').unlink()
     assert suspension_main(['reindex', str(empty)]) == 2
     assert f'{empty / bag.name}.mcap: not an MCAP file (0 bytes)' in capsys.readouterr().err
+
+
+def test_bringups_verdict_on_the_run_is_kept_in_the_bag_and_reported(good_bag, tmp_path):
+    bag, _, _ = good_bag
+    copy = tmp_path / bag.name
+    shutil.copytree(bag, copy)
+    assert repair.mark_run(copy, 'plant: foreign publisher on road/profile: /stranger')
+    state = repair.bag_state(copy)
+    assert not state.cut and state.run == 'plant: foreign publisher on road/profile: /stranger'
+    assert state.metadata['custom_data'][repair.RECORDING_KEY] == repair.CLOSED  # kept
+    series, _ = read_topics(copy)
+    assert f'{UNTRUSTED_NOTE} plant: foreign publisher on road/profile: /stranger' in \
+        series.notes
+    assert read_all(copy) == read_all(bag)      # rosbags still opens it, unchanged
+    assert not repair.mark_run(tmp_path / 'nothing', 'ok')

@@ -51,6 +51,7 @@ from active_suspension.cli.processes import (  # noqa: F401 (find_executable: fo
 from active_suspension.contract import (
     EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
 from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG
+from active_suspension.report.repair import bag_state, mark_run
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
 from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
@@ -325,18 +326,21 @@ def _peaks(plant_output):
     return {}
 
 
-def bag_note(record):
-    """Return what is known of the bag ``record`` after a run: closed and its messages."""
-    metadata = Path(record) / 'metadata.yaml'
-    try:
-        import yaml
-        info = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
-        return f'bag closed: {int(info["message_count"])} messages in {record}'
-    except (OSError, KeyError, TypeError, ValueError):
-        return (f'bag {record} not closed (no metadata.yaml): `suspension reindex {record}` '
-                'rebuilds it')
-    except Exception as error:  # noqa: B902 (yaml's errors: the file is unreadable)
-        return f'bag {record}: metadata.yaml unreadable ({error})'
+def bag_note(record, verdict=None):
+    """
+    Return what is known of the bag ``record`` after a run: closed (its messages) or cut.
+
+    ``verdict`` (``'ok'`` or the reason the run failed) goes into its ``metadata.yaml``
+    (:func:`~active_suspension.report.repair.mark_run`), so that the bag says it too.
+
+    """
+    state = bag_state(record)
+    if state.cut or state.metadata is None:
+        return (f'bag {record} cut ({state.reason or "no metadata.yaml"}): '
+                f'`suspension reindex {record}` rebuilds it')
+    if verdict is not None:
+        mark_run(record, verdict)
+    return f'bag closed: {int(state.metadata.get("message_count") or 0)} messages in {record}'
 
 
 def failure_reason(graph, failure, timeout):
@@ -406,10 +410,10 @@ def run_graph(file, lockstep, mode, args, log_dir):
             summary['timeout'] = reason
         if failure[0] == 'Ctrl-C':
             print('suspension bringup: stopped by Ctrl-C'
-                  + (f'; {bag_note(record)}' if record else ''), file=sys.stderr)
+                  + (f'; {bag_note(record, reason)}' if record else ''), file=sys.stderr)
             return EXIT_INTERRUPTED, summary
         print(f'suspension bringup: {reason}; every process stopped; no result'
-              + (f'; {bag_note(record)}' if record else ''), file=sys.stderr)
+              + (f'; {bag_note(record, reason)}' if record else ''), file=sys.stderr)
         name = failure[0]
         if name in graph.processes and failure[1] != 'stop' and \
                 not (name == 'plant' and failure[1] == EXIT_UNTRUSTED):
@@ -426,7 +430,8 @@ def run_graph(file, lockstep, mode, args, log_dir):
     peaks = summary['peak_abs_displacement']
     print(f'{label}: finished in {elapsed:.1f} s; peak |z| ' + ', '.join(
         f'{name} {value * 1e3:.3f} mm' for name, value in peaks.items())
-        + (f'; {bag_note(record)}' if record else ''), flush=True)
+        + (f'; {bag_note(record, summary.get("failure", "ok"))}' if record else ''),
+        flush=True)
     return (EXIT_FAILED if failed else 0), summary
 
 

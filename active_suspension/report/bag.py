@@ -65,6 +65,8 @@ REPORT_TOPICS = ('suspension/state', 'road/profile', 'sensors/road_force', 'actu
 
 #: How the note on a cut recording begins (:func:`bag_columns`' first note).
 CUT_NOTE = 'bag cut'
+#: How the note on a run that suspension bringup found untrusted begins.
+UNTRUSTED_NOTE = 'run not trusted (suspension bringup):'
 
 
 class BagError(ValueError):
@@ -219,6 +221,8 @@ def read_topics(path, relative_names=REPORT_TOPICS, namespace=None, decoder=None
         elif state.repaired is not None:
             series.cut = True
             series.notes.append(_repaired_note(state.repaired))
+    if state.run not in (None, 'ok'):
+        series.notes.append(f'{UNTRUSTED_NOTE} {state.run}')
     try:
         by_topic = {}
         for connection in reader.connections:

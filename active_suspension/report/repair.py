@@ -34,6 +34,9 @@ RECORDING_KEY = 'active_suspension.recording'
 RECORDING, CLOSED, CUT = 'recording', 'closed', 'cut'
 #: ``custom_data`` key of a rebuilt bag: what was recovered from the cut file.
 CUT_KEY = 'active_suspension.cut'
+#: ``custom_data`` key written by ``suspension bringup`` once the run ended: ``ok``, or why
+#: the run's result is not the scenario's (a foreign publisher, a node that died, ...).
+RUN_KEY = 'active_suspension.run'
 
 _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _FOOTER, _DATA_END = 0x03, 0x04, 0x05, 0x06, 0x02, 0x0F
 
@@ -282,6 +285,7 @@ class BagState:
     cut: bool = False
     repaired: dict = None
     reason: str = ''
+    run: str = None     # bringup's verdict on the run (RUN_KEY), None when it gave none
 
 
 def read_metadata(bag):
@@ -319,6 +323,7 @@ def bag_state(bag):
         files = [bag / name for name in metadata.get('relative_file_paths') or []]
         state.storage = files[0] if len(files) == 1 else None
         custom = metadata.get('custom_data') or {}
+        state.run = custom.get(RUN_KEY)
         if custom.get(RECORDING_KEY) == CUT:
             import yaml
             state.repaired = yaml.safe_load(custom.get(CUT_KEY) or '{}') or {}
@@ -509,6 +514,29 @@ def bag_metadata(writer, recording):
                    'duration': {'nanoseconds': duration}, 'message_count': count}],
         'custom_data': {**writer.custom_data, RECORDING_KEY: recording},
         'ros_distro': 'rosbags'}}
+
+
+def mark_run(bag, verdict):
+    """
+    Write bringup's verdict on the run into ``BAG/metadata.yaml`` (``custom_data``).
+
+    ``verdict``: ``'ok'`` or the reason the run cannot be trusted. Returns False when the
+    bag has no readable ``metadata.yaml`` (a cut bag: ``suspension reindex`` first).
+
+    """
+    import yaml
+    path = Path(bag) / 'metadata.yaml'
+    try:
+        document = yaml.safe_load(path.read_text())
+        information = document['rosbag2_bagfile_information']
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return False
+    information['custom_data'] = {**(information.get('custom_data') or {}),
+                                  RUN_KEY: str(verdict)}
+    partial = path.with_suffix('.yaml.tmp')
+    partial.write_text(yaml.safe_dump(document, default_flow_style=False))
+    partial.replace(path)
+    return True
 
 
 def write_metadata(writer, recording=RECORDING):
