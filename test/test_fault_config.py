@@ -40,6 +40,15 @@ def run(*arguments, timeout=60.0):
                           timeout=timeout, stdin=subprocess.DEVNULL)
 
 
+def paper_without(tmp_path, node):
+    """Write the paper scenario without ``node``'s section."""
+    document = yaml.safe_load(PAPER.read_text())
+    del document[node]
+    path = tmp_path / 'scenario.yaml'
+    path.write_text(yaml.safe_dump(document, sort_keys=False))
+    return path
+
+
 def paper_with(tmp_path, node, key, value):
     """Write the paper scenario with ``node``'s ``key`` (flat, dotted) set to ``value``."""
     document = yaml.safe_load(PAPER.read_text())
@@ -135,6 +144,8 @@ CLI_CASES = [
     ('bringup-recorder-out-of-range', lambda t: ['bringup', paper_with(
         t, 'recorder', 'queue_depth', 0)],
      ['scenario.yaml', 'recorder.queue_depth', 'below the minimum']),
+    ('bringup-missing-section', lambda t: ['bringup', paper_without(t, 'suspension_controller')],
+     ['scenario.yaml', 'no section for suspension_controller', '--defaults']),
     ('bringup-duration', lambda t: ['bringup', PAPER, '--duration', -1],
      ['--duration', 'below the minimum']),
     ('bringup-timeout', lambda t: ['bringup', PAPER, '--timeout', -5], ['--timeout']),

@@ -25,7 +25,7 @@ import termios
 import time
 
 from active_suspension.cli.main import build_parser
-from active_suspension.contract import GRAPH
+from active_suspension.contract import GRAPH, NODES
 import pytest
 from ros_process import find_executable, private_domain_id
 
@@ -36,7 +36,8 @@ LONGEST_SILENCE = 10.0  # [s] between two lines of output
 REST = ('``', ':mod:', ':func:', ':class:', ':data:', ':meth:')
 
 
-@pytest.mark.parametrize('spec, flag', [(spec, '--help') for spec in GRAPH] + [(GRAPH[0], '-h')],
+@pytest.mark.parametrize('spec, flag', [(spec, '--help') for spec in NODES.values()] +
+                         [(GRAPH[0], '-h')],
                          ids=lambda value: getattr(value, 'executable', value))
 def test_every_node_executable_prints_its_usage_and_exits(spec, flag):
     result = subprocess.run([find_executable(spec.executable), flag], capture_output=True,

@@ -55,7 +55,7 @@ from active_suspension.report.repair import bag_state, mark_run
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
 from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
-from active_suspension.scenario import load_scenario, ScenarioError
+from active_suspension.scenario import load_scenario, ScenarioError, sections_needed
 
 #: Start order of a run's four nodes (the controller last, so the lockstep plant starts once
 #: the others listen), by executable.
@@ -101,6 +101,10 @@ def add_arguments(parser):
                         help="directory for the nodes' output (default: a temporary one)")
     parser.add_argument('--summary', default=None,
                         help="write the run's summary (peaks, exit codes) as JSON to this file")
+    parser.add_argument('--defaults', action='store_true',
+                        help='run a node the scenario has no section for on its defaults '
+                             '(without it such a scenario is refused: a missing section '
+                             "silently gives another car's numbers)")
     parser.add_argument('--shared-domain', action='store_true',
                         help='start even if the domain has a graph of the package running '
                              '(its nodes would see each other: the runs stop, naming the '
@@ -493,6 +497,9 @@ def check_road(scenario):
 def run(args):
     """Run ``suspension bringup``; return the exit code."""
     scenario = load_scenario(args.file)
+    # a run with no --mode starts all four nodes (the file says ON or OFF): active's needs
+    scenario.require(sections_needed(['passive'] if args.mode == 'passive' else ['active']),
+                     allow_defaults=args.defaults)
     plant = check_scenario(scenario)
     check_road(scenario)
     lockstep = plant['clock_mode'] == 'lockstep'

@@ -55,7 +55,8 @@ import threading
 import time
 
 from active_suspension.contract import RECORDED_TOPICS, RECORDER_PARAMS, split_topics
-from active_suspension.nodes.common import declare_parameters, EXIT_PARAMETER_ERROR
+from active_suspension.nodes.common import (
+    declare_parameters, EXIT_PARAMETER_ERROR, help_requested, usage)
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import ParameterError
 from active_suspension.report.repair import CLOSED, flush_writer, RECORDING_KEY, write_metadata
@@ -452,6 +453,9 @@ def main(args=None):
     already received are taken: the recorder handles the signals itself.
 
     """
+    if help_requested(args):
+        sys.stdout.write(usage('recorder', 'records the topics of a run into a bag'))
+        return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     previous = {number: signal.signal(number, lambda *_: stop.set())
