@@ -34,8 +34,8 @@ import numpy as np
 import pytest
 from rclpy.duration import Duration
 from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
 from ros_process import GraphProbe, private_domain_id, scenario_copy, wait_for
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.slow
@@ -76,7 +76,7 @@ def offline_peaks(tmp_path_factory):
 
 
 def assert_correct_or_stopped(code, stdout, stderr, summary_file, offline_peaks):
-    """A run that exits 0 has the offline peaks; any other ends 3 with its reason."""
+    """Check a run: exit 0 with the offline peaks, or exit 3 with its reason (returned)."""
     summary = json.loads(Path(summary_file).read_text())
     if code == 0:
         for point in POINTS:

@@ -50,10 +50,10 @@ from active_suspension.cli.processes import (  # noqa: F401 (find_executable: fo
     stop_all)
 from active_suspension.contract import (
     EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
-from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG
-from active_suspension.report.repair import bag_state, mark_run
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
+from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG
+from active_suspension.report.repair import bag_state, mark_run
 from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, ScenarioError, sections_needed
 
