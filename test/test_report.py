@@ -301,16 +301,19 @@ def test_bag_of_a_sedan_run_derives_the_deflection_and_has_no_tire_load(sedan_ru
 
 
 @pytest.fixture(scope='module')
-def sedan_iso_run(tmp_path_factory):
-    """Simulate the sedan over the ISO 8608 class C road, active, 5 s of it; write it."""
-    out = tmp_path_factory.mktemp('sedan_iso_c') / 'active'
-    run = simulate(SEDAN_ISO, mode='active', overrides={'suspension_plant': {'duration': 5.0}})
-    run.write(out)
-    return out, run
+def sedan_iso_runs(tmp_path_factory):
+    """Simulate the sedan over the ISO 8608 class C road, 10 s of it, passive and active."""
+    out = tmp_path_factory.mktemp('sedan_iso_c')
+    runs = {}
+    for mode in ('passive', 'active'):
+        runs[mode] = simulate(SEDAN_ISO, mode=mode,
+                              overrides={'suspension_plant': {'duration': 10.0}})
+        runs[mode].write(out / mode)
+    return out, runs
 
 
 def test_simulate_and_report_give_one_answer_for_a_run_directory_and_its_bag(
-        sedan_iso_run, tmp_path):
+        sedan_iso_runs, tmp_path):
     """
     One run, three paths (simulate's summary.json, its directory, a bag of it): one answer.
 
@@ -319,7 +322,8 @@ def test_simulate_and_report_give_one_answer_for_a_run_directory_and_its_bag(
     velocity samples give exactly, and travel is the deflection, body minus wheel.
 
     """
-    directory, run = sedan_iso_run
+    out, runs = sedan_iso_runs
+    directory, run = out / 'active', runs['active']
     summary = json.loads((directory / 'summary.json').read_text())
     bag = write_bag_with_rosbags(tmp_path / 'iso_active_bag', run.columns)
     report = write_report([directory, bag], tmp_path / 'report')
@@ -332,12 +336,57 @@ def test_simulate_and_report_give_one_answer_for_a_run_directory_and_its_bag(
             assert recorded[block][name] == summary[block][name], (block, name)
     deflection = run.columns['deflection_front']
     assert summary['travel']['front']['max_abs'] == np.max(np.abs(deflection))
-    # body minus road also holds the tire's deflection: not the suspension travel
-    body_minus_road = np.max(np.abs(run.columns['z_front'] - run.columns['z_road_front']))
-    assert abs(body_minus_road / np.max(np.abs(deflection)) - 1.0) > 0.01
+    # body minus road also holds the tire's deflection (millimetres): not the travel
+    body_minus_road = run.columns['z_front'] - run.columns['z_road_front']
+    assert np.max(np.abs(body_minus_road - deflection)) > 1e-3
     row = next(line for line in report.markdown_path.read_text().splitlines()
                if line.startswith('| a_w, Wk-weighted'))
     assert row.count(f'| {summary["comfort"]["a_w"]:.4g} ') == 2, row
+
+
+def test_figures_of_a_comfort_run_say_its_road_zoom_and_weigh_its_comfort(
+        sedan_iso_runs, tmp_path):
+    """
+    Over an ISO 8608 road: titles from the run, a zoom where traces overlap, comfort figures.
+
+    No figure says "bump"; the long records of overlapping traces get a zoomed panel; the
+    comfort figure draws, per run, the 1 s running r.m.s. of the Wk-weighted acceleration
+    with the run's a_w (the summary's number) and the PSD of the weighted acceleration over
+    0.5 to 80 Hz, against the band where Wk is within 3 dB of its peak.
+
+    """
+    out, runs = sedan_iso_runs
+    report = write_report([out], tmp_path / 'report')
+    by_name = {Path(info.path).name: info for info in report.figures}
+    assert set(by_name) == {'fig6_front_velocity.png', 'fig7_displacements_passive.png',
+                            'fig8_displacements_active.png', 'fig9a_road_power.png',
+                            'comfort_weighted_acceleration.png'}
+    road = np.concatenate([runs['passive'].columns[f'z_road_{a}'] for a in AXLES])
+    phrase = f'over a rough road (height r.m.s. {np.sqrt(np.mean(road ** 2)) * 1e3:.3g} mm, 10 s)'
+    for name, info in by_name.items():
+        assert Path(info.path).stat().st_size > MIN_PNG_BYTES, name
+        assert 'bump' not in info.title and phrase in info.title, (name, info.title)
+        assert f'![{info.caption}]({name})' in report.markdown_path.read_text()
+    assert by_name['fig9a_road_power.png'].title == f'Power the road delivers {phrase}'
+    for name in ('fig6_front_velocity.png', 'fig8_displacements_active.png',
+                 'fig9a_road_power.png'):
+        zoomed = [p for p in by_name[name].panels if p.title.startswith('zoom')]
+        assert zoomed and '[s]' in by_name[name].panels[-1].xlabel, name
+        assert 'shaded on the left' in by_name[name].caption
+    label = f'{out.name}/active'
+    top, bottom = by_name['comfort_weighted_acceleration.png'].panels
+    assert 'ISO 2631-1 Wk' in by_name['comfort_weighted_acceleration.png'].title
+    for mode in ('passive', 'active'):
+        a_w = report.metrics[f'{out.name}/{mode}']['comfort']['a_w']
+        name = f'{out.name}/{mode}: a_w {a_w:.3g} m/s^2'
+        assert np.all(top.lines[name][1] == a_w), mode
+        t, running = top.lines[f'{out.name}/{mode}: 1 s r.m.s.']
+        assert t[0] == pytest.approx(1.0, abs=1e-3) and np.max(running) == pytest.approx(
+            report.metrics[f'{out.name}/{mode}']['comfort']['mtvv'], rel=1e-12)
+    f, psd = bottom.lines[label]
+    assert f[0] >= 0.5 and f[-1] <= 80.0 and np.all(psd > 0.0)
+    assert 'frequency [Hz]' in bottom.xlabel
+    assert any(line.startswith('Wk within 3 dB: 2.9') for line in bottom.lines)
 
 
 def test_a_bag_with_a_missing_state_is_refused(offline_runs, tmp_path):
@@ -442,7 +491,7 @@ def test_figures_show_what_their_captions_say(offline_runs, offline_report):
     passive, active = runs['passive'].columns, runs['active'].columns
 
     lines = _panel_lines(by_name['fig6_front_velocity.png'])
-    for label, columns in (('passive (passive)', passive), ('active (active)', active)):
+    for label, columns in (('passive', passive), ('active', active)):
         np.testing.assert_array_equal(lines[label][0], columns['t'])
         np.testing.assert_allclose(lines[label][1], columns['v_front'] * 1e3, rtol=1e-15)
     assert 'velocity' in by_name['fig6_front_velocity.png'].panels[0].ylabel
@@ -458,7 +507,13 @@ def test_figures_show_what_their_captions_say(offline_runs, offline_report):
     assert 'ON' in by_name['fig8_displacements_active.png'].caption
     power = by_name['fig9a_road_power.png']
     assert [panel.title for panel in power.panels] == ['front axle', 'rear axle']
+    # the paper's bump: the paper's titles, no zoom, no comfort figure (not a comfort run)
+    assert power.title == 'Power generated by riding over the bump (paper Fig. 9a)'
+    assert by_name['fig6_front_velocity.png'].title == \
+        'Front vertical velocity riding over the bump (paper Fig. 6)'
+    assert not any(panel.title.startswith('zoom') for info in by_name.values()
+                   for panel in info.panels)
     for panel, axle in zip(power.panels, AXLES):
-        np.testing.assert_array_equal(panel.lines['passive (passive)'][1], passive[f'P_{axle}'])
-        np.testing.assert_array_equal(panel.lines['active (active)'][1], active[f'P_{axle}'])
+        np.testing.assert_array_equal(panel.lines['passive'][1], passive[f'P_{axle}'])
+        np.testing.assert_array_equal(panel.lines['active'][1], active[f'P_{axle}'])
         assert f'P_{axle} [W]' in panel.ylabel

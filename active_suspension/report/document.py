@@ -224,7 +224,8 @@ def write_report(inputs, out, namespace=None, wheelbase=None):
 def draw_figures(runs, sweeps, out):
     """Draw every figure the runs and sweeps allow; return their FigureInfo."""
     drawn = []
-    labelled = [(f'{run.label} ({run.mode})', run.columns) for run in runs]
+    labelled = [(run.label if run.mode in run.label else f'{run.label} ({run.mode})',
+                 run.columns) for run in runs]
     with_velocity = [(label, c) for label, c in labelled if 'v_front' in c]
     if with_velocity:
         drawn.append(plots.plot_front_velocity(with_velocity, out / 'fig6_front_velocity.png'))
@@ -239,6 +240,10 @@ def draw_figures(runs, sweeps, out):
     with_power = [(label, c) for label, c in labelled if 'P_front' in c and 'P_rear' in c]
     if with_power:
         drawn.append(plots.plot_road_power(with_power, out / 'fig9a_road_power.png'))
+    comfort = [(label, c) for label, c in labelled if plots.road_kind(c) == 'rough'
+               and ('v_center' in c or 'a_center' in c)]
+    if comfort:
+        drawn.append(plots.plot_comfort(comfort, out / 'comfort_weighted_acceleration.png'))
     if sweeps:
         drawn.append(plots.plot_sweep(sweeps, out / 'sweep_improvement.png'))
     return drawn
