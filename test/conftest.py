@@ -37,7 +37,7 @@ KINDS = {
         'test_physical_limits', 'test_repair', 'test_report', 'test_road_exact',
         'test_road_iso8608', 'test_road_profiles', 'test_simulate_cli', 'test_study',
         'test_study_cluster', 'test_study_spec'),
-    'protocol': ('test_protocol_graph', 'test_protocol_plant',
+    'protocol': ('test_plant_memory', 'test_protocol_graph', 'test_protocol_plant',
                  'test_protocol_publishers'),
     'graph': (
         'test_contract', 'test_executor', 'test_fault_config', 'test_fault_containment',

@@ -84,17 +84,70 @@ class RoadInput:
         return np.sum(self.step_pieces(k, dt)[-1][2], axis=-1)
 
 
-def configured_road(plant, road_params, duration):
+#: Steps of a run's road that a :class:`RoadBlocks` computes at a time (about 0.4 MB).
+ROAD_BLOCK = 1000
+
+
+class RoadBlocks:
+    """
+    The road of a run step by step, as a :class:`RoadInput` gives it, in memory flat in the run.
+
+    ``height[k]``, ``rate[k]``, ``forcing[k]`` and :meth:`step_pieces` are those of the
+    whole run's :func:`road_input`, bit for bit, computed ``block`` steps at a time as the
+    run reaches them (about 400 bytes a step held: a day at 1 kHz would take 35 GB at once).
+    ``arguments`` are :func:`road_input`'s.
+
+    """
+
+    def __init__(self, *arguments, block=ROAD_BLOCK):
+        self.arguments, self.block = arguments, int(block)
+        plant, duration = arguments[0], arguments[-1]
+        self.steps = int(round(duration / plant.dt)) + 1
+        self._first, self._rows = None, None
+        self.height, self.rate, self.forcing = (_BlockRows(self, name)
+                                                for name in ('height', 'rate', 'forcing'))
+
+    def rows(self, k):
+        """Return the block of step ``k`` (a :class:`RoadInput`) and ``k``'s row in it."""
+        if self._rows is None or not 0 <= k - self._first < self._rows.steps:
+            self._first = first = k - k % self.block
+            self._rows = road_input(*self.arguments, first=first, stop=first + self.block)
+        return self._rows, k - self._first
+
+    def step_pieces(self, k, dt):
+        """Return the pieces of step k (see :meth:`RoadInput.step_pieces`)."""
+        rows, i = self.rows(k)
+        found = rows.pieces.get(k)
+        if found is not None:
+            return found
+        return [(0.0, dt, rows.coefficients[i], rows.end_jumps[i])]
+
+
+class _BlockRows:
+    # One array of a RoadBlocks, by step index.
+    def __init__(self, blocks, name):
+        self.blocks, self.name = blocks, name
+
+    def __getitem__(self, k):
+        rows, i = self.blocks.rows(k)
+        return getattr(rows, self.name)[i]
+
+
+def configured_road(plant, road_params, duration, block=None):
     """
     Return the road of a run of ``plant`` from validated road_profile parameters.
 
     The profile they configure at their constant ``speed`` (:func:`road_input`); what
-    ``suspension simulate`` and the lockstep plant node both integrate.
+    ``suspension simulate`` and the lockstep plant node both integrate. With ``block``
+    [steps], as :class:`RoadBlocks` (the node's: its memory does not grow with the run).
 
     """
     from active_suspension.road import profile_from_params
-    return road_input(plant, profile_from_params(road_params), road_params['speed'],
-                      road_params['wheelbase'], road_params['initial_distance'], duration)
+    arguments = (plant, profile_from_params(road_params), road_params['speed'],
+                 road_params['wheelbase'], road_params['initial_distance'], duration)
+    if block is not None:
+        return RoadBlocks(*arguments, block=block)
+    return road_input(*arguments)
 
 
 def road_problem(road_params, plant_params):
@@ -276,7 +329,8 @@ class RoadHold:
         return found
 
 
-def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
+def road_input(plant, profile, speed, wheelbase, initial_distance, duration, first=0,
+               stop=None):
     """
     Return the exact :class:`RoadInput` of a run at constant ``speed`` over ``profile``.
 
@@ -294,6 +348,9 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
         Distance of the front axle at ``t = 0`` [m].
     duration : float
         Simulated time [s]; ``T = round(duration / dt) + 1`` samples.
+    first, stop : int, optional
+        Only the samples ``first <= k < stop`` of the run (default all): the same values
+        as those rows of the whole run's road, bit for bit (:class:`RoadBlocks`).
 
     Notes
     -----
@@ -311,7 +368,10 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
     from active_suspension.road.profiles import EDGE_TOLERANCE
     dt = plant.dt
     steps = int(round(duration / dt)) + 1
-    t = np.arange(steps) * dt
+    first = int(first)
+    stop = steps if stop is None else min(int(stop), steps)
+    last = min(stop + 1, steps)     # the rows, and the sample that ends the last one's step
+    t = np.arange(first, last) * dt
     speed = float(speed)
     if not speed > 0.0:
         raise ValueError(f'speed must be positive for an exact road, got {speed}')
@@ -337,15 +397,20 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
               else slopes[:-1, :, 1:] * speed)                      # (T-1, 2, 4)
     coefficients = values @ _VANDERMONDE_INVERSE.T                  # (T-1, 2, 4)
     coefficients = np.concatenate([coefficients, np.zeros((1, 2, HOLD_DEGREE + 1))])
-    end_jumps = np.zeros((steps, 2))
-    forcing = np.zeros((steps, n))
+    rows = last - first
+    end_jumps = np.zeros((rows, 2))
+    forcing = np.zeros((rows, n))
     for j, G_j in enumerate(G):
         forcing[:-1] += coefficients[:-1, :, j] @ G_j.T
     tolerance = EDGE_TOLERANCE / speed
     interior = {}
     span = speed * dt * (steps - 1)
     for axle in range(2):
-        positions, jumps = profile.breakpoints(starts[axle], starts[axle] + span)
+        # the breakpoints of the run that fall on these rows' steps (a step's margin either
+        # side: one within the tolerance of a sample belongs to the step before or after)
+        low = starts[axle] + speed * dt * max(first - 1, 0)
+        high = starts[axle] + min(speed * dt * last, span)
+        positions, jumps = profile.breakpoints(low, high)
         for position, jump in zip(positions, jumps):
             tau = (position - starts[axle]) / speed
             k = int(np.floor(tau / dt))
@@ -353,19 +418,19 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
             if sigma > dt - tolerance:
                 k, sigma = k + 1, 0.0
             if sigma < tolerance:
-                if not force_mode and jump != 0.0 and 1 <= k < steps:
-                    end_jumps[k - 1, axle] += jump                  # at the end of step k-1
+                if not force_mode and jump != 0.0 and 1 <= k < steps and first < k < last:
+                    end_jumps[k - 1 - first, axle] += jump          # at the end of step k-1
                 continue
-            if 0 <= k < steps - 1:
+            if 0 <= k < steps - 1 and first <= k < last - 1:
                 interior.setdefault(k, []).append((sigma, axle, jump))
     pieces = {}
     for k, events in interior.items():
-        pieces[k] = _split_step(model_input, axle_distances[k], speed, dt, events, tolerance,
-                                force_mode)
-        pieces[k][-1] = pieces[k][-1][:3] + (end_jumps[k],)
-    for k in np.flatnonzero(np.any(end_jumps != 0.0, axis=1)):
-        if k not in pieces:
-            forcing[k] += hold.B @ end_jumps[k]
+        pieces[k] = _split_step(model_input, axle_distances[k - first], speed, dt, events,
+                                tolerance, force_mode)
+        pieces[k][-1] = pieces[k][-1][:3] + (end_jumps[k - first],)
+    for i in np.flatnonzero(np.any(end_jumps != 0.0, axis=1)):
+        if i + first not in pieces:
+            forcing[i] += hold.B @ end_jumps[i]
     for k, step in pieces.items():
         x = np.zeros(n)
         for _, length, piece, jumps in step:
@@ -374,8 +439,12 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration):
             for j, G_j in enumerate(G_piece):
                 x += G_j @ piece[:, j]
             x += hold.B @ jumps
-        forcing[k] = x
-    return RoadInput(t, height, rate, forcing, coefficients, end_jumps, pieces)
+        forcing[k - first] = x
+    rows = stop - first
+    if first == 0 and rows == len(t):
+        return RoadInput(t, height, rate, forcing, coefficients, end_jumps, pieces)
+    return RoadInput(t[:rows], height[:rows].copy(), rate[:rows], forcing[:rows],
+                     coefficients[:rows], end_jumps[:rows], pieces)
 
 
 def _split_step(model_input, where, speed, dt, events, tolerance, force_mode):

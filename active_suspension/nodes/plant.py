@@ -23,7 +23,7 @@ from active_suspension.contract import (
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
-from active_suspension.model.road_input import configured_road, road_problem
+from active_suspension.model.road_input import configured_road, ROAD_BLOCK, road_problem
 from active_suspension.nodes.common import (
     answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
@@ -268,7 +268,8 @@ class PlantNode(Node):
             if problem is not None:
                 raise ParameterError(f'road_profile.{problem[0]}: {problem[1]}')
             self.protocol.set_road_table(
-                configured_road(self.plant, road, self.params['duration']))
+                configured_road(self.plant, road, self.params['duration'],
+                                block=ROAD_BLOCK))
         except (ParameterError, ValueError) as error:
             self.get_logger().error(f'the configured road cannot be used: {error}')
             if not self.finished.done():
