@@ -3,6 +3,8 @@
 """
 Run every benchmark ``bench/bench_*.py`` in turn and print its tables (``make bench``).
 
+The soak (``bench_soak.py``, about 20 minutes) is left out: run it on its own.
+
 Each script is loaded from its file and its ``main()`` called with the script as the only
 command-line argument, so each runs with its defaults. The exit status is 1 if a benchmark
 raised or returned non-zero (a benchmark returns non-zero when its methods disagree).
@@ -16,11 +18,13 @@ import time
 import traceback
 
 BENCH_DIR = Path(__file__).resolve().parent
+#: Benchmarks run on their own, not by ``make bench``: the soak takes about 20 minutes.
+LEFT_OUT = ('bench_soak.py',)
 
 
 def benchmark_scripts(directory=BENCH_DIR):
-    """Return the ``bench_*.py`` files of ``directory``, sorted by name."""
-    return sorted(directory.glob('bench_*.py'))
+    """Return the ``bench_*.py`` files of ``directory`` but :data:`LEFT_OUT`, by name."""
+    return sorted(path for path in directory.glob('bench_*.py') if path.name not in LEFT_OUT)
 
 
 def run_script(path):
