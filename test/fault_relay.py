@@ -25,10 +25,12 @@ import sys
 import threading
 import time
 
+from active_suspension.contract import LIVELINESS_LEASE
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 
 TYPES = {'Imu': Imu, 'JointState': JointState}
@@ -63,10 +65,15 @@ class FaultRelay(Node):
         self.sequence = 0
         self.pairs = []
         qos = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        # what it forwards it offers as the package's nodes do: a liveliness lease, which
+        # the plant's and the controller's inputs ask for (docs/faults.md)
+        offered = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                             liveliness=LivelinessPolicy.AUTOMATIC,
+                             liveliness_lease_duration=Duration(seconds=LIVELINESS_LEASE))
         for type_name, source, target in pairs:
             message_type = TYPES[type_name]
             pair = Pair(source, target)
-            publisher = self.create_publisher(message_type, target, qos)
+            publisher = self.create_publisher(message_type, target, offered)
             self.create_subscription(
                 message_type, source,
                 lambda message, p=pair, pub=publisher: self.on_message(p, pub, message), qos)

@@ -24,6 +24,7 @@ import signal
 import threading
 import time
 
+from active_suspension.contract import LIVELINESS_LEASE
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -37,7 +38,8 @@ from graph_checks import (
     assert_equals_offline, bad_joint_states, latest_status, level_of, stamp, wait_status)
 import numpy as np
 import pytest
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.duration import Duration
+from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from ros_process import (
     describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import Imu, JointState
@@ -116,7 +118,11 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
                               'suspension_controller': {'law': 'lqr'}})
     state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    # The plant's and the estimator's QoS, liveliness lease included (the controller's
+    # estimate inputs ask for one): the injector is matched, and it is a foreign publisher
+    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                     liveliness=LivelinessPolicy.AUTOMATIC,
+                     liveliness_lease_duration=Duration(seconds=LIVELINESS_LEASE))
     publishers = {topic: probe.node.create_publisher(
         Imu if topic == 'sensors/imu' else JointState, f'/{topic}', qos)
         for topic in SENSOR_TOPICS + ESTIMATE_TOPICS}
@@ -165,8 +171,11 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
         status = wait_for(lambda: counted(node, topics), 3 * DIAGNOSTICS_PERIOD + 5.0)
         assert status, (node, expected, latest_status(diagnostics, node))
         level, message, values = status
-        assert level_of(level) == 1, (node, message)          # WARN with the counts
-        assert 'dropped' in message, message
+        # ERROR: a lockstep run with a foreign publisher on its inputs, the counts after
+        assert level_of(level) == 2, (node, message)
+        assert ('publishers on' in message or 'foreign publisher(s) were matched on'
+                in message) and 'dropped' in message, message
+        assert all(int(values[f'{topic} foreign publishers']) == 1 for topic in topics), values
         assert int(values['pending steps']) <= MAX_PENDING
         assert processes[node.split('_')[-1] if node != 'bump_estimator'
                          else 'estimator'].running, node

@@ -42,6 +42,13 @@ def describe_publishers(node, topic):
     return described
 
 
+def plant_is_up(node, plant='suspension_plant'):
+    """Return whether the graph's plant node (in ``node``'s namespace) is on the domain."""
+    namespace = node.get_namespace()
+    return any(name == plant and ns == namespace
+               for name, ns in node.get_node_names_and_namespaces())
+
+
 class QosProblems:
     """
     Incompatible QoS on a node's endpoints, as rmw reports them, for ``/diagnostics``.
@@ -88,8 +95,14 @@ def _policy_name_of(policy):
 
 
 def _qos_text(profile):
+    lease = profile.liveliness_lease_duration
+    nanoseconds = getattr(lease, 'nanoseconds', None)
+    if nanoseconds is None:
+        nanoseconds = lease.sec * 1_000_000_000 + lease.nsec if hasattr(lease, 'sec') else None
+    infinite = nanoseconds is None or nanoseconds <= 0 or nanoseconds >= 0x7FFFFFFF * 10 ** 9
     return (f'{_policy_name(ReliabilityPolicy, profile.reliability).lower()}, '
-            f'{_policy_name(DurabilityPolicy, profile.durability).lower()}')
+            f'{_policy_name(DurabilityPolicy, profile.durability).lower()}, liveliness lease '
+            + ('none' if infinite else f'{nanoseconds * 1e-9:g} s'))
 
 
 def guarded_subscription(node, message_type, topic, callback, qos, guard=None, problems=None,

@@ -26,7 +26,7 @@ import time
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, NodeLog, parameter_values, run_node)
 from active_suspension.nodes.guard import (
-    describe_publishers, guarded_subscription, leased_publisher, QosProblems)
+    describe_publishers, guarded_subscription, leased_publisher, plant_is_up, QosProblems)
 from active_suspension.nodes.messages import joint_state, queue_depth
 from active_suspension.params import ParameterError
 from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
@@ -222,7 +222,8 @@ class RoadProfileNode(Node):
             message += f', {self.integrator.rejected_count} odometry messages dropped'
         if self.get_parameter('use_sim_time').value:
             self.clock_guard.refresh()
-            no_clock = self.clock_watch.check(self.count_publishers('/clock'), time.monotonic())
+            no_clock = self.clock_watch.check(self.count_publishers('/clock'), time.monotonic(),
+                                              plant_is_up(self))
             trouble = no_clock or self.clock_guard.trouble()
             if trouble:
                 level, message = DiagnosticStatus.ERROR, trouble

@@ -9,11 +9,11 @@ import time
 from active_suspension.contract import NODES, qos_reliable
 from active_suspension.nodes.common import diagnostic_array, lean_publisher, NodeLog
 from active_suspension.nodes.guard import (
-    describe_publishers, guarded_subscription, input_qos, QosProblems)
+    describe_publishers, guarded_subscription, input_qos, plant_is_up, QosProblems)
 from active_suspension.nodes.messages import queue_depth
 from active_suspension.protocol.inputs import MAX_PENDING, StepInput
 from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
-from active_suspension.protocol.status import ERROR
+from active_suspension.protocol.status import ERROR, WARN
 from active_suspension.protocol.step import StepProtocol, WATCHDOG_PERIOD
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
@@ -82,15 +82,17 @@ class StepNode(Node):
                                     lambda topic: describe_publishers(self, topic))
         self.clock_watch = ClockWatch(self.log, time.monotonic()) \
             if self.get_parameter('use_sim_time').value else None
-        # The QoS of each input as the contract gives it (the sensors best effort in
-        # realtime, so that a car's sensor drivers match).
+        # The QoS of each input as the contract gives it: the sensors best effort in
+        # realtime and without a liveliness lease, so that a car's sensor drivers match;
+        # the estimates (only the estimator publishes them) with one, so that a restarted
+        # estimator replaces its killed predecessor instead of looking foreign.
         spec = next(spec for spec in NODES.values() if spec.name == self.get_name())
         endpoints = {e.name: e for e in spec.subscribes}
 
         def qos(topic):
             endpoint = endpoints.get(topic)
             kind = endpoint.qos if endpoint is not None else 'graph'
-            return input_qos(self.depth, qos_reliable(kind, lockstep))
+            return input_qos(self.depth, qos_reliable(kind, lockstep), lease=kind == 'graph')
 
         # Subscribed last: a matched subscription tells the plant this node is ready.
         self.input_subscriptions = [
@@ -131,10 +133,16 @@ class StepNode(Node):
         task, message, own = self.logic.describe(level, stale, self.protocol)
         trouble = [self.guard.trouble(), self.qos_problems.trouble()]
         if self.clock_watch is not None:
-            trouble.append(self.clock_watch.check(self.count_publishers('/clock'), now))
+            trouble.append(self.clock_watch.check(self.count_publishers('/clock'), now,
+                                                  plant_is_up(self)))
         trouble = '; '.join(t for t in trouble if t)
         if trouble:
-            level, message = ERROR, f'{trouble}; {message}'
+            # a conflict now, a lockstep run that took foreign inputs, no clock, a QoS
+            # mismatch: an error; a realtime stranger that has left: a warning
+            settled = not self.lockstep and not self.guard.conflicting() and \
+                trouble == self.guard.trouble()
+            level = max(level, WARN) if settled else ERROR
+            message = f'{trouble}; {message}'
         values = {**own, **values, **inputs, **self.guard.values(),
                   **self.qos_problems.values()}
         self.diagnostics_publisher.publish(diagnostic_array(self, task, level, message, values))

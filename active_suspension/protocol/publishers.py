@@ -202,9 +202,12 @@ class ClockWatch:
     A node on simulated time (``use_sim_time``): whether anything publishes ``/clock``.
 
     Without a ``/clock`` publisher the node's time stands at zero and it never works (a
-    realtime plant publishes no clock; only a lockstep plant does). :meth:`check`, given
-    the ``/clock`` publisher count and the wall time, returns the problem once no publisher
-    was seen for :data:`CLOCK_MISSING_AFTER` (logged once at ERROR), else ''.
+    realtime plant publishes no clock; only a lockstep plant does, and it creates its
+    ``/clock`` publisher first thing). :meth:`check`, given the ``/clock`` publisher count,
+    whether the graph's plant node is there and the wall time, returns the problem once the
+    plant has been there without a ``/clock`` publisher for :data:`CLOCK_MISSING_AFTER`
+    (logged once at ERROR), else '' (a plant not started yet is no clock problem: a slow
+    start-up is not reported as one).
 
     """
 
@@ -213,9 +216,9 @@ class ClockWatch:
         self.seen = False
         self.reported = False
 
-    def check(self, publishers, now):
-        """Return the problem with ``/clock`` now, or ''."""
-        if publishers > 0:
+    def check(self, publishers, now, plant=True):
+        """Return the problem with ``/clock`` now, or '' (``plant``: the plant node is up)."""
+        if publishers > 0 or not plant:
             self.seen = True
             self.since = now
             if self.reported:
