@@ -93,9 +93,10 @@ class RoadBlocks:
     The road of a run step by step, as a :class:`RoadInput` gives it, in memory flat in the run.
 
     ``height[k]``, ``rate[k]``, ``forcing[k]`` and :meth:`step_pieces` are those of the
-    whole run's :func:`road_input`, bit for bit, computed ``block`` steps at a time as the
-    run reaches them (about 400 bytes a step held: a day at 1 kHz would take 35 GB at once).
-    ``arguments`` are :func:`road_input`'s.
+    whole run's :func:`road_input`, computed ``block`` steps at a time as the run reaches
+    them (the whole run's holds about 400 bytes a step: a day at 1 kHz would be 35 GB).
+    ``arguments`` are :func:`road_input`'s. Bit for bit where a sample depends only on its
+    own distance; an ISO 8608 road to the rounding of its anchors (5e-13 of the peak).
 
     """
 
@@ -349,8 +350,8 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration, fir
     duration : float
         Simulated time [s]; ``T = round(duration / dt) + 1`` samples.
     first, stop : int, optional
-        Only the samples ``first <= k < stop`` of the run (default all): the same values
-        as those rows of the whole run's road, bit for bit (:class:`RoadBlocks`).
+        Only the samples ``first <= k < stop`` of the run (default all): those rows of the
+        whole run's road (:class:`RoadBlocks`).
 
     Notes
     -----
