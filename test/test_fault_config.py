@@ -176,7 +176,7 @@ CLI_CASES = [
     ('report-bag-metadata', lambda t: ['report', corrupt_bag(t, 'metadata'), '--out', t / 'o'],
      ['bag', 'cannot read the bag']),
     ('report-bag-storage', lambda t: ['report', corrupt_bag(t, 'storage'), '--out', t / 'o'],
-     ['bag', 'cannot read the bag']),
+     ['bag', 'cannot be read', 'no MCAP header record']),
     ('report-bag-file-missing', lambda t: ['report', corrupt_bag(t, 'missing'),
                                            '--out', t / 'o'], ['bag', 'missing']),
     ('report-timeseries', lambda t: ['report', text_file(

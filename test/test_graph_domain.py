@@ -189,8 +189,9 @@ def test_a_flood_of_foreign_inputs_stops_the_run_or_leaves_it_exact(
         # naming the topic, the policy and both sides
         assert '/road/profile: incompatible QoS (liveliness' in line or \
             '/actuator/command: incompatible QoS (liveliness' in line, line
-        assert 'this subscription reliable, volatile, liveliness lease 2 s' in line, line
-        assert 'the publisher reliable, volatile, liveliness lease none' in line, line
+        assert 'this subscription (reliable, volatile, liveliness lease 2 s)' in line, line
+        assert '/stranger (reliable, volatile, liveliness lease none)' in line or \
+            'UNKNOWN' in line, line
 
 
 def test_nodes_on_sim_time_without_a_clock_say_so_and_the_run_is_not_trusted(

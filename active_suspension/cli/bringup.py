@@ -52,7 +52,7 @@ from active_suspension.contract import (
     EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
-from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG
+from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG, UNKNOWN_NAME
 from active_suspension.report.repair import bag_state, mark_run
 from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.scenario import load_scenario, ScenarioError, sections_needed
@@ -77,9 +77,8 @@ EXIT_TIMEOUT = EXIT_FAILED = EXIT_UNTRUSTED
 EXIT_INTERRUPTED = 130
 #: Log lines of a node that end a run at once: a foreign publisher, no /clock.
 STOP_LOGS = (FOREIGN_LOG, NO_CLOCK_LOG)
-#: Wall time bringup lets such a node go on, to name what it found [s] (the plant's status
-#: and its refreshed names come once a second).
-STOP_NAMING_WAIT = 1.5
+#: Longest wall time bringup lets such a node go on, to name the publisher it found [s].
+STOP_NAMING_WAIT = 5.0
 #: What the plant waits for from each node, in the graph's lockstep order.
 WAITS_FOR = contract.waits_for()
 
@@ -227,8 +226,10 @@ class Graph:
                 return name, code
             if self.stop_line() is not None:
                 # a moment for the node to name the publisher (discovery may tell its
-                # node's name a little after it matched)
-                time.sleep(STOP_NAMING_WAIT)
+                # node's name a little after it matched: the node logs it again then)
+                named = time.monotonic() + STOP_NAMING_WAIT
+                while UNKNOWN_NAME in self.stop_line()[1] and time.monotonic() < named:
+                    time.sleep(POLL_PERIOD)
                 return self.stop_line()[0], 'stop'
             if deadline is not None and time.monotonic() > deadline:
                 return 'timeout', EXIT_TIMEOUT

@@ -75,9 +75,10 @@ class QosProblems:
         else:
             others = self.node.get_subscriptions_info_by_topic(resolved)
             other_side = 'subscription'
-        offered = sorted({_qos_text(info.qos_profile) for info in others}) or ['(gone)']
+        offered = [f'{info.node_namespace.rstrip("/")}/{info.node_name} '
+                   f'({_qos_text(info.qos_profile)})' for info in others] or ['(gone)']
         self.text[topic] = (f'{resolved}: incompatible QoS ({policy_name}): this {side} '
-                            f'{_qos_text(own)}, the {other_side} {", ".join(offered)}')
+                            f'({_qos_text(own)}); each {other_side}: {"; ".join(offered)}')
         self.log.error(self.text[topic])
 
     def values(self):

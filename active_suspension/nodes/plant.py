@@ -311,6 +311,7 @@ class PlantNode(Node):
 
     def on_watchdog(self):
         """Lockstep: start, resend and time out (the protocol's tick)."""
+        self.guard.refresh()        # nothing unless a foreign publisher is still unnamed
         self.protocol.tick(time.monotonic())
 
     def run_realtime(self):
