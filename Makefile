@@ -4,6 +4,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PYTEST_ARGS ?=
+# pytest-xdist workers, one per core; a test module runs whole on one worker, and each
+# worker's ROS graphs take their own ROS_DOMAIN_IDs (test/ros_process.py)
+TEST_WORKERS ?= auto
 
 .PHONY: venv test demo bench clean
 
@@ -24,7 +27,7 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	@echo 'make: $(VENV) ready'
 
 test: $(STAMP)
-	$(BIN)/python -m pytest $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 demo: $(STAMP)
 	$(BIN)/suspension demo --out out/demo

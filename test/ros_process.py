@@ -39,15 +39,25 @@ PACKAGE = 'active_suspension'
 _domain_counter = itertools.count()
 
 
+#: Domains for the tests: 1..100 (the bringup tests add 100). Under pytest-xdist each of
+#: ``PYTEST_XDIST_WORKER_COUNT`` workers takes its own share of them.
+DOMAINS = 100
+
+
 def private_domain_id():
     """
     Return a ROS domain id in 1..100 for one test.
 
-    Derived from the process id and a counter, so that consecutive tests and concurrent
-    test runs rarely share a domain (0, the default, is never used).
+    Consecutive tests of a process take consecutive domains from a start its process id
+    gives, so that concurrent test runs rarely share one (0, the default, is never used).
+    Under pytest-xdist, worker ``gwN`` of ``M`` takes only the domains ``d`` with
+    ``(d - 1) % M == N``: tests of two workers never share a domain.
 
     """
-    return 1 + (os.getpid() * 37 + next(_domain_counter) * 11) % 100
+    workers = min(int(os.environ.get('PYTEST_XDIST_WORKER_COUNT') or 1), DOMAINS)
+    worker = int((os.environ.get('PYTEST_XDIST_WORKER') or 'gw0')[2:] or 0)
+    share = DOMAINS // workers
+    return 1 + worker + workers * ((os.getpid() * 7 + next(_domain_counter)) % share)
 
 
 def find_executable(name, package=PACKAGE):
