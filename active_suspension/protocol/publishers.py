@@ -27,7 +27,7 @@ Plain Python, no ROS: the nodes feed it the statuses and the publishers' names
 """
 
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 
 #: The line a node logs (at ERROR) when a foreign publisher is matched on one of its inputs;
@@ -46,14 +46,12 @@ class InputPublishers:
     expected: str
     matched_total: int = 0      # publishers ever matched (DDS's cumulative count)
     matched_now: int = 0        # matched now
-    alive: Optional[int] = None  # alive by the last liveliness status (None: none heard)
     not_alive: int = 0          # matched but no longer alive (their lease ran out)
     seen_total: int = 0         # the matched total the guard has accounted for
     foreign: int = 0            # foreign publishers matched
     replaced: int = 0           # publishers that replaced one no longer alive
     open_replacements: int = 0  # replacements whose dead predecessor is still matched
     conflict: bool = False      # more than one alive publisher now
-    conflicts: int = 0          # times a conflict began
     names: List[str] = field(default_factory=list)  # the publishers last listed
 
     @property
@@ -95,9 +93,15 @@ class PublisherGuard:
         self._account(entry)
 
     def liveliness(self, topic, alive, not_alive):
-        """Take a subscription's liveliness status: publishers ``alive`` and ``not_alive``."""
+        """
+        Take a subscription's liveliness status: publishers ``alive`` and ``not_alive``.
+
+        Only ``not_alive`` is kept: a publisher counts as alive from its match until DDS says
+        otherwise (its first liveliness report may come after its matched status).
+
+        """
         entry = self.inputs[topic]
-        entry.alive, entry.not_alive = int(alive), int(not_alive)
+        entry.not_alive = int(not_alive)
         self._account(entry)
 
     def poll(self, topic, current):
@@ -129,10 +133,7 @@ class PublisherGuard:
                 self.log.error(self.foreign_text(entry))
                 if self.on_foreign is not None:
                     self.on_foreign()
-        conflict = entry.alive_now > 1
-        if conflict and not entry.conflict:
-            entry.conflicts += 1
-        entry.conflict = conflict
+        entry.conflict = entry.alive_now > 1
 
     def foreign_text(self, entry):
         """Return the line about ``entry``'s foreign publishers."""
