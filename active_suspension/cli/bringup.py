@@ -348,11 +348,14 @@ def bag_note(record, verdict=None):
     return f'bag closed: {int(state.metadata.get("message_count") or 0)} messages in {record}'
 
 
-def failure_reason(graph, failure, timeout):
-    """Return the one-line reason of a failed run (``failure``: what Graph.wait returned)."""
+def failure_reason(graph, failure):
+    """
+    Return the one-line reason of a failed run (``failure``: what Graph.wait returned).
+
+    A timeout's reason is the stall report, taken while the processes still run.
+
+    """
     name, code = failure
-    if name == 'timeout':
-        return graph.stall_report(timeout)
     if name == 'Ctrl-C':
         return 'stopped by Ctrl-C'
     if code == 'stop':
@@ -409,7 +412,7 @@ def run_graph(file, lockstep, mode, args, log_dir):
     if record:
         summary['bag'] = record
     if failure is not None:
-        reason = stall or failure_reason(graph, failure, timeout)
+        reason = stall or failure_reason(graph, failure)
         summary['failure'] = reason
         if failure[0] == 'timeout':
             summary['timeout'] = reason
