@@ -204,6 +204,22 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
     assert wait_for(lambda: any(law(e) for e in applied.since(0.0)), 40.0), \
         describe_all(processes)
 
+    # A publisher without a liveliness lease does not match the realtime plant's command
+    # input: its QoS does not match, named on /diagnostics with both sides.
+    unleased = probe.node.create_publisher(
+        JointState, '/actuator/command', QoSProfile(depth=10,
+                                                    reliability=ReliabilityPolicy.RELIABLE))
+    mismatch = wait_status(diagnostics, PLANT, lambda s: 'actuator/command QoS incompatible'
+                           in s[2] and 'test_probe' in s[2]['actuator/command QoS incompatible'],
+                           20.0)
+    assert mismatch[0], (mismatch[1], describe_all(processes))
+    text = mismatch[1][2]['actuator/command QoS incompatible']
+    assert 'incompatible QoS (liveliness)' in text and \
+        'this subscription (reliable, volatile, liveliness lease 2 s)' in text and \
+        '/test_probe (reliable, volatile, liveliness lease none)' in text, text
+    assert unleased.get_subscription_count() == 0
+    probe.node.destroy_publisher(unleased)
+
     # A rogue publisher: +-1 MN alternating, stamped now, at about 1 kHz for 1 s.
     qos = PLANT_INPUT_QOS
     rogue = probe.node.create_publisher(JointState, '/actuator/command', qos)

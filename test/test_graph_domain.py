@@ -11,14 +11,14 @@ non-zero naming the foreign publisher; never a different number with exit 0:
 * two bringups started together on one domain (``--shared-domain``) each end correctly or
   stop with the reason;
 * a second process publishing JointState on ``road/profile`` and ``actuator/command`` at
-  full speed during a run, stamped after ``/clock`` or after the wall clock: with the
-  plant's QoS (a liveliness lease) it is matched and the run stops naming it; without one
-  it does not match, and the run is the offline one;
+  full speed during a run, stamped after ``/clock`` or after the wall clock, with or
+  without a liveliness lease: it is matched, and the run stops naming it;
 * a realtime plant with the other nodes on ``use_sim_time``: they say that nothing
   publishes ``/clock``, and the plant's run (no command at all) ends untrusted, exit 3.
 
 """
 
+import functools
 import json
 from pathlib import Path
 import subprocess
@@ -43,15 +43,16 @@ pytestmark = pytest.mark.slow
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
 DURATION = 1.5  # [s] simulated
+FIRST_DURATION = 8.0  # [s] simulated: the graph the second bringup finds
 RUN_TIMEOUT = 150.0  # [s] wall
 POINTS = ('front', 'center', 'rear')
 
 
-def start_bringup(scenario, domain_id, tmp_path, tag, *extra):
-    """Start ``suspension bringup`` (active, DURATION) as a process; return it."""
+def start_bringup(scenario, domain_id, tmp_path, tag, *extra, duration=DURATION):
+    """Start ``suspension bringup`` (active, ``duration``) as a process; return it."""
     return subprocess.Popen(
         [SUSPENSION, 'bringup', str(scenario), '--mode', 'active', '--duration',
-         str(DURATION), '--domain-id', str(domain_id), '--log-dir', str(tmp_path / tag),
+         str(duration), '--domain-id', str(domain_id), '--log-dir', str(tmp_path / tag),
          '--summary', str(tmp_path / f'{tag}.json'), *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
 
@@ -67,12 +68,18 @@ def finish(process):
     return process.returncode, stdout, stderr
 
 
-@pytest.fixture(scope='module')
-def offline_peaks(tmp_path_factory):
-    short = scenario_copy(PAPER, tmp_path_factory.mktemp('offline') / 'paper.yaml',
-                          {'suspension_plant': {'duration': DURATION}})
+@functools.lru_cache(maxsize=None)
+def peaks_offline(directory, duration):
+    """Return the offline run's active peaks of the paper's scenario over ``duration``."""
+    short = scenario_copy(PAPER, Path(directory) / f'paper_{duration:g}.yaml',
+                          {'suspension_plant': {'duration': duration}})
     peaks = simulate(short, 'active').summary['peak_abs']
     return {point: peaks[f'z_{point}'] for point in POINTS}
+
+
+@pytest.fixture(scope='module')
+def offline_peaks(tmp_path_factory):
+    return peaks_offline(str(tmp_path_factory.mktemp('offline')), DURATION)
 
 
 def assert_correct_or_stopped(code, stdout, stderr, summary_file, offline_peaks):
@@ -91,7 +98,8 @@ def assert_correct_or_stopped(code, stdout, stderr, summary_file, offline_peaks)
 def test_a_second_bringup_on_a_busy_domain_refuses_and_the_first_is_undisturbed(
         tmp_path, offline_peaks):
     domain_id = 100 + private_domain_id()
-    first = start_bringup(PAPER, domain_id, tmp_path, 'first')
+    # long enough to be running while the second bringup looks (1.5 s of discovery)
+    first = start_bringup(PAPER, domain_id, tmp_path, 'first', duration=FIRST_DURATION)
     try:
         plant_log = tmp_path / 'first' / 'plant.log'
         assert wait_for(lambda: first.poll() is not None or (
@@ -108,8 +116,9 @@ def test_a_second_bringup_on_a_busy_domain_refuses_and_the_first_is_undisturbed(
         assert 'starting' not in second.stdout      # no node of its own started
     finally:
         code, stdout, stderr = finish(first)
-    assert assert_correct_or_stopped(code, stdout, stderr, tmp_path / 'first.json',
-                                     offline_peaks) == 'correct', stderr
+    assert assert_correct_or_stopped(
+        code, stdout, stderr, tmp_path / 'first.json',
+        peaks_offline(str(tmp_path), FIRST_DURATION)) == 'correct', stderr
 
 
 def test_two_bringups_started_together_on_one_domain_never_print_a_wrong_number(
@@ -175,23 +184,9 @@ def test_a_flood_of_foreign_inputs_stops_the_run_or_leaves_it_exact(
     outcome = assert_correct_or_stopped(code, stdout, stderr, tmp_path / 'run.json',
                                         offline_peaks)
     print(f'\nflood of {sent[0]} messages ({stamps} stamps): {outcome}')
-    if qos is LEASED:
-        # matched: the run stops, naming the stranger
-        assert code == 3 and 'foreign publisher on' in outcome and '/stranger' in outcome, \
-            (outcome, stderr)
-    else:
-        # not matched (no liveliness lease): the run is the offline one, and the plant
-        # names the incompatible publisher
-        assert outcome == 'correct', outcome
-        plant_log = (tmp_path / 'run' / 'plant.log').read_text()
-        line = next((text for text in plant_log.splitlines() if 'incompatible QoS' in text),
-                    plant_log)
-        # naming the topic, the policy and both sides
-        assert '/road/profile: incompatible QoS (liveliness' in line or \
-            '/actuator/command: incompatible QoS (liveliness' in line, line
-        assert 'this subscription (reliable, volatile, liveliness lease 2 s)' in line, line
-        assert '/stranger (reliable, volatile, liveliness lease none)' in line or \
-            'UNKNOWN' in line, line
+    # lockstep: every publisher matches (no lease asked for), the run stops naming it
+    assert code == 3 and 'foreign publisher on' in outcome and '/stranger' in outcome, \
+        (outcome, stderr)
 
 
 def test_nodes_on_sim_time_without_a_clock_say_so_and_the_run_is_not_trusted(

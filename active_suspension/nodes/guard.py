@@ -13,6 +13,7 @@ publisher from a live one (:data:`~active_suspension.contract.LIVELINESS_LEASE`)
 """
 
 from active_suspension.contract import LIVELINESS_LEASE
+from active_suspension.protocol.publishers import UNKNOWN_NAME
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import (
@@ -61,13 +62,19 @@ class QosProblems:
     def __init__(self, node, log):
         self.node, self.log = node, log
         self.count, self.text = {}, {}
+        self._found = {}    # topic -> (policy, this side's QoS, 'subscription'/'publisher')
 
     def incompatible(self, topic, total, policy, own, side):
         """Take an incompatible-QoS status of this node's ``side`` (subscription/publisher)."""
         if total <= self.count.get(topic, 0):
             return
         self.count[topic] = total
-        policy_name = _policy_name_of(policy)
+        self._found[topic] = (_policy_name_of(policy), own, side)
+        self.text[topic] = self._describe(topic)
+        self.log.error(self.text[topic])
+
+    def _describe(self, topic):
+        policy_name, own, side = self._found[topic]
         resolved = self.node.resolve_topic_name(topic)
         if side == 'subscription':
             others = self.node.get_publishers_info_by_topic(resolved)
@@ -77,16 +84,23 @@ class QosProblems:
             other_side = 'subscription'
         offered = [f'{info.node_namespace.rstrip("/")}/{info.node_name} '
                    f'({_qos_text(info.qos_profile)})' for info in others] or ['(gone)']
-        self.text[topic] = (f'{resolved}: incompatible QoS ({policy_name}): this {side} '
-                            f'({_qos_text(own)}); each {other_side}: {"; ".join(offered)}')
-        self.log.error(self.text[topic])
+        return (f'{resolved}: incompatible QoS ({policy_name}): this {side} '
+                f'({_qos_text(own)}); each {other_side}: {"; ".join(offered)}')
+
+    def refresh(self):
+        """Describe the other sides again where discovery had not yet named their nodes."""
+        for topic, text in self.text.items():
+            if UNKNOWN_NAME in text:
+                self.text[topic] = self._describe(topic)
 
     def values(self):
         """Return the /diagnostics values: per topic, the mismatch."""
+        self.refresh()
         return {f'{topic} QoS incompatible': text for topic, text in self.text.items()}
 
     def trouble(self):
         """Return one line on the mismatches, or ''."""
+        self.refresh()
         return '; '.join(self.text.values())
 
 
@@ -144,8 +158,8 @@ def input_qos(depth, reliable=True, lease=False):
     :data:`REQUESTED_LEASE` asked for, which DDS needs to tell the subscription when a
     publisher is no longer alive (a killed controller, replaced by its restart); a
     publisher that offers none (or a longer one) does not match, and is reported as
-    incompatible QoS by name (the plant's road/profile and actuator/command, which only the
-    graph's nodes publish).
+    incompatible QoS by name (in realtime, the plant's road/profile and actuator/command and
+    the controller's estimates, which only the graph's nodes publish).
 
     """
     qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE if reliable

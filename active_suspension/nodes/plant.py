@@ -178,12 +178,15 @@ class PlantNode(Node):
         self.outbox = PlantMessages(plant, loop.noise, publishers, self.finished_run)
         self.publishers_by_topic = publishers
         # Each input has one publisher in a run (the graph's road_profile, controller); the
-        # guard knows every other one (protocol/publishers.py).
+        # guard knows every other one (protocol/publishers.py). Realtime asks for a
+        # liveliness lease, so that a restarted controller replaces its killed predecessor;
+        # lockstep does not (every second publisher is foreign there, and a paused node
+        # whose lease ran out must lose nothing when it resumes).
         self.guard = PublisherGuard({ROAD: 'road_profile', COMMAND: 'suspension_controller'},
                                     self.log, lambda topic: describe_publishers(self, topic))
         self.subscriptions_by_topic = {
             topic: guarded_subscription(self, JointState, topic, callback,
-                                        input_qos(depth, lease=True),
+                                        input_qos(depth, lease=not lockstep),
                                         self.guard, self.qos_problems)
             for topic, callback in ((ROAD, self.on_road), (COMMAND, self.on_command))}
         if lockstep:

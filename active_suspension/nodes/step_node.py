@@ -84,15 +84,17 @@ class StepNode(Node):
             if self.get_parameter('use_sim_time').value else None
         # The QoS of each input as the contract gives it: the sensors best effort in
         # realtime and without a liveliness lease, so that a car's sensor drivers match;
-        # the estimates (only the estimator publishes them) with one, so that a restarted
-        # estimator replaces its killed predecessor instead of looking foreign.
+        # the estimates (only the estimator publishes them) in realtime with one, so that a
+        # restarted estimator replaces its killed predecessor instead of looking foreign
+        # (lockstep asks for none: a paused estimator must lose nothing when it resumes).
         spec = next(spec for spec in NODES.values() if spec.name == self.get_name())
         endpoints = {e.name: e for e in spec.subscribes}
 
         def qos(topic):
             endpoint = endpoints.get(topic)
             kind = endpoint.qos if endpoint is not None else 'graph'
-            return input_qos(self.depth, qos_reliable(kind, lockstep), lease=kind == 'graph')
+            return input_qos(self.depth, qos_reliable(kind, lockstep),
+                             lease=kind == 'graph' and not lockstep)
 
         # Subscribed last: a matched subscription tells the plant this node is ready.
         self.input_subscriptions = [
