@@ -5,7 +5,8 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 PYTEST_ARGS ?=
 # pytest-xdist workers, one per core; a test module runs whole on one worker, and each
-# worker's ROS graphs take their own ROS_DOMAIN_IDs (test/ros_process.py)
+# worker's ROS graphs take their own ROS_DOMAIN_IDs (test/ros_process.py). The realtime
+# tests (on the wall clock) run after them, alone (exit 5 of pytest: none selected).
 TEST_WORKERS ?= auto
 
 .PHONY: venv test demo bench clean
@@ -27,7 +28,9 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	@echo 'make: $(VENV) ready'
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
+	SUSPENSION_TESTS=others $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile \
+		$(PYTEST_ARGS) || [ $$? -eq 5 ]
+	SUSPENSION_TESTS=realtime $(BIN)/python -m pytest $(PYTEST_ARGS) || [ $$? -eq 5 ]
 
 demo: $(STAMP)
 	$(BIN)/suspension demo --out out/demo

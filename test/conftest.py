@@ -24,6 +24,8 @@ the end.
 
 """
 
+import os
+
 import pytest
 from ros_process import GraphProbe, private_domain_id, ProcessLauncher
 
@@ -56,12 +58,25 @@ KINDS = {
 KIND_OF = {module: kind for kind, modules in KINDS.items() for module in modules}
 
 
+#: ``SUSPENSION_TESTS``: ``realtime`` selects only the tests marked realtime (graphs on the
+#: wall clock, whose result depends on the CPU they get), ``others`` all but those; unset,
+#: every test. ``make test`` runs the others on pytest-xdist, then the realtime ones alone.
+SELECTION = os.environ.get('SUSPENSION_TESTS', '')
+
+
 def pytest_collection_modifyitems(config, items):
-    """Mark every test with the kind of its module (none for a module not in KINDS)."""
+    """Mark every test with the kind of its module; keep the SUSPENSION_TESTS selection."""
     for item in items:
         kind = KIND_OF.get(item.path.stem)
         if kind is not None:
             item.add_marker(getattr(pytest.mark, kind))
+    if SELECTION not in ('', 'realtime', 'others'):
+        raise pytest.UsageError(f'SUSPENSION_TESTS={SELECTION!r}: use realtime or others')
+    if SELECTION:
+        keep = [item for item in items
+                if (item.get_closest_marker('realtime') is not None) == (SELECTION == 'realtime')]
+        config.hook.pytest_deselected(items=[item for item in items if item not in keep])
+        items[:] = keep
 
 
 @pytest.fixture

@@ -246,6 +246,7 @@ def realtime_step_scenario(tmp_path, name):
         'bump_estimator': STALE_PARAMETERS, 'suspension_controller': STALE_PARAMETERS})
 
 
+@pytest.mark.realtime
 def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, tmp_path):
     scenario = realtime_step_scenario(tmp_path, 'realtime_step.yaml')
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
@@ -317,6 +318,7 @@ def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, t
         assert timings[label][0] < INPUT_TIMEOUT + DIAGNOSTICS_PERIOD + 2.0, timings
 
 
+@pytest.mark.realtime
 def test_paused_plant_makes_the_estimator_report_stale_sensors(launcher, probe, tmp_path):
     scenario = realtime_step_scenario(tmp_path, 'realtime_pause.yaml')
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)

@@ -185,6 +185,7 @@ MAX_RATE = 20000.0  # [N/s]: 20 N a step
 COMMAND_TIMEOUT = 0.3  # [s]
 
 
+@pytest.mark.realtime
 def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
         launcher, probe, tmp_path):
     # A step road under both axles from t = 0: the law's command is -100 N on every step.

@@ -71,6 +71,7 @@ def run_graph(launcher, scenario, relay):
     return plant, relay_process
 
 
+@pytest.mark.realtime
 def test_loss_and_jitter_degrade_the_realtime_loop_gracefully(launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': DURATION,

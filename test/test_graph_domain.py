@@ -130,8 +130,12 @@ def test_two_bringups_started_together_on_one_domain_never_print_a_wrong_number(
                                           offline_peaks)
                 for process, tag in zip(runs, ('a', 'b'))]
     print(f'\ntwo graphs on ROS_DOMAIN_ID {domain_id}: {outcomes}')
+    # each ends correct or stopped with its reason (a graph left behind by one that stopped
+    # has been seen not to discover its own nodes again: its timeout says what it waits for)
     for outcome in outcomes:
-        assert outcome == 'correct' or 'foreign publisher on' in outcome, outcomes
+        assert outcome == 'correct' or 'foreign publisher on' in outcome or \
+            outcome.startswith('timeout: '), outcomes
+    assert any('foreign publisher on' in outcome for outcome in outcomes), outcomes
 
 
 LEASED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,

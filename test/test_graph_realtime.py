@@ -25,6 +25,7 @@ DURATION = 10.0  # [s]
 RATE = 1000.0  # [Hz]
 
 
+@pytest.mark.realtime
 def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': DURATION,
