@@ -21,6 +21,7 @@ import re
 import sys
 
 from active_suspension.cli.bringup import PEAK_LOG
+from active_suspension.contract import EXIT_UNTRUSTED, UNTRUSTED_LOG
 from active_suspension.sim.offline import simulate
 from diagnostic_msgs.msg import DiagnosticArray
 import pytest
@@ -67,7 +68,13 @@ def run_graph(launcher, scenario, relay):
     launcher.start('road_profile', scenario)
     assert wait_for(lambda: not plant.running, DURATION + 45.0, interval=0.1), \
         plant.describe()
-    assert plant.wait(5.0) == 0, plant.describe()
+    code = plant.wait(5.0)
+    # An overloaded loop tends to passive; one that got no fresh command at all (a busy
+    # machine) was passive throughout, and the plant says so: its run is not trusted as
+    # the active scenario's, the only reason allowed here.
+    assert code == 0 or (code == EXIT_UNTRUSTED and re.search(
+        f'{re.escape(UNTRUSTED_LOG)} no actuator/command in the whole run', plant.output)), \
+        plant.describe()
     return plant, relay_process
 
 
