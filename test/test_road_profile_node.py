@@ -146,7 +146,10 @@ def test_a_repeated_tick_is_answered_with_every_sample_sent_from_it_on(
     assert recorder.received > before and (recorder.received - before) % burst == 0, \
         (before, recorder.received)
     assert len(recorder.samples) == burst and recorder.different == []
-    assert [sample[0] for sample in recorder.samples] == [k * 1_000_000 for k in range(burst)]
+    # every sample of the burst, each once (a reader matched during the first burst got its
+    # first samples from a repeat of tick 0, after the later ones)
+    assert sorted(sample[0] for sample in recorder.samples) == \
+        [k * 1_000_000 for k in range(burst)]
     assert process.running, process.describe()
 
 
