@@ -40,12 +40,18 @@ RELAY = Path(__file__).resolve().parent / 'relay_chain.py'
 TICKS = os.sysconf('SC_CLK_TCK')
 
 
-def scenario(directory, duration, clock_mode):
-    """Write the paper's scenario with another duration and clock mode; return the file."""
+def scenario(directory, duration, clock_mode, plant=(), name='paper'):
+    """
+    Write the paper's scenario with another duration and clock mode; return the file.
+
+    ``plant``: more ``key: value`` lines for the plant's section; ``name``: the file's
+    name before ``_<clock_mode>.yaml``.
+
+    """
     text = PAPER.read_text().replace('duration: 10.0', f'duration: {duration}')
-    text = text.replace('body_model: coupled', f'clock_mode: {clock_mode}\n'
-                        '    body_model: coupled')
-    path = Path(directory) / f'paper_{clock_mode}.yaml'
+    lines = [f'clock_mode: {clock_mode}', *plant, 'body_model: coupled']
+    text = text.replace('body_model: coupled', '\n    '.join(lines))
+    path = Path(directory) / f'{name}_{clock_mode}.yaml'
     path.write_text(text)
     return path
 

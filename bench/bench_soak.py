@@ -31,23 +31,14 @@ import time
 
 from active_suspension.cli.bringup import (
     find_executable, Graph, graph_environment, node_commands)
+from bench_graph import scenario
 
-ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT / 'config' / 'paper_bump.yaml'
 RATE_HZ = 1000.0
+#: The soak's plant: a realtime plant behind the wall clock goes on (it catches up).
+SOAK_PLANT = ('realtime_max_lag: 3600.0',)
 #: Most a node's resident memory may grow over a run [MiB] (issue 18).
 GROWTH_BUDGET = 1.0
 _STAMP = r'\[(?:INFO|WARN|ERROR)\] \[([0-9.]+)\] \[suspension_plant\]: '
-
-
-def scenario(directory, duration, clock_mode):
-    """Write the paper's scenario with another duration and clock mode; return the file."""
-    text = PAPER.read_text().replace('duration: 10.0', f'duration: {duration}')
-    text = text.replace('body_model: coupled', f'clock_mode: {clock_mode}\n'
-                        '    realtime_max_lag: 3600.0\n    body_model: coupled')
-    path = Path(directory) / f'soak_{clock_mode}.yaml'
-    path.write_text(text)
-    return path
 
 
 def resident_mib(pid):
@@ -167,8 +158,8 @@ def main(argv=None):
                  args.warmup_steps))
         for mode, lockstep, duration, warmup_steps in runs:
             started = time.monotonic()
-            samples, plant_log = soak(scenario(directory, duration, mode), directory / mode,
-                                      lockstep, args.period)
+            file = scenario(directory, duration, mode, SOAK_PLANT, 'soak')
+            samples, plant_log = soak(file, directory / mode, lockstep, args.period)
             rows, span, seconds = growth_rows(samples, plant_log, warmup_steps)
             finished = re.search(r'scenario finished: .*', plant_log).group(0)
             within &= print_table(

@@ -21,9 +21,14 @@ The fixtures ``domain_id``, ``launcher`` and ``probe`` that use these are in con
 
 """
 
+import fcntl
 import itertools
 import os
 from pathlib import Path
+import select
+import struct
+import subprocess
+import termios
 import threading
 import time
 
@@ -550,3 +555,43 @@ def child_pid(parent, executable):
         if ppid == parent and executable in names:
             return int(entry.name)
     return None
+
+
+def lines_over_time(command, timeout, cwd=None):
+    """
+    Run ``command`` under a pseudo-terminal (100 columns), as a person runs it.
+
+    Returns ``([(time, line, running)], exit code)``: each non-empty line with the wall
+    time since the start it arrived at [s] and whether the process still ran then. A
+    process still running after ``timeout`` [s] is killed.
+
+    """
+    master, slave = os.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack('HHHH', 24, 100, 0, 0))
+    process = subprocess.Popen(command, stdin=slave, stdout=slave, stderr=slave, cwd=cwd)
+    os.close(slave)
+    start, pending, lines = time.monotonic(), b'', []
+    try:
+        while time.monotonic() - start < timeout:
+            ready, _, _ = select.select([master], [], [], 0.5)
+            if not ready:
+                if process.poll() is not None:
+                    break
+                continue
+            try:
+                data = os.read(master, 65536)
+            except OSError:     # the terminal closed: the process ended
+                break
+            if not data:
+                break
+            pending += data.replace(b'\r\n', b'\n').replace(b'\r', b'\n')
+            *complete, pending = pending.split(b'\n')
+            now, running = time.monotonic() - start, process.poll() is None
+            lines += [(now, line.decode(errors='replace'), running)
+                      for line in complete if line.strip()]
+    finally:
+        if process.poll() is None:
+            process.kill()
+        code = process.wait()
+        os.close(master)
+    return lines, code

@@ -14,20 +14,15 @@ The first hour of a new user: help everywhere, progress while it runs, clean sto
 """
 
 import argparse
-import fcntl
 import os
-import select
 import signal
-import struct
 import subprocess
 import sys
-import termios
-import time
 
 from active_suspension.cli.main import build_parser
 from active_suspension.contract import GRAPH, NODES
 import pytest
-from ros_process import find_executable, private_domain_id
+from ros_process import find_executable, lines_over_time, private_domain_id
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PAPER = os.path.join(ROOT, 'config', 'paper_bump.yaml')
@@ -76,43 +71,10 @@ def test_every_option_of_every_command_has_help():
             assert action.help, f'{" ".join(path)} {action.option_strings or action.dest}'
 
 
-def _lines_over_time(command, timeout):
-    """Run ``command`` under a pseudo-terminal; return ([(time, line, running)], code)."""
-    master, slave = os.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack('HHHH', 24, 100, 0, 0))
-    process = subprocess.Popen(command, stdin=slave, stdout=slave, stderr=slave, cwd=ROOT)
-    os.close(slave)
-    start, pending, lines = time.monotonic(), b'', []
-    try:
-        while time.monotonic() - start < timeout:
-            ready, _, _ = select.select([master], [], [], 0.5)
-            if not ready:
-                if process.poll() is not None:
-                    break
-                continue
-            try:
-                data = os.read(master, 65536)
-            except OSError:     # the terminal closed: the process ended
-                break
-            if not data:
-                break
-            pending += data.replace(b'\r\n', b'\n').replace(b'\r', b'\n')
-            *complete, pending = pending.split(b'\n')
-            now, running = time.monotonic() - start, process.poll() is None
-            lines += [(now, line.decode(errors='replace'), running)
-                      for line in complete if line.strip()]
-    finally:
-        if process.poll() is None:
-            process.kill()
-        code = process.wait()
-        os.close(master)
-    return lines, code
-
-
 def test_sweep_prints_each_row_as_its_point_completes(tmp_path):
     command = [find_executable('suspension'), 'sweep', PAPER, '--max', '0.004',
                '--workers', '0', '--batch-size', '1', '--out', str(tmp_path / 'sweep')]
-    lines, code = _lines_over_time(command, timeout=300.0)
+    lines, code = lines_over_time(command, timeout=300.0, cwd=ROOT)
     assert code == 0, lines
     texts = [text for _, text, _ in lines]
     rows = [k for k, text in enumerate(texts) if text.startswith('0.00')]

@@ -24,7 +24,8 @@ from active_suspension.nodes import plant as plant_node
 from active_suspension.sim.offline import simulate
 import numpy as np
 import pytest
-from ros_process import private_domain_id, processes_on_domain, scenario_copy, wait_for
+from ros_process import (
+    lines_over_time, private_domain_id, processes_on_domain, scenario_copy, wait_for)
 
 pytestmark = pytest.mark.slow
 
@@ -119,40 +120,18 @@ def test_bringup_shows_progress_at_least_every_10_s(tmp_path):
     # Under a pseudo-terminal, as a person runs it: a line at the start, one every few
     # seconds while the graph runs (simulated time, real-time factor), one at the end.
     domain_id = 100 + private_domain_id()
-    controller, terminal = os.openpty()
-    process = subprocess.Popen(
+    lines, code = lines_over_time(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '4', '--domain-id', str(domain_id),
-         '--log-dir', str(tmp_path / 'logs')], stdout=terminal, stderr=terminal,
-        stdin=subprocess.DEVNULL, close_fds=True)
-    os.close(terminal)
-    lines, buffer = [], b''
-    try:
-        while True:
-            try:
-                chunk = os.read(controller, 4096)
-            except OSError:         # the terminal closed: the process ended
-                break
-            if not chunk:
-                break
-            buffer += chunk
-            while b'\n' in buffer:
-                line, buffer = buffer.split(b'\n', 1)
-                lines.append((time.monotonic(), line.decode(errors='replace').strip()))
-        process.wait(RUN_TIMEOUT)
-    finally:
-        os.close(controller)
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-    assert process.returncode == 0, lines
-    times = [t for t, _ in lines]
+         '--log-dir', str(tmp_path / 'logs')], RUN_TIMEOUT)
+    assert code == 0, lines
+    times = [t for t, _, _ in lines]
     gaps = np.diff(times)
     print(f'\nbringup under a terminal: {len(lines)} lines over {times[-1] - times[0]:.1f} s, '
           f'longest gap {gaps.max():.1f} s')
     assert gaps.max() <= 10.0, lines
     if times[-1] - times[0] > PROGRESS_PERIOD + 2.0:    # (a machine fast enough may not)
         assert any('s simulated, real-time factor' in text or 'starting:' in text
-                   for _, text in lines[1:-1]), lines
+                   for _, text, _ in lines[1:-1]), lines
     assert 'finished in' in lines[-1][1], lines
 
 
