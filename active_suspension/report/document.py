@@ -24,6 +24,10 @@ from active_suspension.report.metrics import compare_metrics, COMPARED, lookup, 
 from active_suspension.report.runs import load_inputs, ReportError
 
 #: Rows of the measures table: (label, keys in the metrics, scale, unit).
+#: The comfort figure's running r.m.s. window [s] (ISO 2631-1's 1 s, as the figure draws it):
+#: a shorter record (a bag cut early) gets no comfort figure.
+COMFORT_WINDOW = 1.0
+
 TABLE_ROWS = (
     ('peak abs z_front', ('peak_abs', 'z_front'), 1e3, 'mm'),
     ('peak abs z_center', ('peak_abs', 'z_center'), 1e3, 'mm'),
@@ -240,8 +244,10 @@ def draw_figures(runs, sweeps, out):
     with_power = [(label, c) for label, c in labelled if 'P_front' in c and 'P_rear' in c]
     if with_power:
         drawn.append(plots.plot_road_power(with_power, out / 'fig9a_road_power.png'))
+    # the running r.m.s. needs a record of at least its window (a bag cut early may not)
     comfort = [(label, c) for label, c in labelled if plots.road_kind(c) == 'rough'
-               and ('v_center' in c or 'a_center' in c)]
+               and ('v_center' in c or 'a_center' in c)
+               and c['t'][-1] - c['t'][0] >= COMFORT_WINDOW]
     if comfort:
         drawn.append(plots.plot_comfort(comfort, out / 'comfort_weighted_acceleration.png'))
     if sweeps:
