@@ -90,7 +90,8 @@ TOPICS = {topic.name: topic for topic in (
               '[rad]), velocity [m/s] (pitch rate [rad/s]), effort the true road force [N]'),
     TopicSpec('sensors/imu', 'sensor_msgs/msg/Imu',
               'at the mass centre: orientation the pitch about y, angular_velocity.y the '
-              'pitch rate, linear_acceleration.z the vertical acceleration',
+              'pitch rate, linear_acceleration.z the vertical specific force (REP 145: '
+              'gravity included, +9.80665 m/s^2 at rest)',
               frame_id=IMU_FRAME),
     TopicSpec('sensors/suspension', _JOINT_STATE,
               'position deflection [m], velocity its rate [m/s], effort strut force [N]; '

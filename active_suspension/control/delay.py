@@ -50,7 +50,7 @@ class DelayLine:
         Delay in samples (0: the input itself).
     width : int
         Length of the vector.
-    initial : float
+    initial : float or array of ``width``
         What comes out before the first input has travelled through.
 
     """
@@ -59,7 +59,8 @@ class DelayLine:
         if steps < 0:
             raise DelayError(f'delay line of {steps} steps')
         self.steps, self.width = int(steps), int(width)
-        self._buffer = np.full((self.steps + 1, self.width), float(initial))
+        self._buffer = np.empty((self.steps + 1, self.width))
+        self._buffer[:] = np.asarray(initial, dtype=float)
         self._head = 0
 
     def push(self, value):

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Tuple
 
 from active_suspension.model.sensors import (
-    by_measurement, MEASUREMENTS, NOISE_FLOOR, sensor_matrices)
+    AT_REST, by_measurement, MEASUREMENTS, NOISE_FLOOR, sensor_matrices)
 from active_suspension.params import Param
 from active_suspension.vehicle import AXLES
 import numpy as np
@@ -256,10 +256,13 @@ class KalmanEstimator:
         Take the sensor sample of one step (:data:`MEASUREMENTS` order), return the estimate.
 
         The actuator force in the sample (applied over the previous step) is the filter's
-        known input; the prediction runs from the previous step's estimate.
+        known input; the prediction runs from the previous step's estimate. What the
+        sensors read at rest (gravity on the accelerometer,
+        :data:`~active_suspension.model.sensors.AT_REST`) comes off first: the filter's
+        model is about static equilibrium.
 
         """
-        y = np.asarray(measurement, dtype=float)
+        y = np.asarray(measurement, dtype=float) - AT_REST
         applied = y[ACTUATOR_ROWS]
         if self._started:
             predicted = self._F @ self._xi + self._G @ applied

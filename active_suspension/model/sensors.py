@@ -6,7 +6,9 @@ The plant's sensors: what a real car would measure, as linear functions of the m
 At step k the sensors sample (before the actuator force of step k is known):
 
 - IMU at the mass centre: pitch [rad], pitch rate [rad/s] (positive nose down, rear up) and
-  vertical acceleration [m/s^2] at ``t[k]-`` (with the inputs of step k-1);
+  the vertical specific force [m/s^2] at ``t[k]-`` (with the inputs of step k-1): what an
+  accelerometer reads (REP 145), the acceleration from static equilibrium plus
+  :data:`GRAVITY`, so a car at rest reads +9.80665 m/s^2 (:data:`AT_REST`);
 - per axle: suspension deflection [m] (body minus wheel, or minus road without a wheel;
   positive in extension), its rate [m/s], and the passive strut force [N] (spring plus
   damper, the network's through variable: positive in extension, when the strut pulls the
@@ -16,7 +18,10 @@ At step k the sensors sample (before the actuator force of step k is known):
 - the actuator's own force sensor: the force applied over step k-1 [N].
 
 Each is ``H_x x[k] + H_prev u[k-1] + H_now u[k]`` with ``H_now`` only on the road inputs
-(known at the sampling instant), so there is no algebraic loop through the actuator.
+(known at the sampling instant), so there is no algebraic loop through the actuator, plus
+what the sensors read at rest (:data:`AT_REST`: gravity on the accelerometer): the
+plant adds it to every sample, an estimator takes it off before its filter, so the
+linear model stays about static equilibrium.
 
 """
 
@@ -34,6 +39,15 @@ MEASUREMENTS = (
     'road_force_front', 'road_force_rear',
     'actuator_force_front', 'actuator_force_rear',
 )
+
+#: Standard gravity [m/s^2] (ISO 80000-3): what the accelerometer of a car at rest reads.
+GRAVITY = 9.80665
+#: What the sensors read on a car at rest on a flat road, in MEASUREMENTS order: zero but
+#: the accelerometer's specific force ``accel_z`` = +GRAVITY (REP 145: an IMU reads
+#: specific force, gravity included). A sample is the linear model's value plus this.
+AT_REST = np.zeros(len(MEASUREMENTS))
+AT_REST[MEASUREMENTS.index('accel_z')] = GRAVITY
+AT_REST.setflags(write=False)
 
 #: Noise parameter (of the suspension_plant table) for each measurement.
 NOISE_PARAMETER = {

@@ -184,7 +184,9 @@ def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0), in
     pitch_rate : float
         ``angular_velocity.y`` [rad/s].
     accel_z : float
-        ``linear_acceleration.z``, from static equilibrium (gravity not included) [m/s^2].
+        ``linear_acceleration.z``: the vertical specific force, gravity included (REP 145;
+        +9.80665 on a car at rest, see :data:`~active_suspension.model.sensors.AT_REST`)
+        [m/s^2].
     variances : sequence of 3 float
         Of pitch, pitch rate and acceleration (the squared noise parameters); the other
         axes are not in the planar model and have zero covariance.
@@ -207,7 +209,7 @@ def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0), in
 
 def imu_values(message, limit=None):
     """
-    Return (pitch, pitch rate, vertical acceleration) of an Imu (see :func:`imu_message`).
+    Return (pitch, pitch rate, vertical specific force) of an Imu (see :func:`imu_message`).
 
     Raises
     ------

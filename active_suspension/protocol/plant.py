@@ -5,6 +5,7 @@
 import enum
 
 from active_suspension.model.road_input import hold_forcing, linear_hold
+from active_suspension.model.sensors import AT_REST
 from active_suspension.protocol.inputs import InputStatistics
 from active_suspension.protocol.publishers import PublisherGuard
 from active_suspension.protocol.stamps import InputError, StampWindow, step_time_ns
@@ -356,11 +357,12 @@ class PlantProtocol:
 
     def _begin(self, now):
         # Start the run: /clock = t[0]. With a sensor delay the first sensor sets are the
-        # delay line's zeros: the first goes out now, the others once its command is back.
+        # delay line's (a car at rest): the first goes out now, the others once its command
+        # is back.
         self.step_stamp = step_time_ns(self.step, self.rate_hz)
         self.outbox.clock(self.step_stamp)
         if self.sensor_steps > 0:
-            self._send_sensors(0, np.zeros(len(self.core.truth)))
+            self._send_sensors(0, AT_REST.copy())
         self.advance(now)
 
     def advance(self, now):
@@ -391,7 +393,7 @@ class PlantProtocol:
                     return
                 self.connected = True
                 for index in range(1, min(self.sensor_steps, self.steps)):
-                    self._send_sensors(index, np.zeros(len(self.core.truth)))
+                    self._send_sensors(index, AT_REST.copy())
             if not self.sensed and self._recorder_behind():
                 self.recorder_holds += self.phase is not Phase.RECORDER
                 self._wait(Phase.RECORDER, now)

@@ -17,7 +17,7 @@ from active_suspension.control.laws import make_law
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.road_input import RoadResponse
-from active_suspension.model.sensors import MEASUREMENTS, sensor_matrices
+from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               StackedMatrix)
@@ -206,7 +206,8 @@ def _closed_loop(points):
     noise = np.array([loop.noise for loop in loops], dtype=float)
     noisy = np.flatnonzero(np.any(noise != 0.0, axis=1))
     generators = [np.random.default_rng(loops[p].seed) for p in range(count)]
-    sensor_delay = BatchDelay([loop.sensor_steps for loop in loops], len(MEASUREMENTS))
+    sensor_delay = BatchDelay([loop.sensor_steps for loop in loops], len(MEASUREMENTS),
+                              AT_REST)
     estimator = batch_estimator([
         make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(), p.plant,
                        np.asarray(loop.noise, float)) for p, loop in zip(points, loops)])
@@ -240,7 +241,7 @@ def _closed_loop(points):
         x_history[:, k] = state
         road_input = road_inputs[:, k]
         truth = H_x @ state + H_prev @ previous + H_now @ road_input
-        sample = truth + draws[:, j] * noise
+        sample = truth + draws[:, j] * noise + AT_REST
         command = controller_delay.push(laws.command(
             estimator_delay.push(estimator.update(sensor_delay.push(sample)))))
         arrived = actuator_delay.push(command)

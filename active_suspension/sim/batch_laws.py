@@ -6,7 +6,7 @@ from active_suspension.control.estimators import (ACTUATOR_ROWS, Estimate, Kalma
                                                   ROAD_FORCE_ROWS)
 from active_suspension.control.laws import (CounterForce, Groundhook, Lqr, Passive, Preview,
                                             Skyhook)
-from active_suspension.model.sensors import MEASUREMENTS
+from active_suspension.model.sensors import AT_REST, MEASUREMENTS
 import numpy as np
 
 
@@ -37,10 +37,11 @@ class StackedMatrix:
 class BatchDelay:
     """Delay lines of ``steps[p]`` samples per point (the :class:`DelayLine` of each)."""
 
-    def __init__(self, steps, width):
+    def __init__(self, steps, width, initial=0.0):
         self.steps = np.asarray(steps, dtype=np.int64)
         self.length = int(self.steps.max(initial=0)) + 1
-        self._buffer = np.zeros((len(self.steps), self.length, width))
+        self._buffer = np.empty((len(self.steps), self.length, width))
+        self._buffer[:] = np.asarray(initial, dtype=float)
         self._points = np.arange(len(self.steps))
         self._k = 0
         self._zero = not np.any(self.steps)
@@ -106,6 +107,7 @@ class BatchKalman:
 
     def update(self, y):
         """Take the sensor samples of one step (rows), return the estimate vectors."""
+        y = y - AT_REST
         applied = y[:, ACTUATOR_ROWS]
         if self._started:
             predicted = self._F @ self._xi + self._G @ applied

@@ -31,7 +31,8 @@ from active_suspension.control.laws import make_law
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.model.limits import HybridResponse, LimitStepper
 from active_suspension.model.road_input import RoadResponse
-from active_suspension.model.sensors import MEASUREMENTS, noise_levels, sensor_matrices
+from active_suspension.model.sensors import (
+    AT_REST, MEASUREMENTS, noise_levels, sensor_matrices)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -120,7 +121,7 @@ class PlantCore:
         self._H = sensor_matrices(plant)
         self._noise = np.asarray(loop.noise, dtype=float)
         self._rng = np.random.default_rng(loop.seed)
-        self._sensor = DelayLine(loop.sensor_steps, len(MEASUREMENTS))
+        self._sensor = DelayLine(loop.sensor_steps, len(MEASUREMENTS), AT_REST)
         self._actuator = Actuator(plant.dt, loop.actuator_steps, loop.bandwidth,
                                   loop.max_force, loop.max_rate)
         self.state = np.zeros(self._Ad.shape[0])
@@ -162,7 +163,8 @@ class PlantCore:
             z = stepper.limits.z_of(self.state, self.previous)
             self.truth[self._accel] += self._accel_limits @ stepper.limits.limit_forces(
                 stepper.mode, z)
-        sample = self.truth + self._rng.standard_normal(len(MEASUREMENTS)) * self._noise
+        sample = self.truth + self._rng.standard_normal(len(MEASUREMENTS)) * self._noise \
+            + AT_REST
         return self._sensor.push(sample)
 
     def actuate(self, command):
