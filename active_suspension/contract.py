@@ -75,6 +75,9 @@ class TopicSpec:
 SUSPENSION_JOINTS = AXLES + tuple(f'actuator_{axle}' for axle in AXLES)
 #: Frame of the body IMU (the mass centre).
 IMU_FRAME = 'base_link'
+#: Frame of the road preview (REP 120 ``base_footprint``: the mass centre projected onto
+#: the ground plane of the car at rest; REP 103 axes, x forward, z up).
+VEHICLE_FRAME = 'base_footprint'
 
 _JOINT_STATE = 'sensor_msgs/msg/JointState'
 _CLOCK = 'rosgraph_msgs/msg/Clock'
@@ -84,6 +87,10 @@ _CLOCK = 'rosgraph_msgs/msg/Clock'
 TOPICS = {topic.name: topic for topic in (
     TopicSpec('road/profile', _JOINT_STATE,
               'position: road height under each axle [m], velocity: its rate [m/s]', AXLES),
+    TopicSpec('road/preview', 'sensor_msgs/msg/PointCloud2',
+              'the road ahead as a perception pipeline sees it: one point per bin in '
+              'increasing x [m] ahead of the mass centre, y = 0, z the road height [m]; '
+              'stamped with the capture time (nodes/cloud.py)', frame_id=VEHICLE_FRAME),
     TopicSpec('suspension/state', _JOINT_STATE,
               'ground truth at front, center (mass centre), rear (and wheel_front, '
               'wheel_rear with wheels), last pitch: position displacement [m] (pitch '
@@ -223,6 +230,7 @@ class Condition:
 
 LOCKSTEP = Condition('in lockstep', lambda s: s['lockstep'])
 SIM_TIME = Condition('with use_sim_time', lambda s: s['use_sim_time'])
+PERCEPTION = Condition('with perception.enabled', lambda s: s['perception.enabled'])
 STATE_LAW = Condition(f'with a law that reads the state ({", ".join(sorted(STATE_LAWS))})',
                       lambda s: s['law'] in STATE_LAWS)
 
@@ -325,7 +333,8 @@ def _entry(executable):
 
 _ROAD_PROFILE = NodeSpec(
     'road_profile', 'road_profile', ROAD_PROFILE_PARAMS, _entry('road_profile'),
-    publishes=(_at('road/profile'), _at('/diagnostics', 'status')),
+    publishes=(_at('road/profile'), _at('road/preview', when=PERCEPTION),
+               _at('/diagnostics', 'status')),
     subscribes=(
         _at('/clock', 'clock', SIM_TIME),
         _at('/clock', 'sim_time', SIM_TIME),

@@ -12,8 +12,9 @@ and by the offline simulator, builds the road, so both see the same road from on
 
 """
 
-from active_suspension.params import Param, ParamTable
+from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.road.build import build_profile, DISTANCE_LIMIT, PROFILE_TYPES
+from active_suspension.road.perception import PERCEPTION_PARAMS, perception_problem
 
 #: The values of the ``speed_source`` parameter.
 SPEED_SOURCES = ('parameter', 'odom')
@@ -49,7 +50,7 @@ ROAD_PROFILE_PARAMS = ParamTable('road_profile', [
           'With use_sim_time and speed_source parameter: samples published ahead of /clock '
           '(the speed determines them), so a lockstep plant finds them waiting; 0: one per '
           'tick', min=0, max=50, read_only=True),
-] + [param for spec in PROFILE_TYPES.values() for param in spec.parameters])
+] + PERCEPTION_PARAMS + [param for spec in PROFILE_TYPES.values() for param in spec.parameters])
 
 
 def profile_from_params(params):
@@ -89,4 +90,7 @@ def profile_from_params(params):
 
     """
     params = ROAD_PROFILE_PARAMS.validate(params, source='parameters')
+    problem = perception_problem(params)
+    if problem is not None:
+        raise ParameterError(problem)
     return build_profile(params['profile'], params)
