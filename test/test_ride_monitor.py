@@ -32,7 +32,7 @@ AXLES = ('front', 'rear')
 
 @pytest.fixture(scope='module')
 def bump_run():
-    """The sedan over the bump, passive (5 s at 1 kHz), with its static loads."""
+    """Return the sedan over the bump, passive (5 s at 1 kHz), and its static loads."""
     path = REPO / 'config' / 'sedan_bump.yaml'
     run = simulate(path, 'passive')
     return run, static_axle_loads(run_setup(load_scenario(path)).plant.vehicle)
