@@ -5,19 +5,21 @@ A speed advice from the road ahead: the highest speed whose predicted ride stays
 
 :class:`SpeedAdvisor` takes the previewed road, ``x`` [m] ahead of the mass centre and its
 height ``z`` [m] (the arrays of a ``road/preview`` message, the road's frame at the capture
-time), and drives the vehicle's linear model (:class:`~active_suspension.model.plant.VehiclePlant`,
-the passive car: no actuator force) over it at every candidate speed at once, vectorised over
-the speeds:
+time), and drives the vehicle's linear model
+(:class:`~active_suspension.model.plant.VehiclePlant`, the passive car: no actuator force)
+over it at every candidate speed at once, vectorised over the speeds:
 
 1. the road under each axle at ``t = k dt``: the front axle at ``x = a_front + v t``, the
    rear at ``x = -a_rear + v t``, linear between the previewed points and held at the
    first and last point's height outside them (behind the preview: the road the rear axle
    stands on; beyond it: unknown, taken as level);
 2. the model from rest on the road under the axles at ``t = 0`` (its static equilibrium
-   there), stepped exactly with the road held over each step (zero-order hold), at every
-   speed until the slowest candidate's rear axle has left the previewed stretch and one
-   ``window`` more: every speed is judged on the same stretch of road (its end cut where
-   the slowest would need more than ``max_horizon`` to reach it);
+   there; with ``lookback``, from rest that far behind, over the road remembered, so that
+   the body's motion from the road just driven is in the prediction), stepped exactly
+   with the road held over each step (zero-order hold), at every speed until the slowest
+   candidate's rear axle has left the previewed stretch and one ``window`` more: every
+   speed is judged on the same stretch of road (its end cut where the slowest would need
+   more than ``max_horizon`` to reach it);
 3. the vertical acceleration at the mass centre as the mean over each step (what the
    comfort measures of :mod:`.summary` weight), weighted with the causal Wk filter
    (:func:`~active_suspension.metrics.weighting.weighting_sos`);
@@ -68,6 +70,12 @@ class AdviceConfig:
     max_horizon : float
         Longest time the slowest candidate's rear axle drives on the preview [s]: the
         stretch judged ends there (a bound on the work of one advice).
+    lookback : float
+        Distance [m] behind their present place where the axles start from rest: the
+        motion the road just driven left in the body, at each candidate speed (the preview
+        must then reach ``lookback`` behind the rear axle: the road remembered); only the
+        windows that end after the axles reach their present place count. 0: from rest
+        where they are.
 
     """
 
@@ -78,8 +86,12 @@ class AdviceConfig:
     dt: float = 0.002
     window: float = 1.0
     max_horizon: float = 20.0
+    lookback: float = 0.0
 
     def __post_init__(self):
+        if not (isinstance(self.lookback, (int, float)) and math.isfinite(self.lookback)
+                and self.lookback >= 0.0):
+            raise ValueError(f'lookback must be a number >= 0, got {self.lookback!r}')
         for name in ('limit', 'min_speed', 'max_speed', 'speed_step', 'dt', 'window',
                      'max_horizon'):
             value = getattr(self, name)
@@ -198,7 +210,8 @@ class SpeedAdvisor:
             x, z = np.append(x[keep], end), np.append(z[keep], z_end)
             if x.size < 2:
                 x, z = np.array([end - 1.0, end]), np.array([z_end, z_end])
-        horizon = (end - self.axle_offsets[1]) / slowest + self.config.window
+        horizon = (end - self.axle_offsets[1] + self.config.lookback) / slowest + \
+            self.config.window
         return x, z, int(math.ceil(max(horizon, 0.0) / self.config.dt)) + 2
 
     def road_inputs(self, x, z, speeds, steps):
@@ -214,7 +227,8 @@ class SpeedAdvisor:
 
         """
         t = np.arange(steps) * self.config.dt
-        where = self.axle_offsets[None, None, :] + (t[:, None] * speeds[None, :])[:, :, None]
+        where = self.axle_offsets[None, None, :] - self.config.lookback + \
+            (t[:, None] * speeds[None, :])[:, :, None]
         height = np.interp(where, x, z)
         slope = np.interp(where, x, np.gradient(z, x)) * ((where >= x[0]) & (where <= x[-1]))
         rate = slope * speeds[None, :, None]
@@ -255,6 +269,10 @@ class SpeedAdvisor:
                                      np.cumsum(weighted ** 2, axis=0)])
         start = np.maximum(np.arange(1, accel.shape[0] + 1) - window, 0)
         mean_square = (cumulative[1:] - cumulative[start]) / window
+        # only the windows ending once the axles are back at their present place
+        arrival = self.config.lookback / speeds / self.config.dt
+        mean_square = np.where(np.arange(accel.shape[0])[:, None] + 1 >= arrival[None, :],
+                               mean_square, 0.0)
         measure = np.sqrt(np.max(mean_square, axis=0))
         t = (np.arange(accel.shape[0]) + 0.5) * self.config.dt
         return Prediction(speeds, t, accel, weighted, measure)
