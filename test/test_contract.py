@@ -257,11 +257,12 @@ def test_every_node_has_exactly_the_contracts_endpoints(case, tmp_path, monkeypa
     path, sections = _graph_case(tmp_path, overrides)
     monkeypatch.setenv('ROS_DOMAIN_ID', str(private_domain_id()))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    # The service clients a node creates while it starts (fetch_parameters destroys them).
+    # The service clients a node creates while it starts (fetch_parameters destroys them),
+    # its own or its hidden helper's (a PeerReader: its owner's, in the owner's namespace).
     clients, create_client = {}, Node.create_client
 
     def recording_client(node, srv_type, srv_name, *args, **kwargs):
-        clients.setdefault(node.get_name(), []).append(
+        clients.setdefault(getattr(node, 'owner', node).get_name(), []).append(
             (node.resolve_service_name(srv_name), _type_name(srv_type, 'srv')))
         return create_client(node, srv_type, srv_name, *args, **kwargs)
 

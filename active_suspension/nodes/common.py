@@ -15,7 +15,8 @@ The rclpy glue every node of the package shares.
   subscriptions of the node graph without rclpy's default QoS event handlers (each one is
   a wait-set entry on every spin; at 1 kHz they cost more than the messages);
 * :func:`fetch_parameters` reads another node's parameters through its standard
-  ``get_parameters`` service (how the estimator and controller get the plant's vehicle);
+  ``get_parameters`` service (how the estimator and controller get the plant's vehicle),
+  from a hidden :class:`PeerReader` node, so also inside a callback of the node's executor;
 * :func:`init` is ``rclpy.init`` keeping the arguments (the ``--params-file`` paths);
 * :func:`run_node` is the standard ``main``: ``--help``, init, spin (in the
   :class:`~active_suspension.nodes.executor.LeanExecutor`), a stop on SIGINT or SIGTERM
@@ -44,7 +45,7 @@ import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.exceptions import ParameterNotDeclaredException
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_value_to_python
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -89,7 +90,7 @@ def parameter_descriptor(param: Param):
     return descriptor
 
 
-def declare_parameters(node: Node, table: ParamTable):
+def declare_parameters(node: Node, table: ParamTable, names=None):
     """
     Declare every parameter of ``table`` on ``node`` and return their checked values.
 
@@ -102,10 +103,15 @@ def declare_parameters(node: Node, table: ParamTable):
     runs on its defaults. A later ``set_parameters`` takes an integer for a float too, and
     refuses an unknown name naming it (:func:`_prepare_change`).
 
+    It may be called again (a managed node's configure after a cleanup, or after a
+    configure that failed): parameters already declared keep their value, the others are
+    declared. ``names``: declare (and check the overrides of) only these, before the rest
+    (a managed node's ``autostart``, read before it configures).
+
     Returns
     -------
     dict
-        Flat parameter name -> value, checked by ``table``.
+        Flat parameter name -> value, checked by ``table`` (with ``names``: of those).
 
     Raises
     ------
@@ -114,10 +120,18 @@ def declare_parameters(node: Node, table: ParamTable):
         type, out of its range, or not one of the choices.
 
     """
-    _check_overrides(node, table, _files_check(node, table))
-    node.add_pre_set_parameters_callback(
-        lambda parameters: _prepare_change(node, table, parameters))
+    if names is None:
+        _check_overrides(node, table, _files_check(node, table))
+    else:
+        _check_overrides(node, table, names=names)
+    prepared = node.__dict__.setdefault('_declared_tables', set())
+    if table.node not in prepared:
+        node.add_pre_set_parameters_callback(
+            lambda parameters: _prepare_change(node, table, parameters))
+        prepared.add(table.node)
     for param in table:
+        if (names is not None and param.name not in names) or node.has_parameter(param.name):
+            continue
         default = list(map(float, param.default)) if param.type is list else param.default
         try:
             node.declare_parameter(param.name, default, parameter_descriptor(param))
@@ -127,6 +141,9 @@ def declare_parameters(node: Node, table: ParamTable):
                 f'({param.description})') from None
         except InvalidParameterValueException as error:
             raise ParameterError(f'{table.node}.{param.name}: {_reason(error)}') from None
+    if names is not None:
+        return {name: table[name].check(_python_value(node.get_parameter(name).value))
+                for name in names}
     return table.validate(parameter_values(node, table), source=node.get_fully_qualified_name())
 
 
@@ -179,7 +196,7 @@ def _files_check(node, table):
             for parameter in entry.parameters} - named
 
 
-def _check_overrides(node, table, wildcard_only=()):
+def _check_overrides(node, table, wildcard_only=(), names=None):
     # The values given on the command line or in a parameters file are checked against the
     # table first, so that a problem reads as it does in the offline simulator (and an
     # unknown name, a typo, is refused instead of silently ignored). rclpy refuses an
@@ -190,6 +207,8 @@ def _check_overrides(node, table, wildcard_only=()):
     if not isinstance(overrides, dict):
         return
     for name, given in list(overrides.items()):
+        if names is not None and name not in names:
+            continue
         if name not in table:
             if name in _RCLPY_PARAMETERS or name.startswith('qos_overrides.') or \
                     name in wildcard_only:
@@ -307,52 +326,96 @@ def lean_subscription(node: Node, message_type, topic: str, callback, depth: int
         event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
 
 
-def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0):
+class PeerReader(Node):
+    """
+    A hidden, short-lived node that reads peers' parameters for its ``owner``.
+
+    Named ``_<owner>_peers`` (a leading underscore: ``ros2 node list`` shows it only with
+    ``--all``), in the owner's namespace and context, without the command line's arguments
+    (a ``__node:=`` remapping is the owner's), rosout or parameter services; it spins in an
+    executor of its own. So a managed node can read its peers inside its configure
+    transition, which runs in a callback of the owner's executor: spinning the owner itself
+    there would take it out of that executor. :attr:`owner` is the node it reads for.
+
+    """
+
+    def __init__(self, owner: Node):
+        super().__init__(f'_{owner.get_name()}_peers', namespace=owner.get_namespace(),
+                         context=owner.context, use_global_arguments=False,
+                         enable_rosout=False, start_parameter_services=False)
+        self.owner = owner
+        self.executor_of_its_own = SingleThreadedExecutor(context=owner.context)
+        self.executor_of_its_own.add_node(self)
+
+    def close(self):
+        """Destroy the node and its executor (nothing is left behind in the graph)."""
+        try:
+            self.executor_of_its_own.shutdown(timeout_sec=0.0)
+            self.destroy_node()
+        except RuntimeError:    # the context is gone already
+            pass
+
+
+def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, timeout=None):
     """
     Read the parameters of ``table`` from the node ``peer`` and return them checked.
 
     Calls ``<peer>/get_parameters`` (a relative name: ``-r __ns:=/car1`` asks the peer in
-    the same namespace), waiting for the service as long as it takes and logging every
-    ``log_period`` seconds while it waits. Call it from ``__init__``, before the node spins.
+    the same namespace) from a :class:`PeerReader` of ``node``, never spinning ``node``
+    itself: it may be called from ``__init__`` or from a callback of the executor ``node``
+    spins in (a lifecycle configure). It waits for the service as long as it takes
+    (``timeout`` None) or ``timeout`` seconds, logging every ``log_period`` seconds while
+    it waits.
 
     Raises
     ------
     ParameterError
-        The peer's answer does not satisfy ``table`` (it runs another version).
-    ExternalShutdownException
-        The context was shut down (Ctrl-C) while waiting.
+        The peer's answer does not satisfy ``table`` (it runs another version), or no
+        answer came within ``timeout``.
+    WaitStopped
+        The context was shut down, or SIGINT or SIGTERM came, while waiting.
 
     """
-    client = node.create_client(GetParameters, f'{peer}/get_parameters')
+    reader = PeerReader(node)
+    executor = reader.executor_of_its_own
+    client = reader.create_client(GetParameters, f'{peer}/get_parameters')
     names = [param.name for param in table]
     waiting = f'{client.srv_name} (the {peer} node)'
+    deadline = None if timeout is None else time.monotonic() + timeout
+
+    def left():
+        remaining = log_period if deadline is None else deadline - time.monotonic()
+        if remaining <= 0:
+            raise ParameterError(f'{peer}: no answer from {client.srv_name} within '
+                                 f'{timeout:g} s')
+        return min(log_period, remaining)
+
+    def check_stop():
+        if not node.context.ok() or _stopping():
+            raise ExternalShutdownException()
     try:
         while True:
-            while not client.wait_for_service(timeout_sec=log_period):
-                if not node.context.ok():
-                    raise ExternalShutdownException()
-                node.get_logger().info(f'waiting for {client.srv_name} (the {peer} node)')
+            while not client.wait_for_service(timeout_sec=left()):
+                check_stop()
+                node.get_logger().info(f'waiting for {waiting}')
+            check_stop()
             future = client.call_async(GetParameters.Request(names=names))
-            rclpy.spin_until_future_complete(node, future, timeout_sec=log_period)
-            if not node.context.ok():
-                raise ExternalShutdownException()
+            executor.spin_until_future_complete(future, timeout_sec=left())
+            check_stop()
             if future.done():
                 break
             # No answer: ask again with a new client, matched afresh (a restarted node once
             # waited for ever with one whose replies never arrived)
             node.get_logger().info(f'no answer from {client.srv_name} yet: asking again')
-            node.destroy_client(client)
-            client = node.create_client(GetParameters, f'{peer}/get_parameters')
+            reader.destroy_client(client)
+            client = reader.create_client(GetParameters, f'{peer}/get_parameters')
     except (KeyboardInterrupt, ExternalShutdownException, RuntimeError) as error:
         # SIGINT or SIGTERM (or the context shut down under rclpy's wait: an RCLError)
         if isinstance(error, RuntimeError) and node.context.ok() and not _stopping():
             raise
         raise WaitStopped(f'stopped while waiting for {waiting}') from None
     finally:
-        try:
-            node.destroy_client(client)
-        except RuntimeError:    # the context is gone already
-            pass
+        reader.close()
     return answered_parameters(future.result().values, table, peer)
 
 
@@ -377,6 +440,12 @@ def answered_parameters(values, table: ParamTable, peer: str):
     names = [param.name for param in table]
     if len(values) != len(names):
         raise ParameterError(f'{peer}: answered {len(values)} of {len(names)} parameters')
+    missing = [name for name, value in zip(names, values)
+               if value.type == ParameterType.PARAMETER_NOT_SET]
+    if missing:
+        # a managed node declares its parameters when it configures
+        raise ParameterError(f'{peer}: has no parameter {", ".join(missing)} (not '
+                             'configured yet, or another version)')
     return table.validate({name: _python_value(parameter_value_to_python(value))
                            for name, value in zip(names, values)}, source=peer)
 
