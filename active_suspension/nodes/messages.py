@@ -25,6 +25,7 @@ from builtin_interfaces.msg import Time
 import numpy as np
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray
 
 
 def queue_depth(lockstep):
@@ -211,12 +212,18 @@ def imu_values(message, limit=None):
     """
     Return (pitch, pitch rate, vertical specific force) of an Imu (see :func:`imu_message`).
 
+    The pitch is that of the orientation's yaw-pitch-roll (z-y-x) angles, so a car's IMU
+    driver, whose orientation also holds the heading, reads as the package's own; the IMU
+    is taken as mounted at the mass centre with base_link's axes (no mounting offset is
+    corrected).
+
     Raises
     ------
     InputError
         ``'non-finite'``: a value used (or the orientation) is not finite; with ``limit``,
-        ``'range'``: the rate or acceleration is beyond it, or the orientation is not a
-        unit quaternion (to 1e-6).
+        ``'range'``: the rate or acceleration is beyond it, the orientation is not a unit
+        quaternion (to 1e-6), or the driver gives none (``orientation_covariance[0]`` -1,
+        REP 145): the estimator needs the pitch.
 
     """
     q = message.orientation
@@ -226,6 +233,9 @@ def imu_values(message, limit=None):
         raise InputError(f'imu is not finite: orientation {quaternion}, pitch '
                          f'rate and acceleration {rates}', 'non-finite')
     if limit is not None:
+        if message.orientation_covariance[0] == -1.0:
+            raise InputError('imu has no orientation (orientation_covariance[0] is -1): the '
+                             'estimator needs the pitch', 'range')
         try:
             norm = math.sqrt(math.fsum(value * value for value in quaternion))
         except OverflowError:
@@ -236,7 +246,12 @@ def imu_values(message, limit=None):
         if any(abs(value) > limit for value in rates):
             raise InputError(f'imu pitch rate or acceleration beyond +-{limit:g}: '
                              f'{rates}', 'range')
-    return np.array([2.0 * math.atan2(quaternion[1], quaternion[3]), rates[0], rates[1]])
+    x, y, z, w = quaternion
+    if x == 0.0 and z == 0.0:       # a rotation about y alone (the plant's): exact
+        pitch = 2.0 * math.atan2(y, w)
+    else:
+        pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return np.array([pitch, rates[0], rates[1]])
 
 
 def sensor_messages(stamp, sample, noise, into=None):
@@ -282,6 +297,26 @@ def sensor_messages(stamp, sample, noise, into=None):
 def suspension_values(message, limit=VALUE_LIMIT):
     """Return (deflection, rate, force) of ``sensors/suspension``, checked (exact names)."""
     return joint_values(message, SUSPENSION_NAMES, exact=True, limit=limit)
+
+
+def named_suspension_parser(names, limit=VALUE_LIMIT):
+    """
+    Return a reader of a car's suspension JointState whose joints have other names.
+
+    ``names``: the message's names of :data:`SUSPENSION_NAMES` (strut front, rear, actuator
+    front, rear), in that order. A joint_state_broadcaster publishes every joint of the car
+    in its own order: the others are ignored, these read by name, each checked as
+    :func:`suspension_values` checks them. The package's own names (``names`` equal to
+    :data:`SUSPENSION_NAMES`) read exactly as :func:`suspension_values`.
+
+    """
+    names = tuple(names)
+    if len(names) != len(SUSPENSION_NAMES) or len(set(names)) != len(names):
+        raise ValueError(f'suspension joints: {len(SUSPENSION_NAMES)} different names '
+                         f'({", ".join(SUSPENSION_NAMES)}) wanted, got {list(names)}')
+    if names == SUSPENSION_NAMES:
+        return functools.partial(suspension_values, limit=limit)
+    return functools.partial(joint_values, names=names, limit=limit)
 
 
 def road_force_values(message, limit=VALUE_LIMIT):
@@ -440,6 +475,32 @@ def estimate_from_messages(road_force, state, state_names, limit=VALUE_LIMIT):
 def command_message(stamp, force, into=None):
     """Return ``actuator/command``: effort = the force per axle [N] (``into``: joint_state)."""
     return joint_state(AXLES, stamp, effort=force, into=into)
+
+
+def effort_command_message(force, order, into=None):
+    """
+    Return the command in ros2_control's effort convention (a forward command controller).
+
+    Parameters
+    ----------
+    force : sequence of 2 float
+        Per axle, :data:`~active_suspension.vehicle.AXLES` order [N].
+    order : sequence of int
+        For each joint of the controller's ``joints`` parameter, in its order, the axle
+        index (0 front, 1 rear) whose force it takes.
+    into : std_msgs.msg.Float64MultiArray, optional
+        A message made by this function, to fill again.
+
+    Returns
+    -------
+    std_msgs.msg.Float64MultiArray
+        ``data[i]`` the effort of joint i; the layout empty (a plain vector), as
+        forward_command_controller reads it.
+
+    """
+    message = Float64MultiArray() if into is None else into
+    message.data = [float(force[axle]) for axle in order]
+    return message
 
 
 def command_values(message, exact=False, limit=None):
