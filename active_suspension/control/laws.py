@@ -19,7 +19,10 @@ The actuator force lifts the body and pushes the wheel (or road) down. Laws:
   and the loop delay cancels there. With wheels, skyhook feedback on both axles plus, at
   the rear, ``-gain * b_rear * v_road_front`` delayed by the wheelbase time minus the loop
   delay and ``preview.lead``: the damper force the rear road would pass on, cancelled as
-  the road arrives (the lead lets the command anticipate the actuator's lag);
+  the road arrives (the lead lets the command anticipate the actuator's lag). With
+  ``preview.front_source`` (and ``preview.rear_source``) ``perception`` an axle's
+  feed-forward comes from ``road/preview`` instead: ``-gain * b * v_road`` with the road
+  velocity its wheel meets when the command acts (wheelbase preview while there is none);
 - ``passive``: no force.
 
 A law is one :class:`ControlLaw` subclass and its registration, the :func:`register_law`
@@ -35,6 +38,7 @@ import math
 from typing import Tuple
 
 from active_suspension.control.delay import DelayLine
+from active_suspension.control.preview import PerceivedRoad
 from active_suspension.params import Param
 from active_suspension.vehicle import AXLES
 import numpy as np
@@ -307,19 +311,47 @@ class Lqr(ControlLaw):
         return command
 
 
-@register_law('preview', 'wheelbase preview at the rear', [
+#: Where the preview law's feed-forward of an axle comes from: ``wheelbase`` (the front:
+#: none, feedback only; the rear: the front's estimated road velocity a wheelbase later) or
+#: ``perception`` (``road/preview``: the road the wheel will meet when the command acts).
+PREVIEW_SOURCES = ('wheelbase', 'perception')
+
+
+@register_law('preview', 'wheelbase preview at the rear, or the road ahead from perception', [
     Param('preview.speed', float, 10.0,
           'Driving speed the preview assumes when the road follows odometry (otherwise the '
           "road_profile's speed), for the wheelbase time [m/s]", 0.1, 100.0,
           read_only=True),
     Param('preview.lead', float, 0.0,
-          "With wheels: how much earlier than the loop delay the rear's feed-forward is "
-          "sent, to lead the actuator's lag (about 1 / (2 pi actuator.bandwidth)) [s]",
+          "With wheels: how much earlier than the loop delay the rear's wheelbase "
+          "feed-forward is sent, to lead the actuator's lag (about 1 / (2 pi actuator.bandwidth)) [s]",
           0.0, 1.0, read_only=True),
+    Param('preview.front_source', str, 'wheelbase',
+          "With wheels: the front's feed-forward; wheelbase: none (feedback only), "
+          'perception: from road/preview, the road velocity the front wheel meets when the '
+          'command acts (wheelbase while no fresh preview)', choices=PREVIEW_SOURCES,
+          read_only=True),
+    Param('preview.rear_source', str, 'wheelbase',
+          "With wheels: the rear's feed-forward; wheelbase: the front's estimated road "
+          'velocity a wheelbase later, perception: from road/preview (wheelbase while no '
+          'fresh preview covers the rear)', choices=PREVIEW_SOURCES, read_only=True),
+    Param('preview.perception_lead', float, 0.0,
+          'How much earlier than its act time a feed-forward from road/preview is sent '
+          '(preview.lead is for the wheelbase feed-forward, whose estimate lags the road) '
+          '[s]', 0.0, 1.0, read_only=True),
+    Param('preview.max_age', float, 0.1,
+          'A road/preview older than this (now - its capture stamp) is not used: wheelbase '
+          'preview instead, counted [s]', 0.001, 10.0, read_only=True),
+    Param('preview.span', float, 1.0,
+          'Length of road over which the road velocity is taken from the previewed heights '
+          '(longer: less noise, less detail) [m]', 0.001, 10.0, read_only=True),
+    Param('preview.frame_id', str, 'base_footprint',
+          'The vehicle frame road/preview must be in (others are dropped, counted)',
+          read_only=True),
 ])
 class Preview(ControlLaw):
     """
-    Wheelbase preview: what the front meets drives the rear in advance.
+    Wheelbase preview: what the front meets drives the rear in advance; or perception.
 
     Parameters
     ----------
@@ -333,10 +365,27 @@ class Preview(ControlLaw):
     feedback : ControlLaw, optional
         With wheels: the feedback law on both axles (skyhook), whose command the
         feed-forward adds to. None: the seed paper's form (no wheels).
+    road : PerceivedRoad, optional
+        With wheels: the road ahead from ``road/preview``
+        (:class:`~active_suspension.control.preview.PerceivedRoad`); its wheels 0 (front)
+        and 1 (rear) are asked for those of ``sources`` that are ``'perception'``.
+    sources : tuple of str
+        Per axle one of :data:`PREVIEW_SOURCES`.
+    front_damping : float
+        The front's suspension damping ``b_front`` [N s/m] (the front's feed-forward).
+
+    Notes
+    -----
+    The feed-forward of an axle is ``-gain * b * v_road``: the damper force the road
+    velocity the wheel meets would pass on, cancelled as it arrives. From perception the
+    velocity is the one the wheel meets when the command acts (the controller's step plus
+    its processing and the actuator delay, less ``perception_lead``); from the wheelbase the
+    front's estimate of a wheelbase earlier, less ``lead``.
 
     """
 
-    def __init__(self, gain, advance_steps, rear_over_front, feedback=None):
+    def __init__(self, gain, advance_steps, rear_over_front, feedback=None, road=None,
+                 sources=('wheelbase', 'wheelbase'), front_damping=0.0):
         if advance_steps < 0:
             raise ValueError('preview: the loop delay is longer than the wheelbase time; '
                              'the rear cannot be served in advance')
@@ -344,35 +393,70 @@ class Preview(ControlLaw):
         self.rear_over_front = float(rear_over_front)
         self.feedback = feedback
         self._front = DelayLine(int(advance_steps), 1)
+        self.road = road
+        self.front_damping = float(front_damping)
+        self._wheels = [k for k, source in enumerate(sources) if source == 'perception']
+        if self._wheels and (road is None or feedback is None):
+            raise ValueError('preview: a perception source needs wheels and road/preview')
+        #: True: :meth:`command` needs the step's stamp.
+        self.timed = bool(self._wheels)
 
     @classmethod
-    def from_params(cls, params, plant=None, loop_steps=0, speed=None):
+    def from_params(cls, params, plant=None, loop_steps=0, speed=None, preview=None,
+                    act_steps=0):
         """
         Return the law for ``plant`` at ``speed`` (default ``preview.speed``).
 
         Without a rear wheel, the paper's form; with one, :class:`Skyhook` feedback (its
-        parameters) plus the feed-forward, ``preview.lead`` earlier.
+        parameters) plus the feed-forward, ``preview.lead`` earlier. ``preview``: the
+        :class:`~active_suspension.control.preview.PreviewBuffer` of ``road/preview``
+        (needed by a ``perception`` source); ``act_steps``: the steps from the
+        controller's step to when its command acts (its processing and actuator delay).
 
         """
         vehicle = plant.vehicle
         speed = params['preview.speed'] if speed is None else speed
         wheelbase_steps = int(round(vehicle.wheelbase / (speed * plant.dt)))
+        sources = (params['preview.front_source'], params['preview.rear_source'])
         if not vehicle.has_wheel('rear'):
+            if 'perception' in sources:
+                raise ValueError('preview: preview.front_source and preview.rear_source '
+                                 'perception need a vehicle with wheels')
             return cls(params['gain'], wheelbase_steps - loop_steps,
                        vehicle.road_stiffness('rear') / vehicle.road_stiffness('front'))
         lead_steps = int(round(params['preview.lead'] / plant.dt))
+        road = None
+        if 'perception' in sources:
+            if preview is None:
+                raise ValueError('preview: a perception source needs road/preview (no '
+                                 'preview buffer given)')
+            act = act_steps * plant.dt - params['preview.perception_lead']
+            road = PerceivedRoad(preview, (vehicle.a_front, -vehicle.a_rear), speed,
+                                 int(round(act * 1e9)), params['preview.span'])
         return cls(params['gain'], wheelbase_steps - loop_steps - lead_steps,
-                   vehicle.b('rear'), Skyhook.from_params(params))
+                   vehicle.b('rear'), Skyhook.from_params(params), road, sources,
+                   vehicle.b('front'))
 
-    def command(self, estimate):
-        """Return the feedback's command plus the rear's feed-forward from the front."""
+    def command(self, estimate, stamp_ns=None):
+        """Return the feedback's command plus the feed-forward (``stamp_ns``: the step's)."""
         if self.feedback is None:
             front = estimate.road_force[0]
             earlier_front = self._front.push([front])[0]
             return -self.gain * np.array([front, self.rear_over_front * earlier_front])
-        earlier_front = self._front.push([estimate.road_velocity[0]])[0]
+        rear_road = self._front.push([estimate.road_velocity[0]])[0]
         command = self.feedback.command(estimate)
-        command[1] -= self.gain * self.rear_over_front * earlier_front
+        if self._wheels:
+            if stamp_ns is None:
+                raise ValueError('preview: the perception feed-forward needs the stamp')
+            for wheel, value in zip(self._wheels,
+                                    self.road.velocities(stamp_ns, self._wheels)):
+                if value is None:
+                    continue
+                if wheel == 0:
+                    command[0] -= self.gain * self.front_damping * value
+                else:
+                    rear_road = value
+        command[1] -= self.gain * self.rear_over_front * rear_road
         return command
 
 
@@ -390,7 +474,8 @@ class Passive(ControlLaw):
         return np.zeros(2)
 
 
-def make_law(name, controller_params, plant=None, loop_steps=0, speed=None):
+def make_law(name, controller_params, plant=None, loop_steps=0, speed=None, preview=None,
+             act_steps=0):
     """
     Build the law ``name`` from the validated suspension_controller parameters.
 
@@ -406,6 +491,10 @@ def make_law(name, controller_params, plant=None, loop_steps=0, speed=None):
         The loop delay in steps (``preview``).
     speed : float, optional
         Driving speed [m/s] (``preview``; default ``preview.speed``).
+    preview : PreviewBuffer, optional
+        ``road/preview`` for the ``preview`` law's perception sources.
+    act_steps : int
+        Steps from the controller's step to when its command acts (``preview``).
 
     Raises
     ------
@@ -416,6 +505,9 @@ def make_law(name, controller_params, plant=None, loop_steps=0, speed=None):
     spec = LAWS.get(name)
     if spec is None:
         raise ValueError(f'law: unknown law {name!r} (known: {", ".join(LAWS)})')
+    if spec.law is Preview:
+        return Preview.from_params(controller_params, plant, loop_steps, speed, preview,
+                                   act_steps)
     return spec.law.from_params(controller_params, plant, loop_steps, speed)
 
 

@@ -15,6 +15,7 @@ from typing import Any, Dict
 from active_suspension.control.estimators import make_estimator
 from active_suspension.control.laws import make_law
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
+from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
@@ -72,7 +73,8 @@ def simulate_batch(scenario, overrides, mode='active'):
     the batch at once; each road is ``plant_road``'s, computed once for the points that
     share it. Points with physical limits
     (``plant.limits``: tire lift-off, bump stops, a hybrid model) leave the batch: each is
-    its own ``simulate`` run.
+    its own ``simulate`` run, and so are points whose law reads ``road/preview`` (the
+    preview law with a perception source: its buffer and previews are per point).
 
     Parameters
     ----------
@@ -99,7 +101,8 @@ def simulate_batch(scenario, overrides, mode='active'):
     groups = {}
     for index, point_overrides in enumerate(overrides):
         point = _point(scenario, index, point_overrides, plants)
-        if point.plant.limits is not None:
+        if point.plant.limits is not None or (
+                mode == 'active' and uses_perception(point.controller_params)):
             runs[index] = simulate(scenario, mode, point_overrides)
         elif mode == 'passive':
             runs[index] = _passive_run(point)

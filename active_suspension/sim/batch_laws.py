@@ -275,6 +275,8 @@ def _law_kind(law):
     if cls is Lqr:
         return (cls, law._lag is None)
     if cls is Preview:
+        if law.timed:       # reads road/preview: simulate_batch runs it alone
+            raise ValueError('a batch cannot step the preview law with road/preview')
         return (cls, law.feedback is None)
     return (cls,)
 

@@ -271,10 +271,17 @@ class EstimatorCore:
 
 
 class ControllerCore:
-    """The controller's side of one step: an estimate in, the delayed command out."""
+    """
+    The controller's side of one step: an estimate in, the delayed command out.
 
-    def __init__(self, plant, loop: LoopConfig, speed=None):
-        self.plant, self.loop, self.speed = plant, loop, speed
+    ``preview``: the :class:`~active_suspension.control.preview.PreviewBuffer` the
+    ``preview`` law's perception sources read (``road/preview``; kept across
+    :meth:`set_active`). Such a law needs each step's stamp (:meth:`step`).
+
+    """
+
+    def __init__(self, plant, loop: LoopConfig, speed=None, preview=None):
+        self.plant, self.loop, self.speed, self.preview = plant, loop, speed, preview
         self._delay = DelayLine(loop.controller_steps, 2)
         self.set_active(loop.active)
 
@@ -283,14 +290,29 @@ class ControllerCore:
         self.active = bool(active)
         name = self.loop.law if self.active else 'passive'
         self._law = make_law(name, self.loop.controller, self.plant, self.loop.loop_steps,
-                             self.speed)
+                             self.speed, self.preview,
+                             self.loop.controller_steps + self.loop.actuator_steps)
+        self._timed = getattr(self._law, 'timed', False)
 
-    def step(self, estimate):
-        """Return the command computed ``processing_delay`` steps ago [N]."""
+    @property
+    def law(self):
+        """Return the law in use (the configured one when ON, passive when OFF)."""
+        return self._law
+
+    def step(self, estimate, stamp_ns=None):
+        """
+        Return the command computed ``processing_delay`` steps ago [N].
+
+        ``stamp_ns``: the step's stamp (its sensor set's), needed by a law that reads
+        ``road/preview``.
+
+        """
+        if self._timed:
+            return self._delay.push(self._law.command(estimate, stamp_ns))
         return self._delay.push(self._law.command(estimate))
 
 
-def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
+def run_closed_loop(plant, road, loop: LoopConfig, speed=None, previews=None):
     """
     Simulate the plant with the active system in the loop.
 
@@ -305,6 +327,10 @@ def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
         Delays, actuator, noise, estimator and law.
     speed : float, optional
         Driving speed [m/s], for the preview law (default: its parameter).
+    previews : PreviewFeed, optional
+        ``road/preview`` as the controller gets it (:class:`PreviewFeed`): before the
+        controller's step ``k`` every preview available at ``t[k]`` is in its buffer, as
+        the lockstep graph delivers them.
 
     Returns
     -------
@@ -318,7 +344,8 @@ def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
     steps = road.steps
     plant_core = PlantCore(plant, loop, record=True)
     estimator = EstimatorCore(plant, loop)
-    controller = ControllerCore(plant, loop, speed)
+    controller = ControllerCore(plant, loop, speed,
+                                None if previews is None else previews.buffer)
     x = np.zeros((steps, plant.model.nstates))
     u = np.zeros((steps, plant.model.ninputs))
     saturated = np.zeros((steps, 2), dtype=bool)
@@ -328,7 +355,11 @@ def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
         x[k] = plant_core.state
         sample = plant_core.sense(road.height[k], road.rate[k], road.forcing[k],
                                   road.step_pieces(k, plant.dt))
-        plant_core.actuate(controller.step(estimator.step(sample)))
+        stamp = None
+        if previews is not None:
+            stamp = previews.step_stamp(k)
+            previews.deliver(stamp)
+        plant_core.actuate(controller.step(estimator.step(sample), stamp))
         u[k] = plant_core.previous
         saturated[k] = actuator.saturated
         rate_limited[k] = actuator.rate_limited
@@ -341,4 +372,47 @@ def run_closed_loop(plant, road, loop: LoopConfig, speed=None):
                                   plant_core.stepper, linear_work=linear.step_work())
     response.counts = plant_core.limit_counts()
     response.saturated, response.rate_limited = saturated, rate_limited
+    if previews is not None:
+        response.counts['preview'] = previews.counts(controller.law)
     return response
+
+
+class PreviewFeed:
+    """
+    ``road/preview`` offline: the sensor's captures, handed to a buffer as they arrive.
+
+    Parameters
+    ----------
+    sensor : PerceptionSensor
+        The road sensor (:class:`~active_suspension.road.perception.PerceptionSensor`).
+    front_distance : callable
+        ``front_distance(t)``: the front axle's distance along the road at ``t`` [s].
+    buffer : PreviewBuffer
+        The controller's buffer.
+    rate_hz : float
+        The plant's ``rate_hz``: step ``k`` is stamped as the lockstep graph stamps it.
+
+    """
+
+    def __init__(self, sensor, front_distance, buffer, rate_hz):
+        self.sensor, self.front_distance, self.buffer = sensor, front_distance, buffer
+        self.rate_hz = float(rate_hz)
+        self._next = 0
+
+    def step_stamp(self, k):
+        """Return the stamp of step ``k`` [ns] (``protocol.stamps.step_time_ns``)."""
+        return int(round(k * 1e9 / self.rate_hz))
+
+    def deliver(self, now_ns):
+        """Put every capture available at ``now_ns`` (not yet given) into the buffer."""
+        for j in self.sensor.schedule.available_until(self._next, now_ns):
+            stamp = self.sensor.schedule.stamp(j)
+            _, x, z = self.sensor.capture(j, self.front_distance(stamp / 1e9))
+            self.buffer.add(stamp, x, z)
+            self._next = j + 1
+
+    def counts(self, law):
+        """Return the previews given and the steps that fell back to wheelbase preview."""
+        road = getattr(law, 'road', None)
+        return {'previews': self.buffer.received,
+                'fallback_steps': dict(zip(AXLES, road.fallbacks)) if road else None}

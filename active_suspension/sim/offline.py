@@ -18,6 +18,7 @@ from typing import Dict
 
 from active_suspension.control.delay import DelayError
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.control.preview import preview_buffer, uses_perception
 from active_suspension.metrics.summary import (COLUMNS, LIMIT_COLUMNS, summarize, TIRE_COLUMNS,
                                                UNITS, WHEEL_COLUMNS)
 from active_suspension.model.limits import HybridResponse, LimitStepper, static_axle_loads
@@ -26,14 +27,15 @@ from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.road_input import (configured_road, road_problem, RoadInput,
                                                 RoadResponse)
 from active_suspension.road import AxleSampler, profile_from_params, ROAD_PROFILE_PARAMS
+from active_suspension.road.perception import PerceptionSensor
 from active_suspension.scenario import load_scenario, Scenario, ScenarioError
-from active_suspension.sim.closed_loop import LoopConfig, run_closed_loop
+from active_suspension.sim.closed_loop import LoopConfig, PreviewFeed, run_closed_loop
 from active_suspension.vehicle import AXLES
 import numpy as np
 
 __all__ = ['check_consistency', 'compare', 'finish_run', 'limited_response', 'plant_road',
-           'road_under_axles', 'Run', 'run_setup', 'RunSetup', 'simulate', 'state_columns',
-           'static_axle_loads']
+           'preview_feed', 'road_under_axles', 'Run', 'run_setup', 'RunSetup', 'simulate',
+           'state_columns', 'static_axle_loads']
 
 
 @dataclass
@@ -92,11 +94,45 @@ def plant_road(plant: VehiclePlant, road_params, duration) -> RoadInput:
     return configured_road(plant, road_params, duration)
 
 
-def check_consistency(scenario: Scenario, road_params, plant_params):
+def check_consistency(scenario: Scenario, road_params, plant_params, controller_params=None):
     """Refuse a scenario whose sections contradict each other, naming both keys."""
     problem = road_problem(road_params, plant_params)
     if problem is not None:
         raise scenario.error('road_profile', *problem)
+    if controller_params is None or not uses_perception(controller_params):
+        return
+    if not road_params['perception.enabled']:
+        raise scenario.error('suspension_controller', 'preview.front_source',
+                             'a perception source reads road/preview, but '
+                             'road_profile.perception.enabled is false')
+    if road_params['perception.front_offset'] != plant_params['vehicle.a_front']:
+        raise scenario.error('road_profile', 'perception.front_offset',
+                             f"{road_params['perception.front_offset']:g} m is not "
+                             'suspension_plant.vehicle.a_front '
+                             f"({plant_params['vehicle.a_front']:g} m)")
+    if road_params['speed_source'] != 'parameter':
+        raise scenario.error('road_profile', 'speed_source',
+                             'offline, road/preview needs speed_source parameter')
+
+
+def preview_feed(setup):
+    """
+    Return the :class:`~active_suspension.sim.closed_loop.PreviewFeed` of a run, or None.
+
+    None unless the controller's law reads ``road/preview``; then the road sensor of the
+    road_profile section (:class:`~active_suspension.road.perception.PerceptionSensor`)
+    with the front axle at ``initial_distance + speed t``, as the road_profile node
+    computes it, into the controller's buffer (latency: the sensor's, as in lockstep).
+
+    """
+    controller, road = setup.controller_params, setup.road_params
+    if not uses_perception(controller):
+        return None
+    sensor = PerceptionSensor(profile_from_params(road), road)
+    start, speed = road['initial_distance'], road['speed']
+    buffer = preview_buffer(controller, road['perception.latency'], speed, road['wheelbase'])
+    return PreviewFeed(sensor, lambda t: start + speed * t, buffer,
+                       setup.plant_params['rate_hz'])
 
 
 def simulate(scenario, mode='passive', overrides=None):
@@ -136,7 +172,8 @@ def simulate(scenario, mode='passive', overrides=None):
             counts.update(response.counts)
     else:
         loop = dataclasses.replace(loop, active=True)
-        response = run_closed_loop(plant, road, loop, speed=road_params['speed'])
+        response = run_closed_loop(plant, road, loop, speed=road_params['speed'],
+                                   previews=preview_feed(setup))
         counts = response.counts
     return finish_run(plant, loop, response, height, counts, mode,
                       setup.controller_params['law'])
@@ -171,7 +208,7 @@ def run_setup(scenario: Scenario, overrides=None, plants=None) -> RunSetup:
     plant_params = scenario.params(PLANT_PARAMS)
     estimator_params = scenario.params(ESTIMATOR_PARAMS)
     controller_params = scenario.params(CONTROLLER_PARAMS)
-    check_consistency(scenario, road_params, plant_params)
+    check_consistency(scenario, road_params, plant_params, controller_params)
     config = PlantConfig.from_params(plant_params)
     plant = None if plants is None else plants.get(config)
     if plant is None:
@@ -199,6 +236,8 @@ def finish_run(plant, loop, response, road_height, counts, mode, law) -> Run:
     summary = summarize(columns, static_axle_loads(plant.vehicle), counts)
     summary['loop_delay'] = loop.loop_steps * plant.dt
     summary['law'] = law if mode == 'active' else 'passive'
+    if counts and counts.get('preview'):
+        summary['preview'] = counts['preview']
     return Run(mode, columns, summary)
 
 
