@@ -15,6 +15,7 @@ NODE_EXECUTABLES = [
     'estimator = active_suspension.nodes.estimator:main',
     'controller = active_suspension.nodes.controller:main',
     'recorder = active_suspension.nodes.recorder:main',
+    'ride_monitor = active_suspension.nodes.ride_monitor:main',
 ]
 TOOLS = [
     'suspension = active_suspension.cli.main:main',

@@ -19,6 +19,8 @@ from typing import Callable, Optional, Tuple
 
 from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.metrics.ride import RIDE_FIELDS
+from active_suspension.metrics.ride_parameters import RIDE_MONITOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import Param, ParamTable
 from active_suspension.road import ROAD_PROFILE_PARAMS
@@ -123,7 +125,17 @@ TOPICS = {topic.name: topic for topic in (
               'the stamp of the newest suspension/state in the bag (zero before the first, '
               'once every topic recorded is matched)'),
     TopicSpec('odom', 'nav_msgs/msg/Odometry',
-              'from outside the package: twist.twist.linear.x, the forward speed [m/s]'),
+              'from outside the package (or the ride_monitor with drive.enabled): '
+              'twist.twist.linear.x, the forward speed [m/s]'),
+    TopicSpec('ride/comfort', 'std_msgs/msg/Float64MultiArray',
+              'the ride so far, for a planner: data in the order layout.dim[0].label names '
+              f'them ({", ".join(RIDE_FIELDS)}); m/s^2, VDV m/s^1.75, travel used and '
+              'minimum tire load as ratios (of the travel available, of the static load), '
+              'duration s; nan where not available'),
+    TopicSpec('ride/speed_advice', 'geometry_msgs/msg/TwistStamped',
+              'twist.linear.x: the highest speed whose predicted Wk-weighted r.m.s. over '
+              'the previewed road stays under the comfort limit [m/s]; stamped with the '
+              "preview's capture time", frame_id=VEHICLE_FRAME),
 )}
 
 
@@ -166,6 +178,8 @@ QOS = {
                        'GRAPH_DEPTH of the mode'),
     'recording': QosSpec(True, None, "the recorder's raw subscriptions: keep last its "
                          'queue_depth; best effort once a publisher of the topic is'),
+    'ride': QosSpec(True, 10, "the ride monitor's outputs: reliable, keep last 10 (a "
+                    'planner wants the newest; a best-effort reader matches too)'),
 }
 
 
@@ -220,7 +234,8 @@ class Condition:
     ``settings``: the node's parameters (validated, flat) plus ``use_sim_time`` and
     ``lockstep`` (the graph's mode: the plant's ``clock_mode``; road_profile and the
     recorder, which do not know it, take ``use_sim_time`` for it, as bringup sets it for a
-    lockstep graph).
+    lockstep graph); for the ride_monitor also ``wheels`` (the plant's vehicle has a wheel
+    on both axles).
 
     """
 
@@ -442,8 +457,25 @@ _RECORDER = NodeSpec(
     + (_at('/clock', 'sim_time', SIM_TIME),),
     waits_for='the recorder to acknowledge its messages')
 
-#: Every node by executable: the graph's four, then the recorder.
-NODES = {spec.executable: spec for spec in GRAPH + (_RECORDER,)}
+_RIDE_MONITOR = NodeSpec(
+    'ride_monitor', 'ride_monitor', RIDE_MONITOR_PARAMS, _entry('ride_monitor'),
+    publishes=(_at('ride/comfort', 'ride'), _at('ride/speed_advice', 'ride'),
+               _at('odom', 'ride', Condition('with drive.enabled',
+                                             lambda s: s['drive.enabled'])),
+               _at('/diagnostics', 'status')),
+    # suspension/state and road/profile for the tire load, when the plant's vehicle has a
+    # wheel on both axles (its parameters, read at start-up: settings['wheels'])
+    subscribes=(_at('sensors/imu', 'sensors'), _at('sensors/suspension', 'sensors'),
+                _at('suspension/state', 'sensors', Condition(
+                    'with wheels on both axles (for the tire load)', lambda s: s['wheels'])),
+                _at('road/profile', 'sensors', Condition(
+                    'with wheels on both axles (for the tire load)', lambda s: s['wheels'])),
+                _at('road/preview', 'sensors'), _at('/clock', 'sim_time', SIM_TIME)),
+    clients=(_parameters_of('suspension_plant'),))
+
+#: Every node by executable: the graph's four, then the recorder and the ride monitor
+#: (which ``suspension bringup`` does not start: run it beside a graph).
+NODES = {spec.executable: spec for spec in GRAPH + (_RECORDER, _RIDE_MONITOR)}
 
 #: The order ``suspension bringup`` starts the nodes in, by executable: the recorder (with
 #: ``--record``) first, so that it misses nothing of the start, then the graph.

@@ -22,6 +22,7 @@ from active_suspension.cli import bringup
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import flatten
 from active_suspension.scenario import load_scenario, NODE_NAMES
+from active_suspension.vehicle import AXLES
 import pytest
 import yaml
 
@@ -117,7 +118,8 @@ def test_bringup_and_the_scenario_reader_take_the_contracts_lists():
     assert contract.START_ORDER == ('recorder',) + bringup.NODES
     assert {name: table.node for name, table in bringup.PARAMETER_TABLES.items()} == {
         name: spec.name for name, spec in contract.NODES.items()}
-    assert set(bringup.WAITS_FOR) == set(contract.NODES) - {'plant'}
+    # the ride monitor listens beside a graph: a lockstep plant waits for nothing of it
+    assert set(bringup.WAITS_FOR) == set(contract.NODES) - {'plant', 'ride_monitor'}
     assert bringup.PEAK_LOG == contract.PEAK_LOG
     assert NODE_NAMES == contract.node_names()
     assert set(load_scenario(PAPER).sections) < set(NODE_NAMES)
@@ -210,8 +212,9 @@ def _settings(spec, sections):
     settings = spec.parameters.validate(section, source='test')
     plant = PLANT_PARAMS.validate(sections.get('suspension_plant', {}))
     lockstep = plant['clock_mode'] == 'lockstep' if spec.executable in (
-        'plant', 'estimator', 'controller') else use_sim_time
-    settings.update(use_sim_time=use_sim_time, lockstep=lockstep)
+        'plant', 'estimator', 'controller', 'ride_monitor') else use_sim_time
+    settings.update(use_sim_time=use_sim_time, lockstep=lockstep,
+                    wheels=all(plant[f'vehicle.wheel_mass_{a}'] > 0.0 for a in AXLES))
     return settings
 
 
@@ -240,6 +243,11 @@ CASES = {
     }, ('plant', 'road_profile', 'estimator', 'controller')),
     'odometry': ({'road_profile': {'speed_source': 'odom', 'use_sim_time': True}},
                  ('road_profile',)),
+    # the ride monitor on a car with wheels (its tire-load inputs), driving (odom)
+    'ride': ({'suspension_plant': {f'vehicle.{name}_{axle}': value for axle in AXLES
+                                   for name, value in (('wheel_mass', 40.0),
+                                                       ('k_tire', 2e5))},
+              'ride_monitor': {'drive.enabled': True}}, ('plant', 'ride_monitor')),
 }
 
 

@@ -175,7 +175,8 @@ class RideMonitor:
             raise ValueError(f'window must be a positive number [s], got {window!r}')
         self.window = window
         self.weighting = weighting
-        self._sections = [tuple(float(v) for v in row) for row in weighting_sos(weighting, self.fs)]
+        self._sections = [tuple(float(v) for v in row)
+                          for row in weighting_sos(weighting, self.fs)]
         self._state = [[0.0, 0.0] for _ in self._sections]
         self._length = max(1, int(round(window * self.fs)))
         self._ring = [0.0] * self._length
