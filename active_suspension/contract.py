@@ -282,6 +282,23 @@ class ServiceSpec:
     when: Optional[Condition] = None
 
 
+#: The lifecycle services of a managed node (rclpy.lifecycle): name, type, what for.
+LIFECYCLE_SERVICES = (
+    ('change_state', 'ChangeState', 'a lifecycle transition: configure, activate, '
+     'deactivate, cleanup, shutdown (ros2 lifecycle set)'),
+    ('get_state', 'GetState', 'the lifecycle state'),
+    ('get_available_states', 'GetAvailableStates', 'the lifecycle states'),
+    ('get_available_transitions', 'GetAvailableTransitions',
+     'the transitions from the current state'),
+    ('get_transition_graph', 'GetAvailableTransitions', 'every transition'),
+)
+
+
+def _lifecycle_services(node_name):
+    return tuple(ServiceSpec(f'{node_name}/{name}', f'lifecycle_msgs/srv/{kind}', text)
+                 for name, kind, text in LIFECYCLE_SERVICES)
+
+
 def _parameters_of(node_name, when=None):
     return ServiceSpec(f'{node_name}/get_parameters', 'rcl_interfaces/srv/GetParameters',
                        f'at start-up, the {node_name} parameters', when)
@@ -310,6 +327,9 @@ class NodeSpec:
         The services it offers and calls (besides the standard parameter services).
     waits_for : str, optional
         What a lockstep plant waits for from this node (None: the plant itself).
+    lifecycle : bool
+        A managed (lifecycle) node: its services include :data:`LIFECYCLE_SERVICES`, and
+        rcl_lifecycle publishes :meth:`transition_event`.
 
     Raises
     ------
@@ -327,6 +347,7 @@ class NodeSpec:
     services: Tuple[ServiceSpec, ...] = ()
     clients: Tuple[ServiceSpec, ...] = ()
     waits_for: Optional[str] = None
+    lifecycle: bool = False
 
     def __post_init__(self):
         if self.parameters.node != self.name:
@@ -340,6 +361,14 @@ class NodeSpec:
     def subscriptions(self, settings):
         """Return the endpoints it subscribes with ``settings`` (see :class:`Condition`)."""
         return tuple(e for e in self.subscribes if e.applies(settings))
+
+    def transition_event(self):
+        """Return the ``<node>/transition_event`` topic of a managed node, or None."""
+        if not self.lifecycle:
+            return None
+        return TopicSpec(f'{self.name}/transition_event', 'lifecycle_msgs/msg/TransitionEvent',
+                         'each lifecycle transition: from, to, the transition (published by '
+                         'rcl_lifecycle, not by a publisher of the node)')
 
 
 def _entry(executable):
@@ -376,7 +405,9 @@ _ESTIMATOR = NodeSpec(
     subscribes=(_at('sensors/imu', 'sensors'), _at('sensors/suspension', 'sensors'),
                 _at('sensors/road_force', 'sensors'),
                 _at('/clock', 'sim_time', SIM_TIME)),
+    services=_lifecycle_services('bump_estimator'),
     clients=(_parameters_of('suspension_plant'),),
+    lifecycle=True,
     waits_for='actuator/command (the controller waits for estimate/road_force, and '
               f'estimate/state with law {" or ".join(sorted(STATE_LAWS))}, from the '
               'estimator)')
@@ -388,10 +419,12 @@ _CONTROLLER = NodeSpec(
                 _at('/clock', 'sim_time', SIM_TIME)),
     services=(ServiceSpec('controller/set_active', 'std_srvs/srv/SetBool',
                           "the paper's switch: the law ON (true) or zero force (false) "
-                          'from the next step on; sets the active parameter'),),
+                          'from the next step on; sets the active parameter'),)
+    + _lifecycle_services('suspension_controller'),
     clients=(_parameters_of('suspension_plant'), _parameters_of('bump_estimator'),
              _parameters_of('road_profile', Condition(
                  'with law preview (its speed)', lambda s: s['law'] == 'preview'))),
+    lifecycle=True,
     waits_for='actuator/command (from the controller)')
 
 #: The four nodes of a run, in start order: the controller last, so that a lockstep plant

@@ -44,7 +44,7 @@ KINDS = {
     'graph': (
         'test_contract', 'test_executor', 'test_fault_config', 'test_fault_containment',
         'test_fault_inputs_graph', 'test_fault_plant', 'test_fault_stall', 'test_graph_domain',
-        'test_fault_transport', 'test_graph_bringup', 'test_graph_lockstep',
+        'test_fault_transport', 'test_graph_bringup', 'test_graph_lockstep', 'test_lifecycle',
         'test_graph_realtime', 'test_graph_runtime', 'test_node_shutdown',
         'test_parameter_changes', 'test_recorder', 'test_recorder_kill',
         'test_road_profile_node', 'test_scenario_keys'),

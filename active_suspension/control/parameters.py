@@ -44,6 +44,16 @@ def _input_params(what, fallback):
     ]
 
 
+def _lifecycle_params(inactive):
+    # The managed (lifecycle) node's start (not used offline).
+    return [
+        Param('autostart', bool, True,
+              'Configure and activate at start-up, as a node that is not managed; false: '
+              'wait unconfigured for a lifecycle manager (ros2 lifecycle set). Inactive, '
+              f'the node {inactive}', read_only=True),
+    ]
+
+
 ESTIMATOR_PARAMS = ParamTable('bump_estimator', [
     Param('method', str, 'direct',
           'How the road (bump) force is estimated: ' + _choices_text(ESTIMATORS),
@@ -52,7 +62,8 @@ ESTIMATOR_PARAMS = ParamTable('bump_estimator', [
           'DAQ processing delay of the estimate; a whole number of plant steps [s]',
           0.0, 1.0, read_only=True),
 ] + _groups(ESTIMATORS) + _input_params(
-    'sensors', 'the estimator restarts its filter when they return'))
+    'sensors', 'the estimator restarts its filter when they return') + _lifecycle_params(
+    'reads no sensors and publishes no estimates (the controller falls back to passive)'))
 
 CONTROLLER_PARAMS = ParamTable('suspension_controller', [
     Param('law', str, 'counter_force', 'Control law: ' + _choices_text(LAWS),
@@ -65,4 +76,5 @@ CONTROLLER_PARAMS = ParamTable('suspension_controller', [
           read_only=True),
 ] + _groups(LAWS) + _input_params(
     'estimates', 'the controller commands zero force (passive) until they return, then '
-    'restarts its law'))
+    'restarts its law') + _lifecycle_params(
+    'answers every step with zero force (passive)'))

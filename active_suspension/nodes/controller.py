@@ -11,7 +11,11 @@ force every watchdog period (the passive car) until they return. The paper's swi
 service ``controller/set_active`` (std_srvs/SetBool) and the parameter ``active``; ``gain``
 and the damping parameters may change at run time. The vehicle comes from the
 ``suspension_plant`` node, the loop delay from ``bump_estimator``, the preview law's speed
-from ``road_profile``.
+from ``road_profile``, when it configures. A managed node
+(:class:`~active_suspension.nodes.step_node.StepNode`): from its configure on it reads its
+estimates; while inactive it answers every step with zero force (the passive car: in
+lockstep the run goes on instead of waiting for commands), reported on ``/diagnostics``;
+activated again, its law starts afresh, switched as ``active`` says.
 
 Run: ``ros2 run active_suspension controller --ros-args --params-file config/X.yaml``.
 
@@ -25,12 +29,11 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
-    changed_values, declare_parameters, fetch_parameters, parameter_values,
-    run_node)
+    changed_values, fetch_parameters, parameter_values, run_node)
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
     command_message, estimate_from_values, estimate_parsers, queue_depth)
-from active_suspension.nodes.step_node import AnswerMemory, StepNode
+from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.protocol.status import OK, WARN
 from active_suspension.sim.closed_loop import ControllerCore, LoopConfig
@@ -61,20 +64,27 @@ class ControllerStep:
     """
     The controller's step: the law on one step's estimates, its command as a message.
 
-    ``publisher``: ``actuator/command`` (an object with ``publish(message)``).
+    ``publisher``: ``actuator/command`` (an object with ``publish(message)``); ``lockstep``:
+    the plant's clock mode; ``passive``: inactive (lifecycle), every step answered with zero
+    force until :meth:`activate`.
 
     """
 
-    def __init__(self, plant, loop, speed, publisher):
+    def __init__(self, plant, loop, speed, publisher, lockstep=True, passive=False):
         self.plant, self.speed, self.publisher = plant, speed, publisher
         self.core = ControllerCore(plant, loop, speed)
         # Without estimate/state the laws get a zero state, which they do not read.
         self.no_state = np.zeros(plant.model.nstates)
         self.answer = None
         self.answers = AnswerMemory()
+        self.passive = passive      # inactive (lifecycle): zero force
+        self.lockstep = lockstep
+        self.zero = np.zeros(2)
 
     def compute(self, stamp, values):
-        """Return the command of one step's checked estimates [N]."""
+        """Return the command of one step's checked estimates [N] (inactive: zero)."""
+        if self.passive:
+            return self.zero
         return self.core.step(estimate_from_values(
             values['estimate/road_force'], values.get('estimate/state', self.no_state)))
 
@@ -104,9 +114,29 @@ class ControllerStep:
         core.set_active(self.core.active)
         self.core = core
 
+    #: What the controller does while inactive (lifecycle), for /diagnostics.
+    inactive = 'zero force (passive)'
+
+    def activate(self):
+        """Active (lifecycle): the configured law afresh, the paper's switch as it is set."""
+        self.passive = False
+        self.restart()
+
+    def deactivate(self, clock_ns):
+        """
+        Inactive (lifecycle): every step is answered with zero force from now on.
+
+        Realtime: one zero command at once too, so that the plant does not hold the last
+        force until the next step's answer.
+
+        """
+        self.passive = True
+        if not self.lockstep:
+            self.stale(clock_ns)
+
     def describe(self, level, stale, protocol):
         """Return the controller's task, summary line and own /diagnostics values."""
-        active = self.core.active
+        active = self.core.active and not self.passive
         message = ('ON' if active else 'OFF') + (
             ', waiting for estimates' if protocol.steps == 0 else '')
         if level == WARN:
@@ -122,34 +152,44 @@ class ControllerStep:
 class ControllerNode(StepNode):
     """Runs the control law on each step's estimate and commands the actuators."""
 
-    def __init__(self):
-        super().__init__('suspension_controller')
-        self.params = declare_parameters(self, CONTROLLER_PARAMS)
-        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS)
-        estimator_params = fetch_parameters(self, 'bump_estimator', ESTIMATOR_PARAMS)
+    TABLE = CONTROLLER_PARAMS
+    INPUTS_WHILE_INACTIVE = True
+
+    def __init__(self, **options):
+        self._callbacks_added = False
+        super().__init__('suspension_controller', **options)
+
+    def configure_steps(self, params, timeout):
+        """Read the peers' parameters; build the law, the command publisher, the switch."""
+        if not self._callbacks_added:   # once: a later configure finds them in place
+            self.add_on_set_parameters_callback(self.on_set_parameters)
+            self.add_post_set_parameters_callback(self.on_parameters_set)
+            self._callbacks_added = True
+        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS,
+                                        timeout=timeout)
+        estimator_params = fetch_parameters(self, 'bump_estimator', ESTIMATOR_PARAMS,
+                                            timeout=timeout)
         speed = None
-        if self.params['law'] == 'preview':
-            road = fetch_parameters(self, 'road_profile', _ROAD_SPEED)
+        if params['law'] == 'preview':
+            road = fetch_parameters(self, 'road_profile', _ROAD_SPEED, timeout=timeout)
             speed = road['speed'] if road['speed_source'] == 'parameter' else None
         lockstep = plant_params['clock_mode'] == 'lockstep'
-        publisher = leased_publisher(self, JointState, 'actuator/command', queue_depth(lockstep))
         try:
             plant = VehiclePlant(PlantConfig.from_params(plant_params))
             loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
-                                          self.params, source=self.get_fully_qualified_name())
-            logic = ControllerStep(plant, loop, speed, publisher)
+                                          params, source=self.get_fully_qualified_name())
         except ValueError as error:
             raise ParameterError(str(error)) from None
-        self.set_active_service = self.create_service(
-            SetBool, 'controller/set_active', self.on_set_active)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
-        self.add_post_set_parameters_callback(self.on_parameters_set)
-        inputs = dict.fromkeys(estimate_topics(self.params['law']), JointState)
-        self.start_steps(logic, inputs, estimate_parsers(list(plant.model.states)), lockstep,
-                         plant.dt, self.params, 'estimates', 'bump_estimator')
+        publisher = self.own(leased_publisher(self, JointState, 'actuator/command',
+                                              queue_depth(lockstep)))
+        logic = ControllerStep(plant, loop, speed, publisher, lockstep, passive=True)
+        self.own(self.create_service(SetBool, 'controller/set_active', self.on_set_active))
         self.get_logger().info(
-            f'law {self.params["law"]!r}, {"ON" if logic.core.active else "OFF"}, processing '
+            f'law {params["law"]!r}, {"ON" if logic.core.active else "OFF"}, processing '
             f'delay {loop.controller_steps} steps, loop delay {loop.loop_steps} steps')
+        return StepSetup(logic, dict.fromkeys(estimate_topics(params['law']), JointState),
+                         estimate_parsers(list(plant.model.states)), lockstep, plant.dt,
+                         'estimates', 'bump_estimator')
 
     def on_set_active(self, request, response):
         """Switch the active system ON or OFF (sets the ``active`` parameter)."""
@@ -172,8 +212,10 @@ class ControllerNode(StepNode):
         return SetParametersResult(successful=True)
 
     def on_parameters_set(self, parameters):
-        """Use the accepted values from the next step on."""
+        """Use the accepted values from the next step on (unconfigured: at configure)."""
         self.params = CONTROLLER_PARAMS.validate(parameter_values(self, CONTROLLER_PARAMS))
+        if self.logic is None:
+            return
         core = self.logic.core
         core.loop = dataclasses.replace(core.loop, controller=dict(self.params))
         core.set_active(self.params['active'])

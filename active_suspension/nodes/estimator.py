@@ -8,7 +8,12 @@ Wiring of :class:`~active_suspension.sim.closed_loop.EstimatorCore` into the ste
 ``sensors/suspension`` and ``sensors/road_force`` of one stamp in, ``estimate/road_force``
 and ``estimate/state`` with that stamp out (see
 :func:`~active_suspension.nodes.messages.estimate_messages`). The vehicle model is the
-plant's, read from the ``suspension_plant`` node's ``get_parameters`` service at start-up.
+plant's, read from the ``suspension_plant`` node's ``get_parameters`` service when it
+configures. A managed node (:class:`~active_suspension.nodes.step_node.StepNode`): while
+inactive it reads no sensors and publishes no estimates, so the controller falls back to
+passive and says so (realtime: its estimates are stale; lockstep: the plant goes on with zero
+force after its ``command_timeout``), rather than acting on estimates of a filter that no
+longer follows the car; activated again, it starts its filter afresh.
 
 Run: ``ros2 run active_suspension estimator --ros-args --params-file config/X.yaml``.
 
@@ -20,12 +25,12 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
-    declare_parameters, fetch_parameters, run_node)
+    fetch_parameters, run_node)
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
     estimate_road_force_message, estimate_state_message, measurement_from_values,
     queue_depth, SENSOR_PARSERS)
-from active_suspension.nodes.step_node import AnswerMemory, StepNode
+from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import ParameterError
 from active_suspension.protocol.status import OK, WARN
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
@@ -90,6 +95,16 @@ class EstimatorStep:
         self.restarts += 1
         self.core = EstimatorCore(self.plant, self.loop)
 
+    #: What the estimator does while inactive (lifecycle), for /diagnostics.
+    inactive = 'sensors not read, no estimates (the controller falls back to passive)'
+
+    def activate(self):
+        """Active (lifecycle): the filter and delay line start afresh (what they held is old)."""
+        self.core = EstimatorCore(self.plant, self.loop)
+
+    def deactivate(self, clock_ns):
+        """Inactive (lifecycle): nothing to do, its sensors are unsubscribed."""
+
     def describe(self, level, stale, protocol):
         """Return the estimator's task, summary line and own /diagnostics values."""
         message = 'estimating' if protocol.steps else 'waiting for sensors'
@@ -104,28 +119,34 @@ class EstimatorStep:
 class EstimatorNode(StepNode):
     """Estimates the road force per axle from the plant's sensors, one step per stamp."""
 
-    def __init__(self):
-        super().__init__('bump_estimator')
-        self.params = declare_parameters(self, ESTIMATOR_PARAMS)
-        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS)
+    TABLE = ESTIMATOR_PARAMS
+
+    def __init__(self, **options):
+        super().__init__('bump_estimator', **options)
+
+    def configure_steps(self, params, timeout):
+        """Read the plant's parameters, build the filter and the estimate publishers."""
+        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS,
+                                        timeout=timeout)
         try:
             self.plant = VehiclePlant(PlantConfig.from_params(plant_params))
             self.loop = LoopConfig.from_params(
-                self.plant.dt, plant_params, self.params,
+                self.plant.dt, plant_params, params,
                 dict(CONTROLLER_PARAMS.defaults(), processing_delay=0.0),
                 source=self.get_fully_qualified_name())
         except ValueError as error:
             raise ParameterError(str(error)) from None
         lockstep = plant_params['clock_mode'] == 'lockstep'
-        publishers = {topic: leased_publisher(self, JointState, topic, queue_depth(lockstep))
+        publishers = {topic: self.own(leased_publisher(self, JointState, topic,
+                                                       queue_depth(lockstep)))
                       for topic in ('estimate/road_force', 'estimate/state')}
-        logic = EstimatorStep(self.plant, self.loop, publishers, self.params['method'])
-        self.start_steps(logic, SENSOR_INPUTS, SENSOR_PARSERS, lockstep, self.plant.dt,
-                         self.params, 'sensors', 'suspension_plant')
+        logic = EstimatorStep(self.plant, self.loop, publishers, params['method'])
         self.get_logger().info(
-            f'{self.params["method"]} estimator, processing delay '
+            f'{params["method"]} estimator, processing delay '
             f'{self.loop.estimator_steps} steps, on the plant model of '
             f'{len(logic.state_names)} states')
+        return StepSetup(logic, SENSOR_INPUTS, SENSOR_PARSERS, lockstep, self.plant.dt,
+                         'sensors', 'suspension_plant')
 
 
 def main(args=None):

@@ -74,6 +74,18 @@ class StepProtocol:
             self.last_stamp = stamp
             self.steps += 1
 
+    def resume(self):
+        """
+        Await the inputs afresh, as before the first step: the node is active again.
+
+        Nothing is stale until the next complete step (in realtime the watchdog would
+        otherwise count the inactive period as a stale one); the counts stay.
+
+        """
+        self.stale = False
+        self.step_input.last_step_wall = None
+        self.step_input.last_valid = dict.fromkeys(self.step_input.topics)
+
     def stale_report(self, wall, now_ns):
         """Return what is stale, one line (see ``StepInput.stale_report``), or ``''``."""
         return self.step_input.stale_report(wall, self.input_timeout, now_ns, self.what)
