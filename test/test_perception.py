@@ -201,3 +201,19 @@ def test_the_batch_runs_a_perception_point_as_simulate_does():
     single = simulate(ISO_C, 'active', overrides[0])
     for name, column in single.columns.items():
         assert np.array_equal(batch.columns[name], column), name
+
+
+def test_the_lockstep_gate_waits_for_the_preview_the_step_needs():
+    from active_suspension.protocol.preview import PreviewGate
+    buffer = PreviewBuffer(30_000_000, 100_000_000, 10**9)
+    gate = PreviewGate(PreviewSchedule(100.0, 0.03), buffer, timeout=0.25)
+    assert gate.ready(29_000_000, now=0.0)              # no capture available yet
+    assert not gate.ready(30_000_000, now=0.0)          # needs capture 0
+    buffer.add(0, X, X)
+    assert gate.ready(30_000_000, now=0.1)
+    assert not gate.ready(45_000_000, now=0.1)          # needs capture 1 (10 ms)
+    buffer.drop(PreviewError('bad', 'non-finite'), 10_000_000)
+    assert gate.ready(45_000_000, now=0.1)              # a bad one: fall back, go on
+    assert not gate.ready(50_000_000, now=1.0)          # capture 2 never comes
+    assert not gate.ready(50_000_000, now=1.2)
+    assert gate.ready(50_000_000, now=1.25) and gate.given_up == 1

@@ -324,7 +324,8 @@ PREVIEW_SOURCES = ('wheelbase', 'perception')
           read_only=True),
     Param('preview.lead', float, 0.0,
           "With wheels: how much earlier than the loop delay the rear's wheelbase "
-          "feed-forward is sent, to lead the actuator's lag (about 1 / (2 pi actuator.bandwidth)) [s]",
+          "feed-forward is sent, to lead the actuator's lag (about 1 / (2 pi "
+          'actuator.bandwidth)) [s]',
           0.0, 1.0, read_only=True),
     Param('preview.front_source', str, 'wheelbase',
           "With wheels: the front's feed-forward; wheelbase: none (feedback only), "

@@ -14,7 +14,12 @@ plant``) or the node's start (``drive_start: node``); with ``speed_source: odom`
 forward speed ``twist.twist.linear.x`` of ``nav_msgs/Odometry`` on ``odom``, signed, is
 integrated between stamps (:class:`~active_suspension.road.DistanceIntegrator`; an
 unstamped message takes the node's clock, older or non-finite ones are dropped and
-counted). Health on ``/diagnostics`` about once a second.
+counted). With ``perception.enabled`` it also plays a forward-looking road sensor,
+``road/preview`` (sensor_msgs/PointCloud2, :mod:`active_suspension.nodes.cloud`): each
+capture of :class:`~active_suspension.road.perception.PerceptionSensor` sent with the first
+sample at or after its stamp plus ``perception.latency`` (in lockstep with the look-ahead
+too, and again with a repeated tick's samples). Health on ``/diagnostics`` about once a
+second.
 
 Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X.yaml``.
 
@@ -23,6 +28,7 @@ Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X
 import sys
 import time
 
+from active_suspension.nodes.cloud import preview_cloud
 from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, NodeLog, parameter_values, run_node)
 from active_suspension.nodes.guard import (
@@ -33,6 +39,7 @@ from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
 from active_suspension.protocol.road import RoadClock
 from active_suspension.road import (
     AxleSampler, DistanceIntegrator, profile_from_params, ROAD_PROFILE_PARAMS)
+from active_suspension.road.perception import PerceptionSensor
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
@@ -41,27 +48,62 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMessage
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, PointCloud2
 
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
 
 
-def road_message(sampler, integrator, t, nanoseconds, standing=False):
+def road_message(sampler, integrator, t, nanoseconds, standing=False, keep_from=None):
     """
     Return ``road/profile`` at ``t`` [s] of the drive, stamped ``nanoseconds``.
 
     The distance and speed come from ``integrator`` (a car ``standing`` has speed zero),
     the heights and rates under both axles from ``sampler``; the integrator forgets what
-    lies before ``t``. Returns ``(message, distance, speed)``.
+    lies before ``t`` (before ``keep_from`` [s] if that is earlier: the next road
+    preview's capture time). Returns ``(message, distance, speed)``.
 
     """
     distance = integrator.distance(t)
     speed = 0.0 if standing else integrator.speed(t)
     heights, rates = sampler.sample(distance, speed)
-    integrator.forget_before(t)
+    integrator.forget_before(t if keep_from is None else min(t, keep_from))
     return (joint_state(AxleSampler.AXLES, nanoseconds, heights.tolist(), rates.tolist()),
             distance, speed)
+
+
+class PreviewPublisher:
+    """
+    ``road/preview`` as the road sensor sees it: each capture once it is available.
+
+    :meth:`publish` at a time of the drive sends every capture of the
+    :class:`~active_suspension.road.perception.PerceptionSensor` available then (its stamp
+    plus the latency), in order, stamped with its capture time; the distance of the front
+    axle at that time comes from the integrator, as the road samples' do.
+
+    """
+
+    def __init__(self, sensor, publisher):
+        self.sensor, self.publisher = sensor, publisher
+        self.next_capture = 0
+        self.published = 0
+
+    def keep_from(self):
+        """Return the time [s] of the drive of the next capture (the integrator keeps it)."""
+        return self.sensor.schedule.stamp(self.next_capture) / 1e9
+
+    def publish(self, integrator, now_ns, epoch_ns):
+        """Send the captures available at ``now_ns`` of the drive; return the messages."""
+        sent = []
+        for j in self.sensor.schedule.available_until(self.next_capture, now_ns):
+            stamp = self.sensor.schedule.stamp(j)
+            _, x, z = self.sensor.capture(j, integrator.distance(stamp / 1e9))
+            message = preview_cloud(epoch_ns + stamp, x, z)
+            self.publisher.publish(message)
+            sent.append(message)
+            self.next_capture = j + 1
+        self.published += len(sent)
+        return sent
 
 
 class RoadProfileNode(Node):
@@ -105,13 +147,19 @@ class RoadProfileNode(Node):
             self, JointState, 'road/profile', queue_depth(bool(use_sim_time)), self.qos_problems)
         self.diagnostics_publisher = self.create_publisher(
             DiagnosticArray, '/diagnostics', 10)
+        self.preview = None
+        if self.params['perception.enabled']:
+            self.preview = PreviewPublisher(
+                PerceptionSensor(self.sampler.profile, self.params), leased_publisher(
+                    self, PointCloud2, 'road/preview', queue_depth(bool(use_sim_time)),
+                    self.qos_problems))
         self.samples_published = 0
         self._last_sample = None
         self._window_start = (self.get_clock().now().nanoseconds, 0)
         self.road_clock = RoadClock(
             int(round(1e9 / self.params['rate_hz'])),
             self.params['lockstep_lookahead'] if self.params['speed_source'] == 'parameter'
-            else 0, self.publish_sample, self.profile_publisher.publish, NodeLog(self))
+            else 0, self.publish_sample, self.publish_again, NodeLog(self))
         if use_sim_time:
             # One sample per period of simulated time, taken when /clock reaches it, the
             # first one at the first /clock message (time zero in a lockstep run). Best
@@ -164,12 +212,25 @@ class RoadProfileNode(Node):
         if self.samples_published == 0:
             # the first rate window starts at the first sample, not at the node's start-up
             self._window_start = (self.get_clock().now().nanoseconds, 0)
+        previews, keep_from = [], None
+        if self.preview is not None and self._epoch_ns is not None:
+            previews = self.preview.publish(self.integrator, nanoseconds - self._epoch_ns,
+                                            self._epoch_ns)
+            keep_from = self.preview.keep_from()
         message, distance, speed = road_message(self.sampler, self.integrator, t, nanoseconds,
-                                                standing=self._epoch_ns is None)
+                                                standing=self._epoch_ns is None,
+                                                keep_from=keep_from)
         self.profile_publisher.publish(message)
         self.samples_published += 1
         self._last_sample = (t, distance, speed)
-        return message
+        return message, previews
+
+    def publish_again(self, sent):
+        """Send a sample again, with the previews sent with it (a repeated tick)."""
+        message, previews = sent
+        for preview in previews:
+            self.preview.publisher.publish(preview)
+        self.profile_publisher.publish(message)
 
     def on_odometry(self, message):
         """Add the forward speed of an odometry message to the distance integration."""
@@ -195,6 +256,8 @@ class RoadProfileNode(Node):
         """Use the accepted parameters: the new road, and a new speed from now on."""
         self.params = ROAD_PROFILE_PARAMS.validate(parameter_values(self, ROAD_PROFILE_PARAMS))
         self.sampler = AxleSampler(self._pending_profile, self.params['wheelbase'])
+        if self.preview is not None:
+            self.preview.sensor.profile = self._pending_profile
         changed = {parameter.name for parameter in parameters}
         if 'speed' in changed and self.params['speed_source'] == 'parameter':
             t = self._seconds(self.get_clock().now().nanoseconds)
@@ -237,6 +300,7 @@ class RoadProfileNode(Node):
             'publish rate [Hz]': rate,
             'samples published': self.samples_published,
             'samples sent again (repeated ticks)': self.road_clock.resent,
+            'previews published': 0 if self.preview is None else self.preview.published,
             'distance [m]': distance,
             'speed [m/s]': speed,
         }
