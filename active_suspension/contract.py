@@ -448,6 +448,14 @@ def split_topics(text):
 
     """
     names = []
+#: The recorded topics every graph publishes, whatever its scenario (no condition): those a
+#: recorder must have matched before it tells a lockstep plant to start. A topic published
+#: only in some scenarios (road/preview, estimate/state, effort_controller/commands) is
+#: waited for once it has a publisher, not before.
+ALWAYS_PUBLISHED = tuple(name for name, _ in RECORDED_TOPICS
+                         if any(e.name == name and e.when is None
+                                for n in GRAPH for e in n.publishes))
+
     for name in (part.strip() for part in text.split(',')):
         if name and name not in names:
             names.append(name)

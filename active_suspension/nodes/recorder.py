@@ -21,7 +21,9 @@ Every topic named by the ``topics`` parameter is recorded as ``ros2 bag record``
 * lockstep back-pressure: every :data:`PROGRESS_EVERY` ``suspension/state`` messages
   written, every ``discovery_period`` and at the end it publishes ``recorder/progress``
   (rosgraph_msgs/Clock: the stamp of the newest state in the bag; zero before the first,
-  once every topic it records is matched). A lockstep plant that sees it waits for the
+  once every topic it records is matched: those every graph publishes, the others
+  once they have a publisher, :data:`~active_suspension.contract.ALWAYS_PUBLISHED`).
+  A lockstep plant that sees it waits for the
   first report before its first step, and holds a step while the newest state written is
   more than ``RECORDER_LAG_STEPS`` behind: so a recorder slower than the graph loses
   nothing (a bag of the paper's 10 s held 6662 of 10001 states without it);
@@ -54,7 +56,8 @@ import sys
 import threading
 import time
 
-from active_suspension.contract import RECORDED_TOPICS, RECORDER_PARAMS, split_topics
+from active_suspension.contract import (
+    ALWAYS_PUBLISHED, RECORDED_TOPICS, RECORDER_PARAMS, split_topics)
 from active_suspension.nodes.common import (
     declare_parameters, EXIT_PARAMETER_ERROR, help_requested, usage)
 from active_suspension.nodes.executor import make_executor
@@ -237,6 +240,7 @@ class RecorderNode(Node):
         self._stop_ns = None  # system time of the stop request, while draining
         self._lock = threading.Lock()
         known = {self.resolve_topic_name(name): msgtype for name, msgtype in RECORDED_TOPICS}
+        self.always = {self.resolve_topic_name(name) for name in ALWAYS_PUBLISHED}
         for topic in self.wanted:
             if topic in known:
                 # The package's own topics are subscribed before any publisher shows up, so
@@ -261,8 +265,7 @@ class RecorderNode(Node):
         # plant waits for that before its first step, so the bag misses no start).
         if self._last_state is not None:
             self.report_progress(self._last_state)
-        elif all(topic in self.recordings and self.recordings[topic].connection is not None
-                 for topic in self.wanted):
+        elif all(self._matched(topic) for topic in self.wanted):
             self.progress_publisher.publish(ClockMessage())
         for topic, types in self.get_topic_names_and_types():
             if topic not in self.wanted or topic in self.ignored:
@@ -296,6 +299,14 @@ class RecorderNode(Node):
                                                 self.params['queue_depth']))
             if recording.matched():
                 self.add_connection(recording, publishers)
+
+    def _matched(self, topic):
+        # A wanted topic is matched once its connection is made; one that only some
+        # scenarios publish (not in ALWAYS_PUBLISHED), also while it has no publisher.
+        recording = self.recordings.get(topic)
+        if recording is not None and recording.connection is not None:
+            return True
+        return topic not in self.always and not self.get_publishers_info_by_topic(topic)
 
     def subscribe(self, topic, msgtype, qos):
         """Subscribe raw to ``topic``; return its :class:`_Recording` (None: unknown type)."""
