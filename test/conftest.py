@@ -32,13 +32,14 @@ from ros_process import GraphProbe, private_domain_id, ProcessLauncher
 #: Every test module (without ``.py``), by kind.
 KINDS = {
     'unit': (
-        'test_active_laws', 'test_active_offline', 'test_batch', 'test_fault_messages',
-        'test_metrics', 'test_metrics_summary', 'test_metrics_weighting', 'test_netlists',
-        'test_network_eigen', 'test_network_energy', 'test_network_equivalence',
-        'test_network_errors', 'test_observer', 'test_paper_quantities',
-        'test_physical_limits', 'test_repair', 'test_report', 'test_road_exact',
-        'test_road_iso8608', 'test_road_profiles', 'test_simulate_cli', 'test_study',
-        'test_study_cluster', 'test_study_spec'),
+        'test_active_laws', 'test_active_offline', 'test_batch', 'test_drive_advice',
+        'test_fault_messages', 'test_metrics', 'test_metrics_summary',
+        'test_metrics_weighting', 'test_netlists', 'test_network_eigen',
+        'test_network_energy', 'test_network_equivalence', 'test_network_errors',
+        'test_observer', 'test_paper_quantities', 'test_perception', 'test_physical_limits',
+        'test_preview_cloud', 'test_repair', 'test_report', 'test_ride_monitor',
+        'test_road_exact', 'test_road_iso8608', 'test_road_profiles', 'test_simulate_cli',
+        'test_speed_advice', 'test_study', 'test_study_cluster', 'test_study_spec'),
     'protocol': ('test_plant_memory', 'test_protocol_graph', 'test_protocol_plant',
                  'test_protocol_publishers'),
     'graph': (

@@ -8,7 +8,9 @@ What the graph tests check a running node graph's output with.
 * :func:`direct_metrics`: a run's measures computed straight from its columns, without the
   report or the summary, for the report of a bag or a run directory to be held to;
 * :func:`latest_status`, :func:`wait_status`, :func:`level_of`: a node's ``/diagnostics``;
-* :func:`bad_joint_states`, :func:`stamp`: the bad inputs the fault tests inject.
+* :func:`bad_joint_states`, :func:`stamp`: the bad inputs the fault tests inject;
+* :class:`ProfileRecorder`, :func:`connect`, :func:`run_lockstep`: a road_profile process
+  driven tick by tick on its ``/clock``.
 
 These know the package (its simulator, metrics, message layout); ros_process.py knows only
 how to run processes and listen to topics, and neither imports a test module.
@@ -16,6 +18,7 @@ how to run processes and listen to topics, and neither imports a test module.
 """
 
 import math
+import threading
 import time
 
 from active_suspension.metrics import (
@@ -24,7 +27,10 @@ from active_suspension.sim.offline import simulate
 from active_suspension.vehicle import AXLES
 from builtin_interfaces.msg import Time
 import numpy as np
+import pytest
 from ros_process import stamp_of, wait_for
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 #: The body points of ``suspension/state``, in its order.
 POINTS = ('front', 'center', 'rear')
@@ -176,3 +182,88 @@ def bad_joint_states(make):
         ('stamp', stamp(make(), -100)),             # before the start of time
         ('stamp', stamp(make(), 0)),                # before the last step (sent later on)
     ]
+
+
+# road_profile driven on its /clock (test_road_profile_node, test_road_preview_node) ----
+
+#: [s] for the node to start and the graph to connect
+ROAD_DISCOVERY_TIMEOUT = 10.0
+#: [s] for one sample after a clock tick
+SAMPLE_TIMEOUT = 2.0
+
+
+class ProfileRecorder:
+    """Collects ``road/profile`` messages: stamp [ns], names, position, velocity, effort."""
+
+    def __init__(self, graph, topic):
+        self.samples = []
+        self.received = 0       # messages, repeated answers included
+        self.by_stamp = {}
+        self.different = []     # a stamp answered twice with different samples
+        self.condition = threading.Condition()
+        self.subscription = graph.node.create_subscription(
+            JointState, topic, self.on_profile, 1000)
+
+    def on_profile(self, message):
+        self.received += 1
+        sample = (message.header.stamp.sec * 10 ** 9 + message.header.stamp.nanosec,
+                  list(message.name), list(message.position), list(message.velocity),
+                  list(message.effort))
+        with self.condition:
+            first = self.by_stamp.setdefault(sample[0], sample)
+            if first is not sample:     # a repeated tick's answer: kept once
+                if first != sample:
+                    self.different.append((first, sample))
+                return
+            self.samples.append(sample)
+            self.condition.notify_all()
+
+    def wait_for_stamp(self, nanoseconds, timeout=SAMPLE_TIMEOUT):
+        with self.condition:
+            return self.condition.wait_for(
+                lambda: self.samples and self.samples[-1][0] >= nanoseconds, timeout)
+
+    def arrays(self):
+        with self.condition:
+            samples = list(self.samples)
+            assert not self.different, self.different[:3]
+        stamps = np.array([s[0] for s in samples], dtype=np.int64)
+        return (stamps, np.array([s[2] for s in samples]), np.array([s[3] for s in samples]),
+                np.array([s[4] for s in samples]), [s[1] for s in samples])
+
+
+def time_message(nanoseconds):
+    return Time(sec=nanoseconds // 10 ** 9, nanosec=nanoseconds % 10 ** 9)
+
+
+def connect(graph, process, publishers=(), recorder=None):
+    """Wait until the node runs and every test publisher and subscription is matched."""
+    def connected():
+        if not process.running:
+            return True
+        return all(p.get_subscription_count() > 0 for p in publishers) and (
+            recorder is None or recorder.subscription.get_publisher_count() > 0)
+
+    assert wait_for(connected, ROAD_DISCOVERY_TIMEOUT), process.describe()
+    assert process.running, process.describe()
+
+
+def run_lockstep(clock_publisher, recorder, tick_ns, before_tick=None):
+    """
+    Publish each /clock tick, waiting for its sample before the next one.
+
+    /clock is best effort and the node's subscription may match a little after rclpy's own
+    one, and its publisher may match this reader a little after this side sees it: a tick
+    without an answer within 50 ms is sent again (the node answers a repeated tick with the
+    samples it sent from it on; the recorder keeps one sample per stamp).
+
+    """
+    for tick in tick_ns:
+        if before_tick is not None:
+            before_tick(tick)
+        for _ in range(int(SAMPLE_TIMEOUT / 0.05)):
+            clock_publisher.publish(Clock(clock=time_message(int(tick))))
+            if recorder.wait_for_stamp(int(tick), timeout=0.05):
+                break
+        else:
+            pytest.fail(f'no road/profile sample for t = {tick} ns')

@@ -15,11 +15,11 @@ import threading
 from active_suspension.nodes.cloud import preview_points
 from active_suspension.road import profile_from_params, ROAD_PROFILE_PARAMS
 from active_suspension.road.perception import PerceptionSensor
+from graph_checks import connect, ProfileRecorder, run_lockstep
 import numpy as np
 from ros_process import wait_for, write_params_file
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import PointCloud2
-from test_road_profile_node import connect, ProfileRecorder, run_lockstep
 
 ROAD = {'profile': 'iso8608', 'speed': 20.0, 'wheelbase': 2.6, 'rate_hz': 1000.0,
         'iso8608.seed': 5, 'perception.enabled': True, 'perception.rate': 50.0,

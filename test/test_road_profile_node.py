@@ -11,12 +11,13 @@ checks the rate and the heights against the distance implied by the stamps.
 
 import math
 import re
-import threading
 import time
 
 from active_suspension.road import ROAD_PROFILE_PARAMS
-from builtin_interfaces.msg import Time as TimeMessage
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_checks import (
+    connect, ProfileRecorder, ROAD_DISCOVERY_TIMEOUT as DISCOVERY_TIMEOUT, run_lockstep,
+    SAMPLE_TIMEOUT, time_message)
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
@@ -29,8 +30,6 @@ from rosgraph_msgs.msg import Clock
 from scipy import integrate
 from sensor_msgs.msg import JointState
 
-DISCOVERY_TIMEOUT = 10.0  # [s] for the node to start and the graph to connect
-SAMPLE_TIMEOUT = 2.0  # [s] for one sample after a clock tick
 RAMP_SLOPE = 0.001  # [m/m] of the ramp road: distance = height / RAMP_SLOPE
 
 
@@ -41,83 +40,6 @@ def ramp_csv(tmp_path):
     path.write_text(f'distance_m,height_m\n-1000.0,{-1000.0 * RAMP_SLOPE!r}\n'
                     f'100000.0,{100000.0 * RAMP_SLOPE!r}\n')
     return path
-
-
-class ProfileRecorder:
-    """Collects ``road/profile`` messages: stamp [ns], names, position, velocity, effort."""
-
-    def __init__(self, graph, topic):
-        self.samples = []
-        self.received = 0       # messages, repeated answers included
-        self.by_stamp = {}
-        self.different = []     # a stamp answered twice with different samples
-        self.condition = threading.Condition()
-        self.subscription = graph.node.create_subscription(
-            JointState, topic, self.on_profile, 1000)
-
-    def on_profile(self, message):
-        self.received += 1
-        sample = (message.header.stamp.sec * 10 ** 9 + message.header.stamp.nanosec,
-                  list(message.name), list(message.position), list(message.velocity),
-                  list(message.effort))
-        with self.condition:
-            first = self.by_stamp.setdefault(sample[0], sample)
-            if first is not sample:     # a repeated tick's answer: kept once
-                if first != sample:
-                    self.different.append((first, sample))
-                return
-            self.samples.append(sample)
-            self.condition.notify_all()
-
-    def wait_for_stamp(self, nanoseconds, timeout=SAMPLE_TIMEOUT):
-        with self.condition:
-            return self.condition.wait_for(
-                lambda: self.samples and self.samples[-1][0] >= nanoseconds, timeout)
-
-    def arrays(self):
-        with self.condition:
-            samples = list(self.samples)
-            assert not self.different, self.different[:3]
-        stamps = np.array([s[0] for s in samples], dtype=np.int64)
-        return (stamps, np.array([s[2] for s in samples]), np.array([s[3] for s in samples]),
-                np.array([s[4] for s in samples]), [s[1] for s in samples])
-
-
-def time_message(nanoseconds):
-    return TimeMessage(sec=nanoseconds // 10 ** 9, nanosec=nanoseconds % 10 ** 9)
-
-
-def connect(graph, process, publishers=(), recorder=None):
-    """Wait until the node runs and every test publisher and subscription is matched."""
-    def connected():
-        if not process.running:
-            return True
-        return all(p.get_subscription_count() > 0 for p in publishers) and (
-            recorder is None or recorder.subscription.get_publisher_count() > 0)
-
-    assert wait_for(connected, DISCOVERY_TIMEOUT), process.describe()
-    assert process.running, process.describe()
-
-
-def run_lockstep(clock_publisher, recorder, tick_ns, before_tick=None):
-    """
-    Publish each /clock tick, waiting for its sample before the next one.
-
-    /clock is best effort and the node's subscription may match a little after rclpy's own
-    one, and its publisher may match this reader a little after this side sees it: a tick
-    without an answer within 50 ms is sent again (the node answers a repeated tick with the
-    samples it sent from it on; the recorder keeps one sample per stamp).
-
-    """
-    for tick in tick_ns:
-        if before_tick is not None:
-            before_tick(tick)
-        for _ in range(int(SAMPLE_TIMEOUT / 0.05)):
-            clock_publisher.publish(Clock(clock=time_message(int(tick))))
-            if recorder.wait_for_stamp(int(tick), timeout=0.05):
-                break
-        else:
-            pytest.fail(f'no road/profile sample for t = {tick} ns')
 
 
 def test_a_repeated_tick_is_answered_with_every_sample_sent_from_it_on(
