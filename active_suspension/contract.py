@@ -17,6 +17,7 @@ docs/architecture.md.
 from dataclasses import dataclass
 from typing import Callable, Optional, Tuple
 
+from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.metrics.ride import RIDE_FIELDS
@@ -118,6 +119,10 @@ TOPICS = {topic.name: topic for topic in (
     TopicSpec('actuator/command', _JOINT_STATE,
               'effort: commanded force per axle [N], stamped with the measurement it came '
               'from', AXLES),
+    TopicSpec('effort_controller/commands', 'std_msgs/msg/Float64MultiArray',
+              "the command in ros2_control's effort convention, for a forward command "
+              'controller: data one effort [N] per joint of effort_command.joints, in its '
+              'order'),
     TopicSpec('/clock', _CLOCK, 'simulated time, from a lockstep plant'),
     TopicSpec('/diagnostics', 'diagnostic_msgs/msg/DiagnosticArray',
               "each node's status about once a second"),
@@ -245,6 +250,7 @@ class Condition:
 
 LOCKSTEP = Condition('in lockstep', lambda s: s['lockstep'])
 SIM_TIME = Condition('with use_sim_time', lambda s: s['use_sim_time'])
+NO_MODEL_FILE = Condition('without model_file', lambda s: not s['model_file'])
 PERCEPTION = Condition('with perception.enabled', lambda s: s['perception.enabled'])
 STATE_LAW = Condition(f'with a law that reads the state ({", ".join(sorted(STATE_LAWS))})',
                       lambda s: s['law'] in STATE_LAWS)
@@ -403,10 +409,12 @@ _ESTIMATOR = NodeSpec(
     'estimator', 'bump_estimator', ESTIMATOR_PARAMS, _entry('estimator'),
     publishes=(_at('estimate/road_force'), _at('estimate/state'), _at('/diagnostics')),
     subscribes=(_at('sensors/imu', 'sensors'), _at('sensors/suspension', 'sensors'),
-                _at('sensors/road_force', 'sensors'),
+                _at('sensors/road_force', 'sensors', Condition(
+                    'with a method that reads the road-force sensor (direct)',
+                    lambda s: ESTIMATORS[s['method']].reads_road_force)),
                 _at('/clock', 'sim_time', SIM_TIME)),
     services=_lifecycle_services('bump_estimator'),
-    clients=(_parameters_of('suspension_plant'),),
+    clients=(_parameters_of('suspension_plant', NO_MODEL_FILE),),
     lifecycle=True,
     waits_for='actuator/command (the controller waits for estimate/road_force, and '
               f'estimate/state with law {" or ".join(sorted(STATE_LAWS))}, from the '
@@ -414,16 +422,21 @@ _ESTIMATOR = NodeSpec(
 
 _CONTROLLER = NodeSpec(
     'controller', 'suspension_controller', CONTROLLER_PARAMS, _entry('controller'),
-    publishes=(_at('actuator/command'), _at('/diagnostics')),
+    publishes=(_at('actuator/command'), _at('/diagnostics'),
+               _at('effort_controller/commands', when=Condition(
+                   'with effort_command.joints',
+                   lambda s: bool(s['effort_command.joints'].strip())))),
     subscribes=(_at('estimate/road_force'), _at('estimate/state', when=STATE_LAW),
                 _at('/clock', 'sim_time', SIM_TIME)),
     services=(ServiceSpec('controller/set_active', 'std_srvs/srv/SetBool',
                           "the paper's switch: the law ON (true) or zero force (false) "
                           'from the next step on; sets the active parameter'),)
     + _lifecycle_services('suspension_controller'),
-    clients=(_parameters_of('suspension_plant'), _parameters_of('bump_estimator'),
+    clients=(_parameters_of('suspension_plant', NO_MODEL_FILE),
+             _parameters_of('bump_estimator', NO_MODEL_FILE),
              _parameters_of('road_profile', Condition(
-                 'with law preview (its speed)', lambda s: s['law'] == 'preview'))),
+                 'with law preview (its speed), without model_file',
+                 lambda s: s['law'] == 'preview' and not s['model_file']))),
     lifecycle=True,
     waits_for='actuator/command (from the controller)')
 
@@ -434,6 +447,14 @@ GRAPH = (_ROAD_PROFILE, _ESTIMATOR, _PLANT, _CONTROLLER)
 #: What the recorder records by default: every topic the graph publishes, with its type.
 RECORDED_TOPICS = tuple((topic.name, topic.type) for topic in TOPICS.values()
                         if any(topic.name in (e.name for e in n.publishes) for n in GRAPH))
+
+#: The recorded topics every graph publishes, whatever its scenario (no condition): those a
+#: recorder must have matched before it tells a lockstep plant to start. A topic published
+#: only in some scenarios (road/preview, effort_controller/commands, /clock) is
+#: waited for once it has a publisher, not before.
+ALWAYS_PUBLISHED = tuple(name for name, _ in RECORDED_TOPICS
+                         if any(e.name == name and e.when is None
+                                for n in GRAPH for e in n.publishes))
 
 #: Storage plugins the recorder writes (rosbag2's identifiers).
 STORAGE_IDS = ('mcap', 'sqlite3')
@@ -448,14 +469,6 @@ def split_topics(text):
 
     """
     names = []
-#: The recorded topics every graph publishes, whatever its scenario (no condition): those a
-#: recorder must have matched before it tells a lockstep plant to start. A topic published
-#: only in some scenarios (road/preview, estimate/state, effort_controller/commands) is
-#: waited for once it has a publisher, not before.
-ALWAYS_PUBLISHED = tuple(name for name, _ in RECORDED_TOPICS
-                         if any(e.name == name and e.when is None
-                                for n in GRAPH for e in n.publishes))
-
     for name in (part.strip() for part in text.split(',')):
         if name and name not in names:
             names.append(name)

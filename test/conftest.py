@@ -48,6 +48,7 @@ KINDS = {
         'test_fault_transport', 'test_graph_bringup', 'test_graph_lockstep', 'test_lifecycle',
         'test_graph_realtime', 'test_graph_runtime', 'test_node_shutdown',
         'test_parameter_changes', 'test_recorder', 'test_recorder_kill',
+        'test_graph_composed', 'test_real_car', 'test_road_preview_node',
         'test_road_profile_node', 'test_scenario_keys'),
     'packaging': (
         'test_colcon_build', 'test_copyright', 'test_first_hour', 'test_flake8',

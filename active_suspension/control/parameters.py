@@ -13,6 +13,10 @@ registries (:data:`~active_suspension.control.estimators.ESTIMATORS`,
 from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import LAWS
 from active_suspension.params import Param, ParamTable
+from active_suspension.vehicle import AXLES
+
+#: The package's own joints of sensors/suspension (the contract's SUSPENSION_JOINTS).
+_SUSPENSION_JOINTS = AXLES + tuple(f'actuator_{axle}' for axle in AXLES)
 
 
 def _choices_text(registry):
@@ -44,6 +48,17 @@ def _input_params(what, fallback):
     ]
 
 
+def _car_params(peers):
+    # A car without the simulator (not used offline).
+    return [
+        Param('model_file', str, '',
+              'A scenario file whose suspension_plant section describes the vehicle (and '
+              f'its clock_mode), read at configure instead of asking the {peers} nodes, '
+              'whose sections it also holds: a car without the simulator; empty: ask the '
+              'nodes', read_only=True),
+    ]
+
+
 def _lifecycle_params(inactive):
     # The managed (lifecycle) node's start (not used offline).
     return [
@@ -61,8 +76,14 @@ ESTIMATOR_PARAMS = ParamTable('bump_estimator', [
     Param('processing_delay', float, 0.0,
           'DAQ processing delay of the estimate; a whole number of plant steps [s]',
           0.0, 1.0, read_only=True),
+    Param('sensors.suspension_joints', str, ', '.join(_SUSPENSION_JOINTS),
+          'The joints of sensors/suspension: the front and rear struts, then the front and '
+          "rear actuators, comma-separated; names other than the package's are read by "
+          "name among all of the message's joints (a joint_state_broadcaster's), the "
+          'others ignored', read_only=True),
 ] + _groups(ESTIMATORS) + _input_params(
-    'sensors', 'the estimator restarts its filter when they return') + _lifecycle_params(
+    'sensors', 'the estimator restarts its filter when they return') + _car_params(
+    'suspension_plant') + _lifecycle_params(
     'reads no sensors and publishes no estimates (the controller falls back to passive)'))
 
 CONTROLLER_PARAMS = ParamTable('suspension_controller', [
@@ -74,7 +95,18 @@ CONTROLLER_PARAMS = ParamTable('suspension_controller', [
     Param('processing_delay', float, 0.001,
           'Controller processing delay; a whole number of plant steps [s]', 0.0, 1.0,
           read_only=True),
+    Param('effort_command.joints', str, '',
+          "Also send each command in ros2_control's effort convention: the joints of a "
+          'forward command controller, comma-separated in its order (its joints '
+          'parameter), each effort_command.front_joint or rear_joint; published on '
+          'effort_controller/commands (std_msgs/Float64MultiArray, one effort per joint); '
+          'empty: not sent', read_only=True),
+    Param('effort_command.front_joint', str, 'actuator_front',
+          "The front axle's actuator joint in effort_command.joints", read_only=True),
+    Param('effort_command.rear_joint', str, 'actuator_rear',
+          "The rear axle's actuator joint in effort_command.joints", read_only=True),
 ] + _groups(LAWS) + _input_params(
     'estimates', 'the controller commands zero force (passive) until they return, then '
-    'restarts its law') + _lifecycle_params(
-    'answers every step with zero force (passive)'))
+    'restarts its law') + _car_params(
+    'suspension_plant, bump_estimator (and, for the preview law, road_profile)'
+) + _lifecycle_params('answers every step with zero force (passive)'))

@@ -36,7 +36,8 @@ import time
 from active_suspension.contract import NODES
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import Param, ParameterError, ParamTable
-from active_suspension.scenario import looked_for, merge_keys, read_keys
+from active_suspension.scenario import (
+    load_scenario, looked_for, merge_keys, read_keys, ScenarioError, TABLES)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rcl_interfaces.msg import ParameterType
@@ -417,6 +418,33 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, t
     finally:
         reader.close()
     return answered_parameters(future.result().values, table, peer)
+
+
+def peer_parameters(node: Node, peer: str, table: ParamTable, model_file='', timeout=None):
+    """
+    Return the parameters of ``table`` of the node ``peer``, from it or from a model file.
+
+    ``model_file`` empty: :func:`fetch_parameters` (asks the running node). Otherwise the
+    ``peer``'s section of that scenario file as the node's namespace reads it (a car
+    without the simulator: no plant node to ask), checked against the peer's whole table.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`fetch_parameters`; for a file, a :class:`ScenarioError` naming the file
+        and the problem (it does not load, it has no section for ``peer``, a value is
+        refused).
+
+    """
+    if not model_file:
+        return fetch_parameters(node, peer, table, timeout=timeout)
+    scenario = load_scenario(model_file, node.get_namespace())
+    if not scenario.configures(peer):
+        raise ScenarioError(f'{model_file}: no section for {peer} (looked for '
+                            f'{", ".join(looked_for(peer, node.get_namespace()))}): the '
+                            'model_file must hold the sections of the nodes it stands for')
+    values = scenario.params(TABLES[peer])
+    return {param.name: values[param.name] for param in table}
 
 
 class WaitStopped(ExternalShutdownException):

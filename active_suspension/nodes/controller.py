@@ -17,6 +17,11 @@ estimates; while inactive it answers every step with zero force (the passive car
 lockstep the run goes on instead of waiting for commands), reported on ``/diagnostics``;
 activated again, its law starts afresh, switched as ``active`` says.
 
+On a car without the simulator the peers' parameters come from the ``model_file``, and
+``effort_command.joints`` sends every command also in ros2_control's effort convention, on
+``effort_controller/commands`` (remap it to the forward command controller's
+``<name>/commands``).
+
 Run: ``ros2 run active_suspension controller --ros-args --params-file config/X.yaml``.
 
 """
@@ -29,10 +34,11 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import (
-    changed_values, fetch_parameters, parameter_values, run_node)
+    changed_values, parameter_values, peer_parameters, run_node)
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
-    command_message, estimate_from_values, estimate_parsers, queue_depth)
+    command_message, effort_command_message, estimate_from_values, estimate_parsers,
+    queue_depth)
 from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.protocol.status import OK, WARN
@@ -41,7 +47,11 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
+
+#: The ros2_control effort command (a forward command controller's ``commands``).
+EFFORT_TOPIC = 'effort_controller/commands'
 
 #: The estimate topics of one step: the per-axle values, and the full state (read by the
 #: laws of :data:`~active_suspension.control.laws.STATE_LAWS` only).
@@ -58,6 +68,59 @@ _ROAD_SPEED = ParamTable('road_profile', [
     Param('speed_source', str, 'parameter', 'Where the speed comes from'),
     Param('speed', float, 10.0, 'Vehicle speed [m/s]'),
 ])
+
+
+def effort_order(params):
+    """
+    Return, per joint of ``effort_command.joints`` in its order, the axle index it takes.
+
+    Empty when ``effort_command.joints`` is empty (no effort command sent).
+
+    Raises
+    ------
+    ParameterError
+        A joint that is neither ``effort_command.front_joint`` nor ``rear_joint``, one of
+        them missing or repeated, or the two the same name.
+
+    """
+    text = params['effort_command.joints'].strip()
+    if not text:
+        return []
+    joints = [name.strip() for name in text.split(',')]
+    axles = {params['effort_command.front_joint']: 0, params['effort_command.rear_joint']: 1}
+    problem = None
+    if len(axles) != 2:
+        problem = 'effort_command.front_joint and rear_joint are the same name'
+    elif sorted(joints) != sorted(axles):
+        problem = (f'{joints} must name effort_command.front_joint '
+                   f'{params["effort_command.front_joint"]!r} and rear_joint '
+                   f'{params["effort_command.rear_joint"]!r}, once each')
+    if problem:
+        raise ParameterError(f'effort_command.joints: {problem}')
+    return [axles[name] for name in joints]
+
+
+class CommandPublisher:
+    """
+    Publishes each ``actuator/command`` and, configured, its ros2_control effort twin.
+
+    ``commands``: the JointState publisher; ``efforts``: the Float64MultiArray publisher of
+    ``effort_controller/commands`` (or None) and ``order`` its joints' axles
+    (:func:`effort_order`): every command, resend and zero force goes out on both.
+
+    """
+
+    def __init__(self, commands, efforts=None, order=()):
+        self.commands, self.efforts, self.order = commands, efforts, list(order)
+        self._effort = None
+
+    def publish(self, message):
+        """Publish a command (JointState, effort per axle) on every output."""
+        self.commands.publish(message)
+        if self.efforts is not None:
+            self._effort = effort_command_message(message.effort, self.order,
+                                                  into=self._effort)
+            self.efforts.publish(self._effort)
 
 
 class ControllerStep:
@@ -165,13 +228,15 @@ class ControllerNode(StepNode):
             self.add_on_set_parameters_callback(self.on_set_parameters)
             self.add_post_set_parameters_callback(self.on_parameters_set)
             self._callbacks_added = True
-        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS,
-                                        timeout=timeout)
-        estimator_params = fetch_parameters(self, 'bump_estimator', ESTIMATOR_PARAMS,
-                                            timeout=timeout)
+        order = effort_order(params)
+        model_file = params['model_file']
+        plant_params = peer_parameters(self, 'suspension_plant', PLANT_PARAMS, model_file,
+                                       timeout)
+        estimator_params = peer_parameters(self, 'bump_estimator', ESTIMATOR_PARAMS,
+                                           model_file, timeout)
         speed = None
         if params['law'] == 'preview':
-            road = fetch_parameters(self, 'road_profile', _ROAD_SPEED, timeout=timeout)
+            road = peer_parameters(self, 'road_profile', _ROAD_SPEED, model_file, timeout)
             speed = road['speed'] if road['speed_source'] == 'parameter' else None
         lockstep = plant_params['clock_mode'] == 'lockstep'
         try:
@@ -180,8 +245,11 @@ class ControllerNode(StepNode):
                                           params, source=self.get_fully_qualified_name())
         except ValueError as error:
             raise ParameterError(str(error)) from None
-        publisher = self.own(leased_publisher(self, JointState, 'actuator/command',
-                                              queue_depth(lockstep)))
+        publisher = CommandPublisher(self.own(leased_publisher(
+            self, JointState, 'actuator/command', queue_depth(lockstep))))
+        if order:
+            publisher = CommandPublisher(publisher.commands, self.own(leased_publisher(
+                self, Float64MultiArray, EFFORT_TOPIC, queue_depth(lockstep))), order)
         logic = ControllerStep(plant, loop, speed, publisher, lockstep, passive=True)
         self.own(self.create_service(SetBool, 'controller/set_active', self.on_set_active))
         self.get_logger().info(

@@ -5,13 +5,16 @@ The bump_estimator node: the road (bump) force on each axle, and the state, from
 
 Wiring of :class:`~active_suspension.sim.closed_loop.EstimatorCore` into the step protocol
 (:class:`~active_suspension.nodes.step_node.StepNode`): ``sensors/imu``,
-``sensors/suspension`` and ``sensors/road_force`` of one stamp in, ``estimate/road_force``
-and ``estimate/state`` with that stamp out (see
+``sensors/suspension`` (and ``sensors/road_force`` for the ``direct`` method, the only one
+that reads a road-force sensor) of one stamp in, ``estimate/road_force`` and
+``estimate/state`` with that stamp out (see
 :func:`~active_suspension.nodes.messages.estimate_messages`). The vehicle model is the
 plant's, read from the ``suspension_plant`` node's ``get_parameters`` service when it
-configures. A managed node (:class:`~active_suspension.nodes.step_node.StepNode`): while
-inactive it reads no sensors and publishes no estimates, so the controller falls back to
-passive and says so (realtime: its estimates are stale; lockstep: the plant goes on with zero
+configures, or from the ``model_file`` on a car without the simulator (whose IMU driver and
+joint_state_broadcaster the remapped sensor topics are: ``sensors.suspension_joints``).
+A managed node (:class:`~active_suspension.nodes.step_node.StepNode`): while inactive it
+reads no sensors and publishes no estimates, so the controller falls back to passive and
+says so (realtime: its estimates are stale; lockstep: the plant goes on with zero
 force after its ``command_timeout``), rather than acting on estimates of a filter that no
 longer follows the car; activated again, it starts its filter afresh.
 
@@ -21,24 +24,42 @@ Run: ``ros2 run active_suspension estimator --ros-args --params-file config/X.ya
 
 import sys
 
+from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
-from active_suspension.nodes.common import (
-    fetch_parameters, run_node)
+from active_suspension.nodes.common import peer_parameters, run_node
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
     estimate_road_force_message, estimate_state_message, measurement_from_values,
-    queue_depth, SENSOR_PARSERS)
+    named_suspension_parser, queue_depth, SENSOR_PARSERS)
 from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import ParameterError
 from active_suspension.protocol.status import OK, WARN
 from active_suspension.sim.closed_loop import EstimatorCore, LoopConfig
+import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
 #: The sensor topics of one step, and their message types.
 SENSOR_INPUTS = {'sensors/imu': Imu, 'sensors/suspension': JointState,
                  'sensors/road_force': JointState}
+#: No road-force sensor (a car has none; only the ``direct`` method reads one): zeros.
+_NO_ROAD_FORCE = np.zeros(2)
+
+
+def sensor_inputs(method):
+    """
+    Return the sensor topics the estimator subscribes for ``method``, in that order.
+
+    sensors/road_force, when the method reads it, first: a lockstep plant starts once the
+    other two have a reader (the last subscribed), with the road force's matched before.
+
+    """
+    inputs = {topic: kind for topic, kind in SENSOR_INPUTS.items()
+              if topic != 'sensors/road_force'}
+    if ESTIMATORS[method].reads_road_force:
+        inputs = {'sensors/road_force': JointState, **inputs}
+    return inputs
 
 
 class EstimatorStep:
@@ -61,7 +82,9 @@ class EstimatorStep:
 
     def compute(self, stamp, values):
         """Return the estimate of one step's checked sensor values."""
-        return self.core.step(measurement_from_values(*(values[t] for t in SENSOR_INPUTS)))
+        return self.core.step(measurement_from_values(
+            values['sensors/imu'], values['sensors/suspension'],
+            values.get('sensors/road_force', _NO_ROAD_FORCE)))
 
     def send(self, stamp, estimate):
         """Publish a step's estimate (estimate/road_force first: the controller waits for it)."""
@@ -126,8 +149,14 @@ class EstimatorNode(StepNode):
 
     def configure_steps(self, params, timeout):
         """Read the plant's parameters, build the filter and the estimate publishers."""
-        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS,
-                                        timeout=timeout)
+        plant_params = peer_parameters(self, 'suspension_plant', PLANT_PARAMS,
+                                       params['model_file'], timeout)
+        try:
+            joints = [name.strip() for name in params['sensors.suspension_joints'].split(',')]
+            parsers = dict(SENSOR_PARSERS, **{
+                'sensors/suspension': named_suspension_parser(joints)})
+        except ValueError as error:
+            raise ParameterError(f'sensors.suspension_joints: {error}') from None
         try:
             self.plant = VehiclePlant(PlantConfig.from_params(plant_params))
             self.loop = LoopConfig.from_params(
@@ -145,8 +174,8 @@ class EstimatorNode(StepNode):
             f'{params["method"]} estimator, processing delay '
             f'{self.loop.estimator_steps} steps, on the plant model of '
             f'{len(logic.state_names)} states')
-        return StepSetup(logic, SENSOR_INPUTS, SENSOR_PARSERS, lockstep, self.plant.dt,
-                         'sensors', 'suspension_plant')
+        return StepSetup(logic, sensor_inputs(params['method']), parsers, lockstep,
+                         self.plant.dt, 'sensors', 'suspension_plant')
 
 
 def main(args=None):

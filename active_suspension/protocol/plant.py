@@ -44,6 +44,9 @@ LOCKSTEP_AHEAD_STEPS = 100
 #: The plant's input topics, and the sensor topics whose subscribers it waits for.
 ROAD, COMMAND, PROGRESS = 'road/profile', 'actuator/command', 'recorder/progress'
 SENSOR_TOPICS = ('sensors/imu', 'sensors/suspension', 'sensors/road_force')
+#: The sensor topics a run waits for a reader of: every estimator reads these two; only the
+#: ``direct`` method reads sensors/road_force (which it subscribes before them).
+WAITED_SENSOR_TOPICS = SENSOR_TOPICS[:2]
 
 
 class Phase(enum.Enum):
@@ -277,7 +280,7 @@ class PlantProtocol:
                 now - self.created < RECORDER_START_TIMEOUT and \
                 (self.wait_for_recorder or graph.publisher_count(PROGRESS) > 0):
             missing.append('the recorder to match the topics it records (recorder/progress)')
-        missing += [f'a {topic} subscriber' for topic in SENSOR_TOPICS
+        missing += [f'a {topic} subscriber' for topic in WAITED_SENSOR_TOPICS
                     if graph.subscriber_count(topic) == 0]
         return missing
 
