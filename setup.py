@@ -16,6 +16,8 @@ NODE_EXECUTABLES = [
     'controller = active_suspension.nodes.controller:main',
     'recorder = active_suspension.nodes.recorder:main',
     'ride_monitor = active_suspension.nodes.ride_monitor:main',
+    # several of the nodes above in one process (a component container)
+    'composed = active_suspension.nodes.composed:main',
 ]
 TOOLS = [
     'suspension = active_suspension.cli.main:main',

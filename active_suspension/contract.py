@@ -535,6 +535,10 @@ NODES = {spec.executable: spec for spec in GRAPH + (_RECORDER, _RIDE_MONITOR)}
 #: ``--record``) first, so that it misses nothing of the start, then the graph.
 START_ORDER = (_RECORDER.executable,) + tuple(spec.executable for spec in GRAPH)
 
+#: Executables that run several of the nodes above in one process (nodes/composed.py: one
+#: executor, each node with its own name, parameters and topics), by name: the entry point.
+CONTAINERS = {'composed': f'{PACKAGE}.nodes.composed:main'}
+
 
 def node(executable):
     """

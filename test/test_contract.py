@@ -56,8 +56,10 @@ def test_every_executable_is_a_console_script():
     scripts = console_scripts()
     for spec in contract.NODES.values():
         assert scripts.get(spec.executable) == spec.entry_point, spec.executable
+    for executable, entry_point in contract.CONTAINERS.items():
+        assert scripts.get(executable) == entry_point, executable
     node_scripts = {name for name, target in scripts.items() if '.nodes.' in target}
-    assert node_scripts == set(contract.NODES)
+    assert node_scripts == set(contract.NODES) | set(contract.CONTAINERS)
 
 
 def test_node_lookup_names_the_executable():

@@ -14,7 +14,11 @@ one is given (``--domain-id`` or the environment), discovery limited to this mac
 run ends when the plant ends the scenario; every process is then stopped (SIGINT, then
 SIGKILL), also on Ctrl-C or when a node dies, and a failing node's output is printed with a
 non-zero exit code. ``--record BAG`` adds the recorder node. Processes are started and
-stopped by :mod:`active_suspension.cli.processes`, as the tests start them.
+stopped by :mod:`active_suspension.cli.processes`, as the tests start them. ``--composed``
+runs the four nodes in one process instead (``ros2 run active_suspension composed``, see
+:mod:`active_suspension.nodes.composed`), each with its own name, parameters and topics: the
+same graph, the settings above given to each node by name (``-p road_profile:use_sim_time:=
+true``); the recorder stays a process of its own.
 
 Before anything starts, every section of the file is checked against its node's parameter
 table (the nodes check the same again): a bad file stops bringup with one line naming the
@@ -108,6 +112,9 @@ def add_arguments(parser):
                         help='start even if the domain has a graph of the package running '
                              '(its nodes would see each other: the runs stop, naming the '
                              'foreign publishers)')
+    parser.add_argument('--composed', action='store_true',
+                        help='run the four nodes in one process, in one executor (the '
+                             'composed executable): the same nodes and topics, less CPU')
     parser.add_argument('--timeout', type=float, default=None, metavar='S',
                         help='wall time a run may take, start-up included, before bringup '
                              'stops it and names what the plant waits for (default: '
@@ -115,9 +122,34 @@ def add_arguments(parser):
                              'second; 0: no limit)')
 
 
-def node_commands(file, lockstep, mode=None, duration=None, record=None):
+#: The executable that runs the graph's nodes in one process (``--composed``).
+COMPOSED = 'composed'
+
+
+def node_parameters(name, lockstep, mode=None, duration=None, record=None):
+    """Return the parameters bringup gives the node of executable ``name`` (a dict)."""
+    parameters = {}
+    if lockstep and name != 'plant':
+        parameters['use_sim_time'] = True
+    if name == 'controller' and mode is not None:
+        parameters['active'] = mode == 'active'
+    if name == 'plant' and duration is not None:
+        parameters['duration'] = float(duration)
+    if name == 'recorder':
+        parameters['bag'] = str(record)
+    if name == 'plant' and record:
+        # the plant waits for the recorder's first report, however slow discovery is
+        parameters['wait_for_recorder'] = True
+    return parameters
+
+
+def node_commands(file, lockstep, mode=None, duration=None, record=None, composed=False):
     """
     Return the command line of every node of the graph, by executable name.
+
+    ``composed``: the four nodes as one ``composed`` process (key :data:`COMPOSED`), each
+    node's parameters given with its name (``-p suspension_plant:duration:=3.0``), the
+    recorder (with ``record``) as a process of its own.
 
     Raises
     ------
@@ -126,20 +158,15 @@ def node_commands(file, lockstep, mode=None, duration=None, record=None):
 
     """
     commands = {}
-    for name in NODES + (('recorder',) if record else ()):
-        parameters = {}
-        if lockstep and name != 'plant':
-            parameters['use_sim_time'] = True
-        if name == 'controller' and mode is not None:
-            parameters['active'] = mode == 'active'
-        if name == 'plant' and duration is not None:
-            parameters['duration'] = float(duration)
-        if name == 'recorder':
-            parameters['bag'] = str(record)
-        if name == 'plant' and record:
-            # the plant waits for the recorder's first report, however slow discovery is
-            parameters['wait_for_recorder'] = True
-        commands[name] = ros_command(require_executable(name), file, parameters)
+    if composed:
+        parameters = {f'{contract.node(name).name}:{key}': value for name in NODES
+                      for key, value in node_parameters(
+                          name, lockstep, mode, duration, record).items()}
+        command = ros_command(require_executable(COMPOSED), file, parameters)
+        commands[COMPOSED] = command[:1] + ['--nodes', ','.join(NODES)] + command[1:]
+    for name in (() if composed else NODES) + (('recorder',) if record else ()):
+        commands[name] = ros_command(require_executable(name), file,
+                                     node_parameters(name, lockstep, mode, duration, record))
     return commands
 
 
@@ -164,12 +191,19 @@ RECORDER_START_TIMEOUT = 30.0
 
 
 class Graph:
-    """The node processes of one run; their output goes to files in ``log_dir``."""
+    """
+    The node processes of one run; their output goes to files in ``log_dir``.
+
+    :attr:`plant`: the name of the process the plant runs in (``plant``, or
+    :data:`COMPOSED` when the commands have it): its end ends the run.
+
+    """
 
     def __init__(self, commands, environment, log_dir):
         self.commands, self.environment = commands, environment
         self.log_dir = Path(log_dir)
         self.processes = {}
+        self.plant = COMPOSED if COMPOSED in commands else 'plant'
 
     def start(self):
         """
@@ -183,7 +217,8 @@ class Graph:
         topics 1.4 s after the plant had started).
 
         """
-        order = [name for name in contract.START_ORDER if name in self.commands]
+        order = [name for name in contract.START_ORDER if name in self.commands] + \
+            [name for name in self.commands if name not in contract.START_ORDER]
         for name in order:
             self.processes[name] = NodeProcess(
                 self.commands[name], self.environment, self.log_dir / f'{name}.log',
@@ -221,7 +256,7 @@ class Graph:
                 code = process.poll()
                 if code is None:
                     continue
-                if name == 'plant' and code == 0:
+                if name == self.plant and code == 0:
                     return None
                 return name, code
             if self.stop_line() is not None:
@@ -264,7 +299,7 @@ class Graph:
 
     def progress_line(self):
         """Return the plant's newest progress line, or what it says it waits for."""
-        text = self.last_line('plant', PROGRESS_LOG)
+        text = self.last_line(self.plant, PROGRESS_LOG)
         if text is not None:
             return text
         last = self.plant_last_message()
@@ -290,8 +325,8 @@ class Graph:
         dead = [name for name, process in self.processes.items()
                 if process.poll() is not None]
         parts = [f'timeout: the scenario did not end within {timeout:g} s (wall time)']
-        if 'plant' in stopped:
-            parts.append(f'the plant itself (pid {self.processes["plant"].pid}) is stopped '
+        if self.plant in stopped:
+            parts.append(f'the plant itself (pid {self.processes[self.plant].pid}) is stopped '
                          '(SIGSTOP)')
         for name in (n for n in WAITS_FOR if n in stopped or n in dead):
             how = 'is stopped (SIGSTOP)' if name in stopped else 'is gone'
@@ -308,7 +343,7 @@ class Graph:
     def plant_last_message(self):
         """Return the plant's last log message (level and text), or None."""
         try:
-            lines = self.output('plant').splitlines()
+            lines = self.output(self.plant).splitlines()
         except OSError:
             return None
         for line in reversed(lines):
@@ -360,8 +395,8 @@ def failure_reason(graph, failure):
         return 'stopped by Ctrl-C'
     if code == 'stop':
         return f'{name}: {graph.stop_line()[1]}'
-    if name == 'plant' and code == EXIT_UNTRUSTED:
-        reasons = graph.last_line('plant', UNTRUSTED_LOG)
+    if name == graph.plant and code == EXIT_UNTRUSTED:
+        reasons = graph.last_line(graph.plant, UNTRUSTED_LOG)
         return f'the plant ran, but {UNTRUSTED_LOG} {reasons or "(see its output)"}'
     how = f'exit code {code}'
     if code is not None and code < 0:
@@ -382,7 +417,8 @@ def run_graph(file, lockstep, mode, args, log_dir):
     record = args.record
     if record and args.mode == 'both':
         record = f'{record}_{mode}'
-    graph = Graph(node_commands(file, lockstep, mode, args.duration, record),
+    graph = Graph(node_commands(file, lockstep, mode, args.duration, record,
+                                getattr(args, 'composed', False)),
                   graph_environment(args.domain_id), log_dir)
     timeout = args.timeout
     started = time.monotonic()
@@ -408,7 +444,7 @@ def run_graph(file, lockstep, mode, args, log_dir):
             codes = graph.stop()
     elapsed = time.monotonic() - started
     summary = {'mode': mode, 'exit_codes': codes, 'wall_time': elapsed,
-               'peak_abs_displacement': _peaks(graph.output('plant')), 'log_dir': str(log_dir)}
+               'peak_abs_displacement': _peaks(graph.output(graph.plant)), 'log_dir': str(log_dir)}
     if record:
         summary['bag'] = record
     if failure is not None:
@@ -424,11 +460,11 @@ def run_graph(file, lockstep, mode, args, log_dir):
               + (f'; {bag_note(record, reason)}' if record else ''), file=sys.stderr)
         name = failure[0]
         if name in graph.processes and failure[1] != 'stop' and \
-                not (name == 'plant' and failure[1] == EXIT_UNTRUSTED):
+                not (name == graph.plant and failure[1] == EXIT_UNTRUSTED):
             print(f'--- output of {name} ---\n{graph.output(name)}', file=sys.stderr)
         return EXIT_FAILED, summary
     failed = {name: code for name, code in codes.items()
-              if name != 'plant' and code not in (0, -signal.SIGINT)}
+              if name != graph.plant and code not in (0, -signal.SIGINT)}
     for name, code in failed.items():
         print(f'suspension bringup: {name} did not stop cleanly (exit code {code})\n'
               f'--- output of {name} ---\n{graph.output(name)}', file=sys.stderr)

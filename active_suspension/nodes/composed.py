@@ -1,0 +1,360 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The composed graph: several of the package's nodes in one process, in one executor.
+
+``ros2 run active_suspension composed [--nodes road_profile,estimator,plant,controller]
+--ros-args --params-file FILE [-p NODE:NAME:=VALUE ...]`` runs the named nodes (executable
+names, default the graph's four) in one process, the ROS 2 way of a component container.
+Each stays a node of its own: its name, its parameters (a parameters file's sections apply
+per node name, as rcl applies them; ``-p suspension_plant:duration:=3.0`` sets one node's
+parameter, a plain ``-p duration:=3.0`` would be given to every node and refused by those
+that have no such parameter), its topics, services and ``/diagnostics``, so ``ros2 topic
+echo`` and a recorder see the same graph as of separate processes. Messages between them
+still go through DDS (the participant is shared: no network, no other process to wake).
+
+Start-up. The estimator and controller are managed nodes that configure themselves while
+they are created (``autostart``), reading the plant's (and the estimator's) parameters
+through its ``get_parameters`` service. In one process the plant must already be spinning
+when they ask, and a node must not configure inside the executor that serves its peers (it
+would wait for an answer only that executor's thread can give). So the main thread spins
+:class:`ComposedExecutor` from the start, and a builder thread creates the nodes one by one
+in :data:`BUILD_ORDER` (the plant first, the controller last), each added to the executor as
+soon as it exists: a node's ``__init__`` (with its autostart configure and activate) then
+waits, in the builder thread, for peers that the main thread already serves. A managed node
+started with ``autostart: false`` stays unconfigured, as in its own process, until a
+lifecycle manager triggers its transitions through its services.
+
+The end. The process ends when the plant's ``finished`` future is done, with its result as
+exit code (0, :data:`~active_suspension.contract.EXIT_UNTRUSTED`, ...: as ``ros2 run ...
+plant``), or on SIGINT or SIGTERM (0). A node whose ``finished`` is done otherwise (a
+managed node shut down: finalized) leaves the process; the others go on, and the process
+ends with 0 when none is left. A node refused its parameters at start-up: one error line
+naming it, exit code 1, as its own process. A callback of a node that raises: the node
+cannot go on (its step was left half done), so it is reported (an ERROR log line naming the
+node with the traceback, and an ERROR status of that node on ``/diagnostics``), every node
+is stopped and the process exits with :data:`EXIT_NODE_FAILED`.
+
+"""
+
+import sys
+import threading
+import time
+import traceback
+
+from active_suspension.contract import NODES
+from active_suspension.nodes.common import (
+    _interrupt_after, _StopRequest, diagnostic_array, EXIT_PARAMETER_ERROR, help_requested,
+    init, rcl_reason, SPIN_PERIOD, TEARDOWN_TIMEOUT, WaitStopped)
+from active_suspension.nodes.executor import LeanExecutor, make_executor
+from active_suspension.params import ParameterError
+from active_suspension.protocol.status import ERROR
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+
+#: The nodes a composed process can run, by executable: ``module:class``.
+COMPOSABLE = {
+    'road_profile': 'active_suspension.nodes.road_profile:RoadProfileNode',
+    'plant': 'active_suspension.nodes.plant:PlantNode',
+    'estimator': 'active_suspension.nodes.estimator:EstimatorNode',
+    'controller': 'active_suspension.nodes.controller:ControllerNode',
+    'ride_monitor': 'active_suspension.nodes.ride_monitor:RideMonitorNode',
+}
+#: The order the builder thread creates them in: the plant first (the others read its
+#: parameters), the estimator before the controller (which reads the estimator's).
+BUILD_ORDER = ('plant', 'road_profile', 'ride_monitor', 'estimator', 'controller')
+#: The default ``--nodes``: the graph's four.
+DEFAULT_NODES = ('road_profile', 'estimator', 'plant', 'controller')
+#: Exit code of a composed process one of whose nodes raised in a callback.
+EXIT_NODE_FAILED = 4
+#: How long the failure report on /diagnostics may wait for its subscribers [s].
+REPORT_TIMEOUT = 1.0
+#: How often the main thread looks for the first node while none exists yet [s].
+BUILD_POLL = 0.01
+#: The logger of the process itself (a node's problems are logged with its own name).
+LOGGER = 'composed'
+
+
+class ComposedExecutor(LeanExecutor):
+    """
+    The :class:`~active_suspension.nodes.executor.LeanExecutor` for several nodes.
+
+    The lean executor finds out whether its wait set is still the right one by listing
+    every entity of every node at each wake-up; with four nodes (some sixty entities,
+    mostly parameter and lifecycle services) that costs more than a message. rclpy tells
+    the executor whenever a node of it creates or destroys an entity (``wake``) and
+    whenever a node is added or removed, so this one lists them only after such a change.
+
+    """
+
+    def __init__(self, *, context=None):
+        super().__init__(context=context)
+        self._changed = True
+
+    def wake(self):
+        """Note that an entity was created or destroyed (rclpy calls this), then wake."""
+        self._changed = True
+        super().wake()
+
+    def add_node(self, node):
+        """Add ``node``; the wait set is built anew."""
+        self._changed = True
+        return super().add_node(node)
+
+    def remove_node(self, node):
+        """Remove ``node``; the wait set is built anew."""
+        self._changed = True
+        super().remove_node(node)
+
+    def _current_wait_set(self):
+        if self._changed or self._wait_set is None:
+            # cleared before the entities are listed: a change while they are listed
+            # leaves the flag set for the next wake-up
+            self._changed = False
+            self._key = None
+            return super()._current_wait_set()
+        return self._wait_set
+
+
+def node_class(executable):
+    """Return the node class of ``executable`` (a key of :data:`COMPOSABLE`)."""
+    module, name = COMPOSABLE[executable].split(':')
+    return getattr(__import__(module, fromlist=[name]), name)
+
+
+def parse_nodes(args):
+    """
+    Return the executables of ``--nodes A,B`` (before ``--ros-args``), in build order.
+
+    Raises
+    ------
+    ValueError
+        An executable that is not composable, or none given.
+
+    """
+    arguments = list(args)[1:]
+    before = arguments[:arguments.index('--ros-args')] if '--ros-args' in arguments \
+        else arguments
+    names = DEFAULT_NODES
+    for index, argument in enumerate(before):
+        if argument.startswith('--nodes='):
+            names = argument.split('=', 1)[1]
+        elif argument == '--nodes' and index + 1 < len(before):
+            names = before[index + 1]
+        else:
+            continue
+        names = [name.strip() for name in names.split(',') if name.strip()]
+    unknown = [name for name in names if name not in COMPOSABLE]
+    if unknown or not names:
+        raise ValueError(f'--nodes: {", ".join(unknown) or "none given"}: not a node it can '
+                         f'run (known: {", ".join(COMPOSABLE)})')
+    return [name for name in BUILD_ORDER if name in names]
+
+
+def usage():
+    """Return the ``--help`` text."""
+    lines = [
+        'usage: composed [-h] [--nodes NODE,NODE,...] [--ros-args --params-file FILE '
+        '[-p NODE_NAME:NAME:=VALUE ...]]', '',
+        'Several nodes of active_suspension in one process, in one executor: each keeps its '
+        'name, parameters and topics.', '',
+        f'--nodes: executables to run (default {",".join(DEFAULT_NODES)}); of: '
+        f'{", ".join(COMPOSABLE)}', '',
+        'A parameters file configures each node in its own section, as for ros2 run of the '
+        'node; -p NODE_NAME:NAME:=VALUE sets one parameter of one node:']
+    lines += [f'  {executable}: node {NODES[executable].name}' for executable in COMPOSABLE]
+    return '\n'.join(lines) + '\n'
+
+
+class _Builder(threading.Thread):
+    """Creates the nodes one by one and adds each to the executor (see the module doc)."""
+
+    def __init__(self, classes, executor):
+        super().__init__(name='composed-builder', daemon=True)
+        self.classes, self.executor = classes, executor
+        self.nodes = {}
+        self.failure = None     # (executable, exception)
+
+    def run(self):
+        for executable, make in self.classes:
+            try:
+                node = make()
+            except BaseException as error:      # noqa: B902 - reported by the main thread
+                self.failure = (executable, error)
+                return
+            self.nodes[executable] = node
+            self.executor.add_node(node)
+
+
+def failing_node(error, nodes):
+    """
+    Return the node whose code raised ``error`` (the outermost frame of a node), or None.
+
+    ``nodes``: executable -> node. A callback the executor called is a method of its node
+    (or a function of the node's module: then None).
+
+    """
+    by_id = {id(node): node for node in nodes.values()}
+    frame = error.__traceback__
+    while frame is not None:
+        owner = frame.tb_frame.f_locals.get('self')
+        if id(owner) in by_id and owner is by_id[id(owner)]:
+            return owner
+        frame = frame.tb_next
+    return None
+
+
+def report_failure(node, error):
+    """Log the node's exception (with the traceback) and publish its ERROR status."""
+    text = f'{type(error).__name__}: {error}'
+    detail = ''.join(traceback.format_exception(type(error), error, error.__traceback__))
+    node.get_logger().error(
+        f'raised in a callback, cannot go on: {text}; stopping every node of the process '
+        f'(exit code {EXIT_NODE_FAILED})\n{detail}')
+    publisher = getattr(node, 'diagnostics_publisher', None)
+    try:
+        if publisher is None:
+            from diagnostic_msgs.msg import DiagnosticArray
+            publisher = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        publisher.publish(diagnostic_array(
+            node, 'composed', ERROR, f'raised in a callback, cannot go on: {text}',
+            {'exception': text, 'process': 'composed', 'exit code': EXIT_NODE_FAILED}))
+        publisher.wait_for_all_acked(Duration(seconds=REPORT_TIMEOUT))
+    except Exception as problem:        # noqa: B902 - the log line above says it already
+        node.get_logger().error(f'could not report it on /diagnostics: {problem}')
+
+
+def _finished(node):
+    finished = getattr(node, 'finished', None)
+    return finished is not None and finished.done()
+
+
+def _shutdown_error(error, stop, context):
+    # rclpy taking a message while the context shuts down or Ctrl-C interrupts it
+    return isinstance(error, RuntimeError) and (stop.requested or not context.ok())
+
+
+def run_nodes(classes, args=None):
+    """
+    Run nodes in one process and one executor until the end: the body of ``composed``.
+
+    Parameters
+    ----------
+    classes : list of (str, callable)
+        ``(executable, node class)`` in the order to create them (see :data:`BUILD_ORDER`).
+    args : list of str, optional
+        Command line arguments for ``rclpy.init`` (``None``: ``sys.argv``).
+
+    Returns
+    -------
+    int
+        The exit code (see the module's doc).
+
+    """
+    stop = _StopRequest()
+    logger = rclpy.logging.get_logger(LOGGER)
+    try:
+        init(args=args)
+    except RuntimeError as error:   # rcl's RCLError: e.g. a params file it cannot read
+        logger.error(f'invalid arguments, not starting: {rcl_reason(error)}')
+        return EXIT_PARAMETER_ERROR
+    try:
+        kind = type(make_executor())
+    except ValueError as error:     # a bad ACTIVE_SUSPENSION_EXECUTOR
+        logger.error(f'invalid environment, not starting: {error}')
+        rclpy.try_shutdown()
+        return EXIT_PARAMETER_ERROR
+    executor = ComposedExecutor() if kind is LeanExecutor else kind()
+    context = executor.context
+    builder = _Builder(classes, executor)
+    plant = None
+    code = 0
+    stop.spinning = True    # from now on a signal is a request, also for the builder
+    builder.start()
+    try:
+        while not stop.requested and context.ok():
+            if builder.failure is not None:
+                code = _start_failure(*builder.failure, stop)
+                break
+            plant = plant or builder.nodes.get('plant')
+            if plant is not None and _finished(plant):
+                result = plant.finished.result()
+                code = result if isinstance(result, int) else 0
+                break
+            for executable, node in list(builder.nodes.items()):
+                if node is not plant and _finished(node):
+                    node.get_logger().info('finalized: it leaves the composed process')
+                    executor.remove_node(node)
+                    del builder.nodes[executable]
+                    node.destroy_node()
+            if not builder.nodes:
+                if not builder.is_alive():
+                    break
+                time.sleep(BUILD_POLL)     # nothing to wait on yet
+                continue
+            try:
+                executor.spin_once(timeout_sec=SPIN_PERIOD)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                break
+            except Exception as error:      # noqa: B902 - every callback's exception
+                if _shutdown_error(error, stop, context):
+                    break
+                node = failing_node(error, builder.nodes)
+                if node is None:
+                    raise
+                report_failure(node, error)
+                code = EXIT_NODE_FAILED
+                break
+    finally:
+        disarm = _interrupt_after(TEARDOWN_TIMEOUT)
+        if builder.is_alive():
+            # a node still waits for a peer: shutting the context down ends its wait
+            rclpy.try_shutdown()
+            builder.join(TEARDOWN_TIMEOUT)
+        for node in reversed(list(builder.nodes.values())):
+            try:
+                executor.remove_node(node)
+                node.destroy_node()
+            except Exception:       # noqa: B902 - the context is gone already
+                pass
+        rclpy.try_shutdown()
+        disarm()
+    return code
+
+
+def _start_failure(executable, error, stop):
+    # A node that could not be created: as run_node says it for its own process
+    name = NODES[executable].name
+    logger = rclpy.logging.get_logger(name)
+    if isinstance(error, ParameterError):
+        logger.error(f'invalid parameters, not starting: {error}')
+        return EXIT_PARAMETER_ERROR
+    if isinstance(error, WaitStopped):
+        by = f' by {stop.signal}' if stop.signal else ''
+        logger.info(f'{error}{by}: not started')
+        return 0
+    if isinstance(error, (KeyboardInterrupt, ExternalShutdownException)) or \
+            (isinstance(error, RuntimeError) and stop.requested):
+        return 0
+    logger.error('could not be created: ' + ''.join(
+        traceback.format_exception(type(error), error, error.__traceback__)))
+    return EXIT_PARAMETER_ERROR
+
+
+def main(args=None):
+    """Run ``composed``; return the process exit code."""
+    arguments = list(sys.argv if args is None else args)
+    if help_requested(arguments):
+        sys.stdout.write(usage())
+        return 0
+    try:
+        executables = parse_nodes(arguments)
+    except ValueError as error:
+        sys.stderr.write(f'composed: error: {error}\n')
+        return 2
+    return run_nodes([(name, node_class(name)) for name in executables], args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
