@@ -33,7 +33,7 @@ import collections
 from dataclasses import dataclass
 import functools
 import time
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Optional
 
 from active_suspension.contract import NODES, qos_reliable
 from active_suspension.nodes.common import (
@@ -92,7 +92,11 @@ class StepSetup:
     ``describe``, ``activate``, ``deactivate``, ``inactive``: see :class:`StepNode`);
     ``inputs``: topic -> message type, the inputs of one step; ``parsers``: topic -> checked
     reader; ``lockstep``: the plant's clock mode; ``dt``: its step [s]; ``what``: the inputs
-    in the texts (``'sensors'``); ``publisher``: the node expected to publish every input.
+    in the texts (``'sensors'``); ``publisher``: the node expected to publish every input;
+    ``may_compute``: ``(stamp, wall) -> bool``, whether a complete step may be computed yet
+    (:class:`~active_suspension.protocol.step.StepProtocol`; a lockstep controller's road
+    preview), re-checked when a side input comes (:meth:`StepNode.retry_steps`) and every
+    :data:`~active_suspension.protocol.step.WATCHDOG_PERIOD`; None: at once.
 
     """
 
@@ -103,6 +107,7 @@ class StepSetup:
     dt: float
     what: str
     publisher: str
+    may_compute: Optional[Callable] = None
 
 
 def _transition(name):
@@ -301,7 +306,8 @@ class StepNode(LifecycleNode):
             {topic: setup.parsers[topic] for topic in setup.inputs}, lockstep, setup.dt,
             params['input_max_ahead'], params['input_max_age'], hold=params['input_timeout'])
         self.protocol = StepProtocol(self.step_input, logic.compute, logic, logic.restart,
-                                     params['input_timeout'], setup.what, self.log)
+                                     params['input_timeout'], setup.what, self.log,
+                                     setup.may_compute)
         self._clock_ns = lambda: self.get_clock().now().nanoseconds
         self._window = (time.monotonic(), 0)
         self.qos_problems = QosProblems(self, self.log)
@@ -348,6 +354,9 @@ class StepNode(LifecycleNode):
         if not self.lockstep:
             self._inputs.append(self.create_timer(WATCHDOG_PERIOD, self.on_watchdog,
                                                   clock=steady))
+        elif self.setup.may_compute is not None:
+            self._inputs.append(self.create_timer(WATCHDOG_PERIOD, self.retry_steps,
+                                                  clock=steady))
         for message_type, topic, callback, qos in self.side_inputs():
             self._inputs.append(guarded_subscription(self, message_type, topic, callback, qos,
                                                      None, self.qos_problems))
@@ -364,6 +373,10 @@ class StepNode(LifecycleNode):
     def on_input(self, topic, message):
         """Take one input message of a step."""
         self.protocol.take(topic, message, self._clock_ns, time.monotonic())
+
+    def retry_steps(self):
+        """Compute the steps held for ``may_compute`` that it lets go now."""
+        self.protocol.retry(time.monotonic())
 
     def on_watchdog(self):
         """Realtime mode: notice stale inputs and act on them."""
@@ -386,6 +399,12 @@ class StepNode(LifecycleNode):
             self._window = (now, steps_now)
         self.guard.refresh()
         task, message, own = self.logic.describe(level, stale, self.protocol)
+        side = getattr(self.logic, 'side_status', None)
+        if side is not None:
+            # the side inputs' health (window: drops since the last periodic status)
+            side_level, side_text = side(window)
+            if side_text and self.lifecycle == 'active':
+                level, message = max(level, side_level), f'{message}; {side_text}'
         if self.lifecycle != 'active':
             # on purpose, not a fault: the car is passive (a warning), whatever the inputs
             level, message = WARN, f'{INACTIVE}: {self.logic.inactive}'

@@ -9,7 +9,9 @@ PreviewSchedule`), and :class:`~active_suspension.control.preview.PreviewBuffer`
 newest of them. A lockstep controller node equals it bit for bit if it computes step ``k``
 only once that capture has come (or was dropped as bad): :class:`PreviewGate` says when.
 A capture that never comes (the road_profile node gone) must not stop the loop: after
-``input_timeout`` of wall time the step goes on without it (wheelbase preview, counted).
+``input_timeout`` of wall time the step goes on without it (wheelbase preview, counted),
+and so do the steps after it, without waiting, until a preview comes again (a silent
+source costs one timeout, not one per step).
 
 """
 
@@ -33,7 +35,9 @@ class PreviewGate:
     def __init__(self, schedule, buffer, timeout):
         self.schedule, self.buffer, self.timeout = schedule, buffer, float(timeout)
         self._waiting = None        # (stamp of the step, wall time it started waiting)
-        #: Steps computed without the preview they needed (it did not come in time).
+        self._silent = None         # (newest_seen,) when it gave up: no wait until it moves
+        #: Steps computed without the preview they needed: the one that waited ``timeout``
+        #: for it, and those after it until a preview came again.
         self.given_up = 0
 
     def needed(self, stamp_ns):
@@ -45,7 +49,8 @@ class PreviewGate:
         Return whether the step stamped ``stamp_ns`` may be computed at wall time ``now``.
 
         True when it needs no preview, its preview (or a later one) has come, or it has
-        waited ``timeout`` for it (counted in :attr:`given_up`).
+        waited ``timeout`` for it, or a step before it did and no preview came since
+        (counted in :attr:`given_up`).
 
         """
         needed = self.needed(stamp_ns)
@@ -53,11 +58,17 @@ class PreviewGate:
         if needed is None or (seen is not None and seen >= needed):
             self._waiting = None
             return True
+        if self._silent is not None:
+            if self._silent == (seen,):
+                self.given_up += 1
+                return True
+            self._silent = None     # previews come again: wait for them
         if self._waiting is None or self._waiting[0] != stamp_ns:
             self._waiting = (stamp_ns, now)
             return False
         if now - self._waiting[1] >= self.timeout:
             self._waiting = None
+            self._silent = (seen,)
             self.given_up += 1
             return True
         return False

@@ -2,6 +2,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The step protocol of the estimator and controller: one answer per complete input set."""
 
+import collections
+
 from active_suspension.protocol.status import ERROR, OK, WARN
 
 #: Wall-time period of the realtime stale-input watchdog (:meth:`StepProtocol.watchdog`) [s].
@@ -39,11 +41,20 @@ class StepProtocol:
         What the inputs are, for the texts: ``'sensors'``, ``'estimates'``.
     log : object
         ``info(text)``, ``warning(text, throttle=None)``.
+    may_compute : callable, optional
+        ``(stamp, wall) -> bool``: whether a complete new step may be computed now (a
+        lockstep controller's road preview, :class:`~active_suspension.protocol.preview.
+        PreviewGate`). A step it refuses is held, and the steps after it behind it, until
+        :meth:`retry` finds it may (the node calls it when what it waits for comes, and on
+        a timer). None: every complete step at once.
 
     """
 
-    def __init__(self, step_input, compute, outbox, restart, input_timeout, what, log):
+    def __init__(self, step_input, compute, outbox, restart, input_timeout, what, log,
+                 may_compute=None):
         self.step_input, self.compute, self.outbox = step_input, compute, outbox
+        self.may_compute = may_compute
+        self._held = collections.deque()    # released steps waiting for may_compute
         self.restart, self.input_timeout, self.what, self.log = restart, input_timeout, \
             what, log
         self.lockstep = step_input.lockstep
@@ -61,6 +72,26 @@ class StepProtocol:
             bad_topic, error = self.step_input.last_error
             self.log.warning(f'dropped a {bad_topic} message ({error.reason}): {error}',
                              throttle=5.0)
+        if self.may_compute is not None:
+            self._held.extend(steps)
+            self.retry(wall)
+            return
+        self._run(steps)
+
+    @property
+    def held(self):
+        """Return how many released steps wait for ``may_compute``."""
+        return len(self._held)
+
+    def retry(self, wall):
+        """Compute the held steps, in order, as far as ``may_compute`` lets (at ``wall``)."""
+        while self._held:
+            kind, stamp, _ = self._held[0]
+            if kind == 'new' and not self.may_compute(stamp, wall):
+                return
+            self._run([self._held.popleft()])
+
+    def _run(self, steps):
         for kind, stamp, values in steps:
             if kind == 'repeat':
                 self.outbox.resend(stamp)
