@@ -511,6 +511,10 @@ _RECORDER = NodeSpec(
     + (_at('/clock', 'sim_time', SIM_TIME),),
     waits_for='the recorder to acknowledge its messages')
 
+_SIMULATED_WHEELS = Condition(
+    'with wheels on both axles (for the tire load), without model_file',
+    lambda s: s['wheels'] and not s['model_file'])
+
 _RIDE_MONITOR = NodeSpec(
     'ride_monitor', 'ride_monitor', RIDE_MONITOR_PARAMS, _entry('ride_monitor'),
     publishes=(_at('ride/comfort', 'ride'), _at('ride/speed_advice', 'ride'),
@@ -518,14 +522,13 @@ _RIDE_MONITOR = NodeSpec(
                                              lambda s: s['drive.enabled'])),
                _at('/diagnostics', 'status')),
     # suspension/state and road/profile for the tire load, when the plant's vehicle has a
-    # wheel on both axles (its parameters, read at start-up: settings['wheels'])
+    # wheel on both axles (its parameters, read at start-up: settings['wheels']) and is
+    # simulated (a car's model_file: no truth to read)
     subscribes=(_at('sensors/imu', 'sensors'), _at('sensors/suspension', 'sensors'),
-                _at('suspension/state', 'sensors', Condition(
-                    'with wheels on both axles (for the tire load)', lambda s: s['wheels'])),
-                _at('road/profile', 'sensors', Condition(
-                    'with wheels on both axles (for the tire load)', lambda s: s['wheels'])),
+                _at('suspension/state', 'sensors', _SIMULATED_WHEELS),
+                _at('road/profile', 'sensors', _SIMULATED_WHEELS),
                 _at('road/preview', 'sensors'), _at('/clock', 'sim_time', SIM_TIME)),
-    clients=(_parameters_of('suspension_plant'),))
+    clients=(_parameters_of('suspension_plant', NO_MODEL_FILE),))
 
 #: Every node by executable: the graph's four, then the recorder and the ride monitor
 #: (which ``suspension bringup`` does not start: run it beside a graph).

@@ -133,6 +133,50 @@ def _hump_preview(stamp, start, x):
     return preview_cloud(stamp, x, Haversine(0.075, 3.7, start).height(x))
 
 
+def test_on_a_car_it_reads_the_imu_and_the_broadcasters_struts_only(sedan):
+    """With a model_file (a car): no truth topics; the comfort is the simulated run's."""
+    car = ('rear_strut', 'front_strut')
+    logic, outbox = _logic(sedan, model_file='package://active_suspension/config/real_car.yaml',
+                           **{'sensors.suspension_joints': ', '.join(reversed(car))})
+    reference, _ = _logic(sedan)
+    assert logic.inputs == ('sensors/imu', 'sensors/suspension')
+    setup, plant_params, scenario = sedan
+
+    class Car:
+        """Passes the simulated graph's messages on as a car's drivers publish them."""
+
+        def take(self, topic, message):
+            reference.take(topic, message)
+            if topic == 'sensors/suspension':   # the broadcaster: other names, its order
+                names = {'front': 'front_strut', 'rear': 'rear_strut'}
+                order = [list(message.name).index(n) for n in ('rear', 'actuator_front',
+                                                               'front', 'actuator_rear')]
+                message = joint_state(
+                    [names.get(message.name[i], message.name[i]) for i in order],
+                    0, [message.position[i] for i in order],
+                    [message.velocity[i] for i in order], [message.effort[i] for i in order])
+                message.header.stamp = reference_stamp[0]
+            if topic in logic.inputs:
+                if topic == 'sensors/imu':
+                    reference_stamp[0] = message.header.stamp
+                return logic.take(topic, message)
+            return True
+
+    reference_stamp = [None]
+    _feed(Car(), sedan)
+    ours, simulated = logic.monitor.state(), reference.monitor.state()
+    assert ours.samples == simulated.samples > 0 and not logic.dropped
+    for name in ('a_w', 'vdv', 'mtvv', 'peak_weighted', 'peak_unweighted'):
+        assert getattr(ours, name) == getattr(simulated, name), name
+    assert np.array_equal(ours.travel_used, simulated.travel_used, equal_nan=True)
+    assert ours.min_tire_load is None                   # no truth: not available
+    fields = outbox['ride/comfort'][-1].layout.dim[0].label.split(',')
+    assert np.isnan(outbox['ride/comfort'][-1].data[fields.index('min_tire_load_front')])
+    assert len(outbox['ride/comfort']) == 51
+    with pytest.raises(ParameterError, match='sensors.suspension_joints'):
+        _logic(sedan, **{'sensors.suspension_joints': 'front_strut'})
+
+
 def test_advice_equals_the_offline_advisor(sedan):
     """The advice from road/preview: the advisor's on the float32 points, stamped, framed."""
     logic, outbox = _logic(sedan, **ADVICE)

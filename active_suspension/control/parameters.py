@@ -54,7 +54,8 @@ def _car_params(peers):
         Param('model_file', str, '',
               'A scenario file whose suspension_plant section describes the vehicle (and '
               f'its clock_mode), read at configure instead of asking the {peers} nodes, '
-              'whose sections it also holds: a car without the simulator; empty: ask the '
+              'whose sections it also holds (a path, or package://PACKAGE/PATH in its share '
+              'directory): a car without the simulator; empty: ask the '
               'nodes', read_only=True),
     ]
 

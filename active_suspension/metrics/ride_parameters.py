@@ -63,6 +63,14 @@ RIDE_MONITOR_PARAMS = ParamTable('ride_monitor', [
     Param('drive.rate', float, 100.0,
           'odom is published when the sample stamps pass each multiple of 1 / drive.rate '
           '[Hz]', 1.0, 10000.0, read_only=True),
+    Param('sensors.suspension_joints', str, 'front, rear',
+          'The front and rear strut joints of sensors/suspension (their deflection is the '
+          "travel used), comma-separated: a car's joint_state_broadcaster names, read by "
+          'name among all of its joints', read_only=True),
+    Param('model_file', str, '',
+          'A scenario file whose suspension_plant section describes the vehicle (a path, or '
+          'package://PACKAGE/PATH), read at start-up instead of asking the suspension_plant '
+          'node: a car without the simulator; empty: ask the node', read_only=True),
 ])
 
 

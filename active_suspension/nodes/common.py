@@ -28,12 +28,13 @@ The rclpy glue every node of the package shares.
 import array
 import ctypes
 import math
+from pathlib import Path
 import re
 import signal
 import sys
 import time
 
-from active_suspension.contract import NODES
+from active_suspension.contract import NODES, PACKAGE
 from active_suspension.nodes.executor import make_executor
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.scenario import (
@@ -420,6 +421,44 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, t
     return answered_parameters(future.result().values, table, peer)
 
 
+#: The ROS resource URI of a file installed with a package (as robot_description and
+#: camera_info_url take them): ``package://PACKAGE/RELATIVE/PATH``.
+PACKAGE_URI = 'package://'
+
+
+def resolve_model_file(text):
+    """
+    Return the path of a ``model_file``: a path, or ``package://PACKAGE/PATH``.
+
+    ``package://active_suspension/config/real_car.yaml`` is that file in the package's
+    share directory (ament index: a colcon or ROS installation), wherever the package is
+    installed; this package outside an ament index (``pip install -e``, ``make``): its
+    source checkout, whose files the share directory installs.
+
+    Raises
+    ------
+    ScenarioError
+        A package URI without a path, or of a package the ament index does not know.
+
+    """
+    if not text.startswith(PACKAGE_URI):
+        return text
+    package, _, relative = text[len(PACKAGE_URI):].partition('/')
+    if not package or not relative:
+        raise ScenarioError(f'model_file {text!r}: a package URI is '
+                            f'{PACKAGE_URI}PACKAGE/PATH/IN/ITS/SHARE')
+    from ament_index_python.packages import (
+        get_package_share_directory, PackageNotFoundError)
+    try:
+        return str(Path(get_package_share_directory(package)) / relative)
+    except (PackageNotFoundError, OSError) as error:    # OSError: AMENT_PREFIX_PATH unset
+        checkout = Path(__file__).resolve().parents[2]
+        if package == PACKAGE and (checkout / 'package.xml').is_file():
+            return str(checkout / relative)
+        raise ScenarioError(f'model_file {text!r}: no package {package!r} in the ament '
+                            f'index ({error})') from None
+
+
 def peer_parameters(node: Node, peer: str, table: ParamTable, model_file='', timeout=None):
     """
     Return the parameters of ``table`` of the node ``peer``, from it or from a model file.
@@ -438,6 +477,7 @@ def peer_parameters(node: Node, peer: str, table: ParamTable, model_file='', tim
     """
     if not model_file:
         return fetch_parameters(node, peer, table, timeout=timeout)
+    model_file = resolve_model_file(model_file)
     scenario = load_scenario(model_file, node.get_namespace())
     if not scenario.configures(peer):
         raise ScenarioError(f'{model_file}: no section for {peer} (looked for '

@@ -7,7 +7,9 @@ Reads ``sensors/imu`` (the vertical specific force; gravity, :data:`GRAVITY`, ta
 ``sensors/suspension`` (the deflection per axle) and, where the plant has wheels on both
 axles, ``suspension/state`` (the wheels' displacement and velocity) with ``road/profile``
 (the road under them) for the tire load; paired by stamp, each complete sample goes into a
-:class:`~active_suspension.metrics.ride.RideMonitor`. Publishes:
+:class:`~active_suspension.metrics.ride.RideMonitor`. On a car (``model_file``: the vehicle
+from a file, no plant to ask) it reads the IMU and the joint_state_broadcaster's struts
+(``sensors.suspension_joints``) only: no tire load (``nan``). Publishes:
 
 * ``ride/comfort`` (std_msgs/Float64MultiArray): the measures of
   :data:`~active_suspension.metrics.ride.RIDE_FIELDS` in that order (``layout.dim[0].label``
@@ -47,7 +49,7 @@ from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.sensors import GRAVITY
 from active_suspension.nodes.cloud import preview_points
 from active_suspension.nodes.common import (
-    declare_parameters, diagnostic_array, fetch_parameters, NodeLog, run_node)
+    declare_parameters, diagnostic_array, NodeLog, peer_parameters, run_node)
 from active_suspension.nodes.guard import guarded_subscription, QosProblems
 from active_suspension.nodes.messages import imu_values, joint_values, stamp_ns, time_message
 from active_suspension.params import ParameterError
@@ -181,8 +183,15 @@ class RideLogic:
         self._contact = bool(plant_params['limits.tire_contact'])
         self.advisor = SpeedAdvisor(plant, advice_config(params))
         self.frame_id = params['frame_id']
+        # the tire load from the simulator's truth; a car (model_file) has none to give
+        self.truth = self.wheels and not params['model_file']
+        self.strut_joints = tuple(
+            name.strip() for name in params['sensors.suspension_joints'].split(','))
+        if len(self.strut_joints) != 2 or len(set(self.strut_joints)) != 2:
+            raise ParameterError('sensors.suspension_joints: two different names (front '
+                                 f'strut, rear strut) wanted, got {list(self.strut_joints)}')
         self.inputs = ('sensors/imu', 'sensors/suspension') + (
-            ('suspension/state', 'road/profile') if self.wheels else ())
+            ('suspension/state', 'road/profile') if self.truth else ())
         self._pending = {}
         self.last_stamp = None
         self.gaps = 0
@@ -239,7 +248,7 @@ class RideLogic:
         if topic == 'sensors/imu':
             return imu_values(message)[2] - GRAVITY
         if topic == 'sensors/suspension':
-            return joint_values(message, AXLES, ('position',))[0]
+            return joint_values(message, self.strut_joints, ('position',))[0]
         if topic == 'suspension/state':
             return joint_values(message, _WHEELS, ('position', 'velocity'))
         if topic == 'road/profile':
@@ -259,7 +268,7 @@ class RideLogic:
             self.gaps += 1
         self.last_stamp = stamp
         self.monitor.update(entry['sensors/imu'], entry['sensors/suspension'],
-                            self.tire_load(entry) if self.wheels else None)
+                            self.tire_load(entry) if self.truth else None)
         if self._next_comfort is None or stamp >= self._next_comfort:
             self.outbox['ride/comfort'](comfort_message(self.monitor.state().values()))
             self.comfort_published += 1
@@ -368,7 +377,8 @@ class RideMonitorNode(Node):
     def __init__(self):
         super().__init__('ride_monitor')
         params = declare_parameters(self, RIDE_MONITOR_PARAMS)
-        plant_params = fetch_parameters(self, 'suspension_plant', PLANT_PARAMS)
+        plant_params = peer_parameters(self, 'suspension_plant', PLANT_PARAMS,
+                                       params['model_file'])
         try:
             plant = VehiclePlant(PlantConfig.from_params(plant_params))
         except ValueError as error:
