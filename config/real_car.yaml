@@ -80,3 +80,10 @@ suspension_controller:
       joints: front_actuator_joint, rear_actuator_joint
       front_joint: front_actuator_joint
       rear_joint: rear_actuator_joint
+
+ride_monitor:
+  ros__parameters:
+    model_file: package://active_suspension/config/real_car.yaml
+    sensors.suspension_joints: front_suspension_joint, rear_suspension_joint
+    advice:
+      limit: 0.315          # [m/s^2] ISO 2631-1 Annex C, "not uncomfortable"

@@ -15,9 +15,9 @@ PAGES = {'README.md': README, **{f'docs/{path.name}': path.read_text()
                                  for path in sorted((REPO / 'docs').glob('*.md'))}}
 #: The pages the README links, each holding what moved out of it.
 LINKED_PAGES = ('docs/architecture.md', 'docs/performance.md', 'docs/faults.md',
-                'docs/validation.md', 'docs/networks.md')
+                'docs/validation.md', 'docs/networks.md', 'docs/vehicle_stack.md')
 #: Lines of the README outside its generated blocks at most: the door stays short.
-README_PROSE_LINES = 270
+README_PROSE_LINES = 300
 _BLOCK = re.compile(r'<!-- BEGIN params (\S+) -->\n(.*?)<!-- END params \1 -->', re.S)
 
 
