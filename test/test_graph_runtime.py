@@ -87,9 +87,12 @@ def test_switching_active_at_run_time_and_refused_changes(launcher, probe, tmp_p
         'suspension_controller': {'processing_delay': 0.0}})
     commands = TopicRecorder(probe, JointState, '/actuator/command')
     estimates = TopicRecorder(probe, JointState, '/estimate/road_force')
+    # Before the controller starts: the estimator's estimate/road_force matched (the
+    # controller's actuator/command has no publisher until it runs; its first commands may
+    # come before the match, the checks below hold for every one received).
     processes = start_graph(
         launcher, scenario, 'active', None,
-        lambda _: wait_for(lambda: commands.connected and estimates.connected, 20.0))
+        lambda _: wait_for(lambda: estimates.connected, 20.0))
     set_active = probe.node.create_client(SetBool, '/controller/set_active')
     set_parameters = probe.node.create_client(
         SetParameters, '/suspension_controller/set_parameters')
