@@ -3,12 +3,14 @@
 """
 The recorder as a real process, its bag read by rosbags' own Reader.
 
-The test drives the graph's simulated time itself: it publishes ``/clock`` at 1 kHz for 10 s
-and, at each tick, one ``suspension/state`` sample of the paper's passive run (computed
-offline); the ``road_profile`` node (a real process, ``use_sim_time``) answers each tick with
-its ``road/profile`` sample. So every count is exact: the bag must hold all 10,001
-``suspension/state`` messages, every ``road/profile`` sample and every ``/clock`` tick, with
-their stamps and values. The plant node does not exist yet; this stands in for it.
+The test drives the graph's simulated time itself: it publishes ``/clock`` at 1 kHz for
+:data:`DURATION` and, at each tick, one ``suspension/state`` sample of the paper's passive
+run (computed offline); the ``road_profile`` node (a real process, ``use_sim_time``) answers
+each tick with its ``road/profile`` sample. So every count is exact: the bag must hold all
+3,001 ``suspension/state`` messages, every ``road/profile`` sample and every ``/clock`` tick,
+with their stamps and values. Then the four nodes in lockstep, recorded, over the same
+:data:`DURATION`: every message of every topic, and a plant told to wait for a recorder that
+comes late.
 
 """
 
@@ -24,7 +26,7 @@ from graph_checks import direct_metrics
 import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from ros_process import wait_for
+from ros_process import describe_all, scenario_copy, start_graph, wait_for
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import get_typestore, Stores
 from rosgraph_msgs.msg import Clock
@@ -40,12 +42,25 @@ RATE_HZ = 1000.0
 # [s] after the recorder's subscription matched a publisher, for the publisher's side of the
 # match (the recorder sees only its own side)
 SETTLE_TIME = 0.5
+DIAGNOSTICS = 'diagnostic_msgs/msg/DiagnosticArray'
 POINTS = ('front', 'center', 'rear')
+PAPER = REPO / 'config' / 'paper_bump.yaml'
+#: [s] simulated, of the paper's scenario: the bump (front axle on it at 0.1 s, the rear at
+#: 0.5 s) and the body's swing after it, 3,001 steps at 1 kHz: over RECORDER_LAG_STEPS (1000)
+#: of the plant's recorder hold, so a recorder behind the graph is held, not lost.
+DURATION = 3.0
+STEPS = round(DURATION * RATE_HZ) + 1
 
 
 @pytest.fixture(scope='module')
-def passive_run():
-    return simulate(REPO / 'config' / 'paper_bump.yaml', mode='passive')
+def paper_short(tmp_path_factory):
+    return scenario_copy(PAPER, tmp_path_factory.mktemp('scenario') / 'paper_short.yaml',
+                         {'suspension_plant': {'duration': DURATION}})
+
+
+@pytest.fixture(scope='module')
+def passive_run(paper_short):
+    return simulate(paper_short, mode='passive')
 
 
 def time_message(nanoseconds):
@@ -154,10 +169,10 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
             '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
             f'{NAMESPACE}/late/notes': 'std_msgs/msg/String'}
         assert by_topic[f'{NAMESPACE}/late/notes'].msgcount == 5
-        assert by_topic[f'{NAMESPACE}/suspension/state'].msgcount == 10001 == len(ticks)
+        assert by_topic[f'{NAMESPACE}/suspension/state'].msgcount == STEPS == len(ticks)
         # one road/profile sample per tick (the node samples a time once, however often
-        # the tick is sent): all 10,001 of them, and the lockstep_lookahead ones past the
-        # last tick
+        # the tick is sent): all of them, and the lockstep_lookahead ones past the last
+        # tick
         lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
         assert by_topic[f'{NAMESPACE}/road/profile'].msgcount == len(set(profile.stamps))
         assert len(ticks) <= len(set(profile.stamps)) <= len(ticks) + lookahead
@@ -226,9 +241,10 @@ def test_a_bag_that_exists_is_not_overwritten(launcher, tmp_path):
     assert list(bag.iterdir()) == []
 
 
-def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_run):
-    """The four-node graph, passive, recorded: 10 s at 1 kHz, all 10,001 states."""
-    scenario = REPO / 'config' / 'paper_bump.yaml'
+def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_run,
+                                            paper_short):
+    """The four-node graph, passive, recorded: 3 s at 1 kHz, all 3,001 states."""
+    scenario = paper_short
     bag = tmp_path / 'graph_passive'
     recorder = launcher.start('recorder', parameters={'bag': str(bag), 'use_sim_time': True})
     # The plant starts stepping as soon as its inputs are matched and does not wait for the
@@ -247,7 +263,7 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
     launcher.start('road_profile', params_file=scenario, parameters={'use_sim_time': True})
     assert wait_for(lambda: not plant.running, 300.0), plant.describe()
     assert plant.wait(timeout=1.0) == 0, plant.describe()
-    assert 'scenario finished: 10001 steps' in plant.output, plant.describe()
+    assert f'scenario finished: {STEPS} steps' in plant.output, plant.describe()
     assert recorder.stop(timeout=15.0) == 0, recorder.describe()
 
     with Reader(bag) as reader:
@@ -262,13 +278,13 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
     graph_topics = ('/road/profile', '/suspension/state', '/sensors/imu', '/sensors/suspension',
                     '/sensors/road_force', '/actuator/state', '/estimate/road_force',
                     '/estimate/state', '/actuator/command', '/clock')
-    assert counts['/suspension/state'] == 10001, counts
+    assert counts['/suspension/state'] == STEPS, counts
     # The plant sends a tick or a sensor set again when its answer is late: what was
     # published, resends included, is in the bag. Nothing is lost to the start (the plant
     # waits for the recorder's first recorder/progress, sent once it has matched every
     # topic) nor to a recorder slower than the graph (the plant holds a step while the
     # recorder is more than RECORDER_LAG_STEPS behind; without it a bag held 6662 of 10001).
-    assert {t: counts.get(t, 0) for t in graph_topics if counts.get(t, 0) < 10001} == {}, \
+    assert {t: counts.get(t, 0) for t in graph_topics if counts.get(t, 0) < STEPS} == {}, \
         counts
     assert counts['/diagnostics'] >= 1
     assert types['/sensors/imu'] == 'sensor_msgs/msg/Imu'
@@ -279,9 +295,15 @@ def test_bag_of_the_plant_graph_in_lockstep(launcher, graph, tmp_path, passive_r
             (lambda h: h.sec * 10 ** 9 + h.nanosec)(
                 store.deserialize_cdr(data, 'sensor_msgs/msg/JointState').header.stamp)
             for _, _, data in reader.messages(connections=road)})
+        diagnostics = [c for c in reader.connections if c.topic == '/diagnostics']
+        holds = [kv.value for _, _, data in reader.messages(connections=diagnostics)
+                 for status in store.deserialize_cdr(data, DIAGNOSTICS).status
+                 if status.name.startswith('/suspension_plant:') for kv in status.values
+                 if kv.key == 'steps held for the recorder']
+    print(f'\nthe plant held {holds[-1] if holds else "?"} steps for the recorder')
     # every sample, and the road's lockstep_lookahead samples past the last step
     lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
-    assert road_stamps == [k * 10 ** 6 for k in range(0, 10001 + lookahead)]
+    assert road_stamps == [k * 10 ** 6 for k in range(0, STEPS + lookahead)]
 
     report = write_report([bag], tmp_path / 'report')
     (run,) = report.runs
@@ -306,8 +328,7 @@ def test_a_plant_told_to_wait_for_the_recorder_waits_for_one_that_comes_late(
     # suspension bringup --record runs the plant with wait_for_recorder: however late the
     # recorder is discovered (a make demo run saw it match 1.4 s after the plant had
     # started, and its bags began at 2 s), the first step waits for its first report.
-    from ros_process import describe_all, scenario_copy, start_graph
-    scenario = scenario_copy(REPO / 'config' / 'paper_bump.yaml', tmp_path / 'short.yaml',
+    scenario = scenario_copy(PAPER, tmp_path / 'short.yaml',
                              {'suspension_plant': {'duration': 1.0}})
     processes = start_graph(launcher, scenario, 'passive', None,
                             plant_parameters={'wait_for_recorder': True})
