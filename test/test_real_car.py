@@ -158,26 +158,12 @@ def _set_stamp(message, nanoseconds):
 
 def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
         launcher, probe, tmp_path):
-    # The original run: the sedan (observer estimator, skyhook) in lockstep, recorded.
+    # The original run's scenario: the sedan (observer estimator, skyhook).
     original = scenario_copy(SEDAN, tmp_path / 'sedan.yaml', {
         'suspension_plant': {'duration': DURATION, 'command_timeout': 30.0}})
-    bag = tmp_path / 'bag'
-    result = subprocess.run(
-        [str(SUSPENSION), 'bringup', str(original), '--mode', 'active', '--domain-id',
-         str(private_domain_id()), '--record', str(bag), '--log-dir', str(tmp_path / 'logs')],
-        capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stdout + result.stderr
-    recorded = _bag_messages(bag / 'active' if (bag / 'active').exists() else bag)
-    steps = round(DURATION * 1000) + 1
-    # by stamp, once each (the lockstep plant may resend a step's sensors; so may the
-    # controller its command: the same values)
-    imus = {_stamp(m): m for m in reversed(recorded['sensors/imu'])}
-    struts = {_stamp(m): m for m in reversed(recorded['sensors/suspension'])}
-    commands = {_stamp(m): list(m.effort) for m in recorded['actuator/command']}
-    assert len(imus) == len(struts) == len(commands) == steps
-    assert max(abs(f) for force in commands.values() for f in force) > 10.0   # not zeros
-
     # The car: no plant, no road_profile, no /clock; realtime, its drivers' topic names.
+    # Started first, its start-up beside the original run's (nothing is stale before the
+    # first complete step: the nodes wait for the replay).
     car = scenario_copy(original, tmp_path / 'car.yaml', {
         'suspension_plant': {'clock_mode': 'realtime'}})
     common = {'model_file': str(car), 'input_timeout': 60.0, 'input_max_age': 60.0}
@@ -197,6 +183,24 @@ def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
     imu = node.create_publisher(Imu, '/car/imu/data', QoSProfile(
         depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
     joints = node.create_publisher(JointState, '/car/joint_states', 100)
+
+    # The original run: the sedan in lockstep, recorded.
+    bag = tmp_path / 'bag'
+    result = subprocess.run(
+        [str(SUSPENSION), 'bringup', str(original), '--mode', 'active', '--domain-id',
+         str(private_domain_id()), '--record', str(bag), '--log-dir', str(tmp_path / 'logs')],
+        capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    recorded = _bag_messages(bag / 'active' if (bag / 'active').exists() else bag)
+    steps = round(DURATION * 1000) + 1
+    # by stamp, once each (the lockstep plant may resend a step's sensors; so may the
+    # controller its command: the same values)
+    imus = {_stamp(m): m for m in reversed(recorded['sensors/imu'])}
+    struts = {_stamp(m): m for m in reversed(recorded['sensors/suspension'])}
+    commands = {_stamp(m): list(m.effort) for m in recorded['actuator/command']}
+    assert len(imus) == len(struts) == len(commands) == steps
+    assert max(abs(f) for force in commands.values() for f in force) > 10.0   # not zeros
+
     assert wait_for(lambda: imu.get_subscription_count() and joints.get_subscription_count()
                     and command_topic.connected and effort_topic.connected, 30.0), \
         estimator.describe() + controller.describe()
