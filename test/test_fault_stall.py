@@ -26,7 +26,10 @@ pytestmark = pytest.mark.slow
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 SUSPENSION = str(Path(sys.prefix) / 'bin' / 'suspension')
-TIMEOUT = 20.0  # [s] bringup's --timeout in these tests
+# [s] bringup's --timeout in these tests, reached on the paused test's success path: past the
+# graph's start-up (its timeout runs from the nodes' start; connected 4.5 s later on a quiet
+# machine, about twice that beside another graph)
+TIMEOUT = 15.0
 # [s] for the domain probe before the start (a --domain-id is checked for another graph)
 # and stopping the processes, on a loaded machine
 MARGIN = 30.0
@@ -125,7 +128,7 @@ def test_a_killed_recorder_ends_bringup_with_its_summary_and_a_bag_that_reindexe
                             tmp_path / 'summary.json')
     try:
         wait_connected(tmp_path, process)
-        time.sleep(2.0)         # a part of the run in the bag
+        time.sleep(1.0)         # a part of the run in the bag (2 s of it with the one above)
         recorder = child_pid(process.pid, 'recorder')
         assert recorder is not None
         os.kill(recorder, signal.SIGKILL)
