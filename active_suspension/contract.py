@@ -20,6 +20,7 @@ from typing import Callable, Optional, Tuple
 from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.control.preview import uses_perception
 from active_suspension.metrics.ride import RIDE_FIELDS
 from active_suspension.metrics.ride_parameters import RIDE_MONITOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
@@ -427,6 +428,9 @@ _CONTROLLER = NodeSpec(
                    'with effort_command.joints',
                    lambda s: bool(s['effort_command.joints'].strip())))),
     subscribes=(_at('estimate/road_force'), _at('estimate/state', when=STATE_LAW),
+                _at('road/preview', 'sensors', Condition(
+                    'with a law that reads perception (law preview, preview.front_source '
+                    'or rear_source perception)', uses_perception)),
                 _at('/clock', 'sim_time', SIM_TIME)),
     services=(ServiceSpec('controller/set_active', 'std_srvs/srv/SetBool',
                           "the paper's switch: the law ON (true) or zero force (false) "

@@ -49,7 +49,7 @@ KINDS = {
         'test_graph_realtime', 'test_graph_runtime', 'test_node_shutdown',
         'test_parameter_changes', 'test_recorder', 'test_recorder_kill',
         'test_graph_composed', 'test_real_car', 'test_road_preview_node',
-        'test_road_profile_node', 'test_scenario_keys'),
+        'test_road_profile_node', 'test_scenario_keys', 'test_graph_perception'),
     'packaging': (
         'test_colcon_build', 'test_copyright', 'test_first_hour', 'test_flake8',
         'test_launch_file',

@@ -17,6 +17,16 @@ estimates; while inactive it answers every step with zero force (the passive car
 lockstep the run goes on instead of waiting for commands), reported on ``/diagnostics``;
 activated again, its law starts afresh, switched as ``active`` says.
 
+With a ``preview`` law whose ``preview.front_source`` or ``rear_source`` is
+``perception`` it also reads ``road/preview`` (sensor_msgs/PointCloud2,
+:func:`~active_suspension.nodes.cloud.preview_points`) into a
+:class:`~active_suspension.control.preview.PreviewBuffer` (a bad preview dropped and
+counted by reason, WARN on ``/diagnostics`` while the drops grow); road_profile's
+``perception.*`` parameters must say it publishes it. In lockstep a complete step waits
+for the capture it needs (:class:`~active_suspension.protocol.preview.PreviewGate`; after
+``input_timeout`` it goes on without, counted), so that the run equals ``suspension
+simulate``; in realtime a preview is used as it comes.
+
 On a car without the simulator the peers' parameters come from the ``model_file``, and
 ``effort_command.joints`` sends every command also in ros2_control's effort convention, on
 ``effort_controller/commands`` (remap it to the forward command controller's
@@ -28,25 +38,33 @@ Run: ``ros2 run active_suspension controller --ros-args --params-file config/X.y
 
 import dataclasses
 import sys
+import time
 
 from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
+from active_suspension.control.preview import (
+    preview_buffer, PREVIEW_DROP_REASONS, PreviewError, uses_perception)
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.nodes.cloud import preview_points
 from active_suspension.nodes.common import (
     changed_values, parameter_values, peer_parameters, run_node)
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
     command_message, effort_command_message, estimate_from_values, estimate_parsers,
-    queue_depth)
+    queue_depth, stamp_ns)
 from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import Param, ParameterError, ParamTable
+from active_suspension.protocol.preview import PreviewGate
 from active_suspension.protocol.status import OK, WARN
+from active_suspension.road.parameters import ROAD_PROFILE_PARAMS
+from active_suspension.road.perception import PreviewSchedule
 from active_suspension.sim.closed_loop import ControllerCore, LoopConfig
+from active_suspension.vehicle import AXLES
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, PointCloud2
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 
@@ -68,6 +86,30 @@ _ROAD_SPEED = ParamTable('road_profile', [
     Param('speed_source', str, 'parameter', 'Where the speed comes from'),
     Param('speed', float, 10.0, 'Vehicle speed [m/s]'),
 ])
+
+#: What a preview law that reads ``road/preview`` reads from the road_profile node: its
+#: speed, wheelbase, and whether and how it publishes the preview.
+_ROAD_PERCEPTION = ParamTable('road_profile', [ROAD_PROFILE_PARAMS[name] for name in (
+    'speed_source', 'speed', 'wheelbase', 'perception.enabled', 'perception.rate',
+    'perception.latency', 'perception.front_offset')])
+
+
+def perception_problem(road, plant_params):
+    """
+    Return why road_profile's parameters ``road`` cannot feed the perception law, or None.
+
+    As the offline simulator refuses the scenario: no ``road/preview`` (``perception.
+    enabled`` false), or a sensor whose front axle is not the plant's.
+
+    """
+    if not road['perception.enabled']:
+        return ('preview.front_source, preview.rear_source: a perception source reads '
+                'road/preview, but road_profile perception.enabled is false')
+    if road['perception.front_offset'] != plant_params['vehicle.a_front']:
+        return (f"road_profile perception.front_offset {road['perception.front_offset']:g} m "
+                f"is not suspension_plant vehicle.a_front ({plant_params['vehicle.a_front']:g}"
+                ' m): the preview would be of another place')
+    return None
 
 
 def effort_order(params):
@@ -129,13 +171,19 @@ class ControllerStep:
 
     ``publisher``: ``actuator/command`` (an object with ``publish(message)``); ``lockstep``:
     the plant's clock mode; ``passive``: inactive (lifecycle), every step answered with zero
-    force until :meth:`activate`.
+    force until :meth:`activate`; ``preview``: the
+    :class:`~active_suspension.control.preview.PreviewBuffer` of ``road/preview`` (a law
+    that reads it; kept across restarts) and ``gate`` its lockstep
+    :class:`~active_suspension.protocol.preview.PreviewGate`.
 
     """
 
-    def __init__(self, plant, loop, speed, publisher, lockstep=True, passive=False):
+    def __init__(self, plant, loop, speed, publisher, lockstep=True, passive=False,
+                 preview=None, gate=None, frame_id=None):
         self.plant, self.speed, self.publisher = plant, speed, publisher
-        self.core = ControllerCore(plant, loop, speed)
+        self.preview, self.gate, self.frame_id = preview, gate, frame_id
+        self.core = ControllerCore(plant, loop, speed, preview)
+        self._drops_seen = (0, 0)   # preview drops and give-ups at the last periodic status
         # Without estimate/state the laws get a zero state, which they do not read.
         self.no_state = np.zeros(plant.model.nstates)
         self.answer = None
@@ -149,7 +197,30 @@ class ControllerStep:
         if self.passive:
             return self.zero
         return self.core.step(estimate_from_values(
-            values['estimate/road_force'], values.get('estimate/state', self.no_state)))
+            values['estimate/road_force'], values.get('estimate/state', self.no_state)), stamp)
+
+    def take_preview(self, message, now_ns=None):
+        """
+        Put a ``road/preview`` into the buffer; return the PreviewError it was dropped for.
+
+        ``now_ns``: the node's clock (realtime: a preview older than ``preview.max_age`` on
+        arrival is dropped); None in lockstep. None returned: taken (or a repeat).
+
+        """
+        try:
+            stamp, x, z = preview_points(message, self.frame_id)
+        except PreviewError as error:
+            self.preview.drop(error, stamp_ns(message.header.stamp))
+            return error
+        try:
+            self.preview.add(stamp, x, z, now_ns=now_ns)
+        except PreviewError as error:     # counted by the buffer
+            return error
+        return None
+
+    def may_compute(self, stamp, wall):
+        """Lockstep: whether the step at ``stamp`` has its preview (or waited for it)."""
+        return self.gate.ready(stamp, wall)
 
     def send(self, stamp, force):
         """Publish a step's command (the same message filled again: the last answer)."""
@@ -173,7 +244,7 @@ class ControllerStep:
 
     def restart(self):
         """Estimates back: a fresh law and processing delay line, switched as before."""
-        core = ControllerCore(self.plant, self.core.loop, self.speed)
+        core = ControllerCore(self.plant, self.core.loop, self.speed, self.preview)
         core.set_active(self.core.active)
         self.core = core
 
@@ -209,7 +280,52 @@ class ControllerStep:
         return 'controller', message, {
             'law': self.core.loop.law, 'active': active,
             'fallbacks to passive': protocol.stale_periods,
-            'zero commands in fallback': protocol.stale_ticks}
+            'zero commands in fallback': protocol.stale_ticks,
+            **self.preview_values(protocol)}
+
+    def preview_values(self, protocol):
+        """Return the /diagnostics values of ``road/preview`` (none without a buffer)."""
+        buffer = self.preview
+        if buffer is None:
+            return {}
+        road = getattr(self.core.law, 'road', None)
+        fallbacks = road.fallbacks if road is not None else (0, 0)
+        values = {'previews received': buffer.received,
+                  'previews repeated': buffer.repeated,
+                  'previews dropped': sum(buffer.dropped.values()),
+                  **{f'previews dropped {reason}': buffer.dropped[reason]
+                     for reason in PREVIEW_DROP_REASONS},
+                  **{f'preview fallback steps {axle}': int(count)
+                     for axle, count in zip(AXLES, fallbacks)}}
+        if self.gate is not None:
+            values['preview steps given up'] = self.gate.given_up
+            values['steps waiting for a preview'] = protocol.held
+        return values
+
+    def side_status(self, window=True):
+        """
+        Return ``(level, text)`` of ``road/preview``: WARN while its drops grow.
+
+        Growing: more dropped (or, lockstep, steps gone on without their preview) than at
+        the last periodic status (``window``: this is one, the counts roll).
+
+        """
+        if self.preview is None:
+            return OK, ''
+        dropped = sum(self.preview.dropped.values())
+        given_up = self.gate.given_up if self.gate is not None else 0
+        seen = self._drops_seen
+        if window:
+            self._drops_seen = (dropped, given_up)
+        parts = []
+        if dropped > seen[0]:
+            parts.append('road/preview dropped: ' + ', '.join(
+                f'{count} {reason}' for reason, count in self.preview.dropped.items()
+                if count))
+        if given_up > seen[1]:
+            parts.append(f'{given_up} steps computed without their preview (not in within '
+                         'input_timeout)')
+        return (WARN, '; '.join(parts)) if parts else (OK, '')
 
 
 class ControllerNode(StepNode):
@@ -235,10 +351,27 @@ class ControllerNode(StepNode):
         estimator_params = peer_parameters(self, 'bump_estimator', ESTIMATOR_PARAMS,
                                            model_file, timeout)
         speed = None
+        perception = uses_perception(params)
         if params['law'] == 'preview':
-            road = peer_parameters(self, 'road_profile', _ROAD_SPEED, model_file, timeout)
+            road = peer_parameters(self, 'road_profile',
+                                   _ROAD_PERCEPTION if perception else _ROAD_SPEED,
+                                   model_file, timeout)
             speed = road['speed'] if road['speed_source'] == 'parameter' else None
         lockstep = plant_params['clock_mode'] == 'lockstep'
+        buffer = gate = None
+        if perception:
+            problem = perception_problem(road, plant_params)
+            if problem:
+                raise ParameterError(problem)
+            # as suspension simulate builds it (sim/offline.py preview_feed); in realtime a
+            # preview is used as it arrives
+            buffer = preview_buffer(params, road['perception.latency'] if lockstep else 0.0,
+                                    params['preview.speed'] if speed is None else speed,
+                                    road['wheelbase'])
+            if lockstep:
+                gate = PreviewGate(PreviewSchedule(road['perception.rate'],
+                                                   road['perception.latency']),
+                                   buffer, params['input_timeout'])
         try:
             plant = VehiclePlant(PlantConfig.from_params(plant_params))
             loop = LoopConfig.from_params(plant.dt, plant_params, estimator_params,
@@ -250,14 +383,41 @@ class ControllerNode(StepNode):
         if order:
             publisher = CommandPublisher(publisher.commands, self.own(leased_publisher(
                 self, Float64MultiArray, EFFORT_TOPIC, queue_depth(lockstep))), order)
-        logic = ControllerStep(plant, loop, speed, publisher, lockstep, passive=True)
+        logic = ControllerStep(plant, loop, speed, publisher, lockstep, passive=True,
+                               preview=buffer, gate=gate, frame_id=params['preview.frame_id'])
         self.own(self.create_service(SetBool, 'controller/set_active', self.on_set_active))
         self.get_logger().info(
             f'law {params["law"]!r}, {"ON" if logic.core.active else "OFF"}, processing '
             f'delay {loop.controller_steps} steps, loop delay {loop.loop_steps} steps')
+        if buffer is not None:
+            self.get_logger().info(
+                f'road/preview in {params["preview.frame_id"]!r}, '
+                + (f'lockstep: each step waits for its capture '
+                   f'({road["perception.rate"]:g} Hz, {road["perception.latency"]:g} s '
+                   'latency)' if lockstep else 'used as it arrives'))
         return StepSetup(logic, dict.fromkeys(estimate_topics(params['law']), JointState),
                          estimate_parsers(list(plant.model.states)), lockstep, plant.dt,
-                         'estimates', 'bump_estimator')
+                         'estimates', 'bump_estimator',
+                         logic.may_compute if gate is not None else None)
+
+    def side_inputs(self):
+        """``road/preview`` for a law that reads it (sensor QoS, as the estimates')."""
+        if self.logic is None or self.logic.preview is None:
+            return []
+        return [(PointCloud2, 'road/preview', self.on_preview,
+                 self.input_qos('road/preview'))]
+
+    def on_preview(self, message):
+        """Take a ``road/preview``; in lockstep a step held for it may go now."""
+        logic = self.logic
+        if logic is None or logic.preview is None:
+            return
+        error = logic.take_preview(message, None if self.lockstep else self._clock_ns())
+        if error is not None:
+            self.log.warning(f'dropped a road/preview ({error.reason}): {error}',
+                             throttle=5.0)
+        if self.setup.may_compute is not None:
+            self.protocol.retry(time.monotonic())
 
     def on_set_active(self, request, response):
         """Switch the active system ON or OFF (sets the ``active`` parameter)."""
