@@ -284,6 +284,10 @@ def scenario_copy(source, path, overrides=None):
     return path
 
 
+#: [s] :meth:`TopicRecorder.settled` waits with no message once the expected number is in.
+EXPECTED_QUIET = 0.2
+
+
 class TopicRecorder:
     """
     Collects the messages of one topic on a :class:`GraphProbe`, with their stamps [ns].
@@ -335,13 +339,16 @@ class TopicRecorder:
             messages = [deserialize_message(data, self.message_type) for data in messages]
         return messages
 
-    def settled(self, quiet=1.0, timeout=60.0):
+    def settled(self, quiet=1.0, timeout=60.0, expected=None):
         """
         Return :meth:`snapshot` once no message came in for ``quiet`` [s] (at most ``timeout``).
 
         For after the publisher finished: a reliable publisher's last messages are
         acknowledged once they are in this reader's history, which the probe's executor
         may still be working through (a probe read at once got 1097 of 2001 states).
+        ``expected``: the number the run publishes; once that many are in, a quiet of
+        :data:`EXPECTED_QUIET` is enough (a message more still shows, as more than
+        ``expected``).
 
         """
         deadline = time.monotonic() + timeout
@@ -351,7 +358,8 @@ class TopicRecorder:
             now_count = self.count()
             if now_count != count:
                 count, since = now_count, time.monotonic()
-            elif time.monotonic() - since >= quiet:
+            elif time.monotonic() - since >= (
+                    EXPECTED_QUIET if expected is not None and count >= expected else quiet):
                 break
         return self.snapshot()
 

@@ -47,10 +47,12 @@ PLANT_INPUT_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 DURATION = 2.0  # [s] simulated, lockstep
+STEPS = round(DURATION * 1000) + 1
 RUN_TIMEOUT = 90.0  # [s] wall
 DIAGNOSTICS_PERIOD = 1.0  # [s]
 PLANT = 'suspension_plant'
 TICKS = 100  # clock ticks per second of /proc/<pid>/stat
+WATCHED = 1.0  # [s] the stalled plant's CPU time is measured over
 
 
 def cpu_seconds(pid):
@@ -104,7 +106,7 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
         assert f'1 foreign publisher(s) on {topic}' in untrusted, untrusted
     assert '/test_probe (gid ' in untrusted, untrusted
 
-    error, _ = assert_equals_offline(state.settled(), scenario, 'active')
+    error, _ = assert_equals_offline(state.settled(expected=STEPS), scenario, 'active')
     status = wait_for(lambda: latest_status(diagnostics, PLANT), 5.0)
     assert status, describe_all(processes)
     level, message, values = status
@@ -145,19 +147,20 @@ def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(
         assert seen, (status, describe_all(processes))
         cpu_before = cpu_seconds(plant.process.pid)
         steps_before = len(state.snapshot())
-        time.sleep(2.0)
+        time.sleep(WATCHED)
         cpu = cpu_seconds(plant.process.pid) - cpu_before
         assert len(state.snapshot()) == steps_before     # waiting, not stepping
-        assert cpu < 0.6, f'the waiting plant used {cpu:.2f} s of CPU in 2 s'
+        # (a plant spinning on its wait uses a core: WATCHED s of CPU)
+        assert cpu < 0.3 * WATCHED, f'the waiting plant used {cpu:.2f} s of CPU in {WATCHED} s'
         assert plant.running
     finally:
         road.process.send_signal(signal.SIGCONT)
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
-    assert_equals_offline(state.settled(), scenario, 'passive')
+    assert_equals_offline(state.settled(expected=STEPS), scenario, 'passive')
     assert 'waiting for road/profile of step' in plant.output
     print(f'\nstall reported {seen - paused:.2f} s after SIGSTOP ({status[1]}); the waiting '
-          f'plant used {cpu:.2f} s CPU in 2 s')
+          f'plant used {cpu:.2f} s CPU in {WATCHED} s')
 
 
 class AppliedForce:

@@ -52,7 +52,7 @@ def test_two_vehicles_in_namespaces_do_not_cross_talk(launcher, probe, tmp_path)
         assert plant.wait(5.0) == 0, plant.describe()
     for namespace, scenario in scenarios.items():
         offline = simulate(scenario, modes[namespace]).columns
-        messages = recorders[namespace].settled()
+        messages = recorders[namespace].settled(expected=len(offline['t']))
         assert len(messages) == len(offline['t']), namespace
         position = np.array([m.position for m in messages])
         for k, point in enumerate(('front', 'center', 'rear')):
