@@ -245,6 +245,18 @@ CASES = {
     }, ('plant', 'road_profile', 'estimator', 'controller')),
     'odometry': ({'road_profile': {'speed_source': 'odom', 'use_sim_time': True}},
                  ('road_profile',)),
+    # road preview from perception: road_profile publishes road/preview, the controller
+    # reads it (and road_profile's perception parameters)
+    'perception': ({
+        'suspension_plant': {'road_input': 'displacement', **{
+            f'vehicle.{name}_{axle}': value for axle in AXLES
+            for name, value in (('wheel_mass', 40.0), ('k_tire', 2e5))}},
+        'road_profile': {'use_sim_time': True, 'perception.enabled': True,
+                         'perception.front_offset': 2.0},
+        'bump_estimator': {'use_sim_time': True},
+        'suspension_controller': {'use_sim_time': True, 'law': 'preview',
+                                  'preview.front_source': 'perception'},
+    }, ('plant', 'road_profile', 'estimator', 'controller')),
     # the ride monitor on a car with wheels (its tire-load inputs), driving (odom)
     'ride': ({'suspension_plant': {f'vehicle.{name}_{axle}': value for axle in AXLES
                                    for name, value in (('wheel_mass', 40.0),
