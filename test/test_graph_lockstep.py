@@ -49,6 +49,7 @@ def test_lockstep_graph_equals_offline_simulator(launcher, probe, tmp_path):
     state, processes = run_graph(launcher, probe, scenario, 'active')
     error, offline = assert_equals_offline(state.settled(), scenario, 'active')
     print(f'active: max |z graph - z offline| = {error:.3g} m over {len(offline["t"])} steps')
+    assert error == 0.0     # bit for bit
     # The run is a real bump response, not zeros equal to zeros.
     assert np.max(np.abs(offline['z_front'])) > 1e-5
     assert np.max(np.abs(offline['F_act_front'])) > 50.0

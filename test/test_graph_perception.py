@@ -84,6 +84,7 @@ def test_perception_lockstep_graph_equals_offline_simulator(launcher, probe, tmp
                                            road_force=False)
     steps = len(offline['t'])
     print(f'perception: max |z graph - z offline| = {error:.3g} m over {steps} steps')
+    assert error == 0.0     # bit for bit: the same numbers through DDS as offline
     assert np.max(np.abs(offline['F_act_front'])) > 100.0      # a real active run
 
     # the controller (still running) reports its last step: what it did with the previews

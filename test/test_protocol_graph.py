@@ -58,7 +58,8 @@ def assert_equals_offline(states, scenario, mode='active', atol=0.0, **overrides
 
 
 @pytest.mark.parametrize('scenario, mode, atol', [
-    (PAPER, 'active', 0.0), (PAPER, 'passive', ROUND_OFF)], ids=['paper-active', 'paper-passive'])
+    (PAPER, 'active', 0.0), (PAPER, 'passive', ROUND_OFF), (SEDAN_ISO, 'active', 0.0)],
+    ids=['paper-active', 'paper-passive', 'sedan-active'])
 def test_graph_over_a_perfect_bus_equals_offline(scenario, mode, atol):
     plant = {'duration': 0.6}
     graph, states = run(scenario, mode, plant=plant)

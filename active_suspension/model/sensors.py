@@ -26,6 +26,7 @@ linear model stays about static equilibrium.
 """
 
 from dataclasses import dataclass
+import math
 
 from active_suspension.vehicle import AXLES
 import numpy as np
@@ -48,6 +49,34 @@ GRAVITY = 9.80665
 AT_REST = np.zeros(len(MEASUREMENTS))
 AT_REST[MEASUREMENTS.index('accel_z')] = GRAVITY
 AT_REST.setflags(write=False)
+_PITCH = MEASUREMENTS.index('pitch')
+
+
+def pitch_quaternion(pitch):
+    """Return the ``(y, w)`` of the unit quaternion of a rotation ``pitch`` about y [rad]."""
+    return math.sin(0.5 * pitch), math.cos(0.5 * pitch)
+
+
+def quaternion_pitch(y, w):
+    """Return the rotation about y of the quaternion ``(0, y, 0, w)`` [rad]."""
+    return 2.0 * math.atan2(y, w)
+
+
+def as_received(sample):
+    """
+    Return a sensor sample as the estimator gets it over ``sensors/imu``.
+
+    The IMU carries the pitch as its orientation quaternion (:func:`pitch_quaternion`),
+    read back by :func:`quaternion_pitch`: the round trip is not exact (a few 1e-17 rad),
+    and the offline loop goes through it too, so that the lockstep graph and ``suspension
+    simulate`` feed their estimators the same numbers, bit for bit. Every other value
+    travels as the float64 it is.
+
+    """
+    received = np.array(sample, dtype=float)
+    received[_PITCH] = quaternion_pitch(*pitch_quaternion(received[_PITCH]))
+    return received
+
 
 #: Noise parameter (of the suspension_plant table) for each measurement.
 NOISE_PARAMETER = {

@@ -18,7 +18,7 @@ import sys
 
 from active_suspension.contract import GRAPH_DEPTH, IMU_FRAME, SUSPENSION_JOINTS
 from active_suspension.control.estimators import Estimate
-from active_suspension.model.sensors import MEASUREMENTS
+from active_suspension.model.sensors import MEASUREMENTS, pitch_quaternion, quaternion_pitch
 from active_suspension.protocol.stamps import InputError
 from active_suspension.vehicle import AXLES
 from builtin_interfaces.msg import Time
@@ -198,8 +198,7 @@ def imu_message(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0), in
     message = Imu() if into is None else into
     message.header.stamp = time_message(stamp)
     message.header.frame_id = IMU_FRAME
-    message.orientation.y = math.sin(0.5 * pitch)
-    message.orientation.w = math.cos(0.5 * pitch)
+    message.orientation.y, message.orientation.w = pitch_quaternion(pitch)
     message.angular_velocity.y = float(pitch_rate)
     message.linear_acceleration.z = float(accel_z)
     message.orientation_covariance[4] = float(variances[0])
@@ -248,7 +247,7 @@ def imu_values(message, limit=None):
                              f'{rates}', 'range')
     x, y, z, w = quaternion
     if x == 0.0 and z == 0.0:       # a rotation about y alone (the plant's): exact
-        pitch = 2.0 * math.atan2(y, w)
+        pitch = quaternion_pitch(y, w)
     else:
         pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
     return np.array([pitch, rates[0], rates[1]])

@@ -32,7 +32,7 @@ from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.model.limits import HybridResponse, LimitStepper
 from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import (
-    AT_REST, MEASUREMENTS, noise_levels, sensor_matrices)
+    as_received, AT_REST, MEASUREMENTS, noise_levels, sensor_matrices)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -240,19 +240,23 @@ class BodyPoints:
             unit[model.state_index(name)] = 1.0
             return unit
 
-        l_, a_f, a_r = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
-        rows = []
-        for kind in ('z', 'v'):
-            front, rear = row(f'{kind}_front'), row(f'{kind}_rear')
-            rows += [front, (a_r * front + a_f * rear) / l_, rear]
-            rows += [row(f'{kind}_wheel_{axle}') for axle in self.wheel_axles]
-            rows.append((rear - front) / l_)
-        self._rows = np.array(rows)
+        self._geometry = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
+        # front, rear and the wheels per kind; the centre and the pitch from the first two
+        # as the offline columns compute them (state_columns), so they are the same numbers
+        self._rows = np.array([row(f'{kind}_{point}') for kind in ('z', 'v') for point in
+                               ('front', 'rear') + tuple(f'wheel_{a}' for a in self.wheel_axles)])
 
     def __call__(self, x, u):
         """Return (displacement, velocity) at :attr:`names` for ``x[k]``, ``u[k]``."""
         values = self._rows @ np.concatenate([x, u])
-        return values[:len(self.names)], values[len(self.names):]
+        l_, a_f, a_r = self._geometry
+        half = len(values) // 2
+        result = []
+        for part in (values[:half], values[half:]):
+            front, rear = part[0], part[1]
+            result.append(np.concatenate([[front, (a_r * front + a_f * rear) / l_, rear],
+                                          part[2:], [(rear - front) / l_]]))
+        return result[0], result[1]
 
 
 class EstimatorCore:
@@ -359,7 +363,7 @@ def run_closed_loop(plant, road, loop: LoopConfig, speed=None, previews=None):
         if previews is not None:
             stamp = previews.step_stamp(k)
             previews.deliver(stamp)
-        plant_core.actuate(controller.step(estimator.step(sample), stamp))
+        plant_core.actuate(controller.step(estimator.step(as_received(sample)), stamp))
         u[k] = plant_core.previous
         saturated[k] = actuator.saturated
         rate_limited[k] = actuator.rate_limited

@@ -29,6 +29,7 @@ from typing import Dict
 from active_suspension.metrics.summary import summarize
 from active_suspension.model.limits import static_axle_loads
 from active_suspension.model.road_input import linear_hold, RoadHold, RoadInput, RoadResponse
+from active_suspension.model.sensors import as_received
 from active_suspension.road.travel import AxleSampler
 from active_suspension.sim.closed_loop import ControllerCore, EstimatorCore, PlantCore
 from active_suspension.sim.offline import state_columns
@@ -150,7 +151,8 @@ def drive(plant, loop, profile, duration, speed, advisor=None, active=False,
             forcing[k] = hold[0] @ coefficients[k, :, 0] + hold[1] @ coefficients[k, :, 1]
         x[k] = plant_core.state
         sample = plant_core.sense(h, r, forcing[k])
-        command = controller.step(estimator.step(sample)) if active else np.zeros(2)
+        command = controller.step(estimator.step(as_received(sample))) if active \
+            else np.zeros(2)
         plant_core.actuate(command)
         u[k] = plant_core.previous
         s, v, h, r = s_next, v_next, h_next, r_next
