@@ -51,6 +51,7 @@ from active_suspension.params import ParameterError
 from active_suspension.protocol.status import ERROR
 import rclpy
 from rclpy.duration import Duration
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException
 
 #: The nodes a composed process can run, by executable: ``module:class``.
@@ -74,6 +75,9 @@ REPORT_TIMEOUT = 1.0
 BUILD_POLL = 0.01
 #: The logger of the process itself (a node's problems are logged with its own name).
 LOGGER = 'composed'
+#: Longest run of messages taken between two wake-ups of the executor [s] (see
+#: :meth:`ComposedExecutor._take_chain`).
+CHAIN_LIMIT = 0.002
 
 
 class ComposedExecutor(LeanExecutor):
@@ -106,6 +110,38 @@ class ComposedExecutor(LeanExecutor):
         """Remove ``node``; the wait set is built anew."""
         self._changed = True
         super().remove_node(node)
+
+    def _wait_and_take(self, wait_set, timeout, wait_condition):
+        super()._wait_and_take(wait_set, timeout, wait_condition)
+        self._take_chain(wait_condition)
+
+    def _take_chain(self, wait_condition):
+        # What the callbacks just published to the process's own nodes is in their readers
+        # already (DDS delivers within a process as the publisher writes it): take it now,
+        # pass after pass while a pass takes something, instead of a wake-up for each (an
+        # empty take costs about 1.5 us, a wake-up 60-140 us). Bounded by CHAIN_LIMIT, so
+        # that timers and services, which only a wake-up serves, get their turn.
+        deadline = time.monotonic() + CHAIN_LIMIT
+        subscriptions = self._subscriptions
+        while not (self._is_shutdown or self._changed or wait_condition()):
+            taken = False
+            for subscription, handle, message_type, raw, message_only in subscriptions:
+                try:
+                    message = handle.take_message(message_type, raw)
+                except InvalidHandle:       # destroyed by a callback: rebuild, wait again
+                    self._changed = True
+                    return
+                if message is None:
+                    continue
+                taken = True
+                if message_only:
+                    subscription.callback(message[0])
+                else:
+                    subscription.callback(*message)
+                if self._changed:           # an entity created or destroyed: rebuild
+                    return
+            if not taken or time.monotonic() > deadline:
+                return
 
     def _current_wait_set(self):
         if self._changed or self._wait_set is None:
