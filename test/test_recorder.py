@@ -9,8 +9,8 @@ run (computed offline); the ``road_profile`` node (a real process, ``use_sim_tim
 each tick with its ``road/profile`` sample. So every count is exact: the bag must hold all
 3,001 ``suspension/state`` messages, every ``road/profile`` sample and every ``/clock`` tick,
 with their stamps and values. Then the four nodes in lockstep, recorded, over the same
-:data:`DURATION`: every message of every topic, and a plant told to wait for a recorder that
-comes late.
+:data:`DURATION`: every message of every topic; and a plant told to wait for a recorder that
+comes late (a 1 s run).
 
 """
 
