@@ -21,7 +21,7 @@ from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import STATE_LAWS
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.control.preview import uses_perception
-from active_suspension.metrics.ride import RIDE_FIELDS
+from active_suspension.metrics.ride_fields import RIDE_FIELDS
 from active_suspension.metrics.ride_parameters import RIDE_MONITOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import Param, ParamTable

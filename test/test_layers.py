@@ -244,3 +244,21 @@ def test_the_cycle_finder_names_only_cycles():
 def test_a_broken_layer_table_is_refused(table, error):
     with pytest.raises(AssertionError, match=error):
         read_layers(table)
+
+
+def test_a_graph_node_starts_without_scipy_signal():
+    # scipy.signal (the comfort filters) costs a process about a second of CPU to import
+    # (0.65 of 1.2 s for a node's imports here); the graph's four nodes never filter, so
+    # their modules, the contract and the parameter tables must not pull it in (the ride
+    # monitor and the reports do, when they need it).
+    import subprocess
+    import sys
+    modules = ['active_suspension.contract', 'active_suspension.scenario'] + [
+        f'active_suspension.nodes.{name}'
+        for name in ('road_profile', 'plant', 'estimator', 'controller', 'composed')]
+    code = ('import sys\n' + ''.join(f'import {m}\n' for m in modules)
+            + "print('scipy.signal' in sys.modules)")
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                            timeout=120, cwd=REPO)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == 'False', 'a graph node imports scipy.signal at start-up'

@@ -14,30 +14,35 @@ All quantities in SI units.
 
 """
 
-from active_suspension.metrics.comfort import comfort_metrics
-from active_suspension.metrics.comfort import ComfortMetrics
-from active_suspension.metrics.comfort import crest_factor
-from active_suspension.metrics.comfort import mtvv
-from active_suspension.metrics.comfort import MTVV_RATIO_LIMIT
-from active_suspension.metrics.comfort import running_rms
-from active_suspension.metrics.comfort import vdv
-from active_suspension.metrics.comfort import VDV_RATIO_LIMIT
-from active_suspension.metrics.comfort import weighted_rms
-from active_suspension.metrics.signals import energy_balance
-from active_suspension.metrics.signals import EnergyBalance
-from active_suspension.metrics.signals import peak
-from active_suspension.metrics.signals import rms
-from active_suspension.metrics.suspension import dynamic_tire_load
-from active_suspension.metrics.suspension import suspension_travel
-from active_suspension.metrics.suspension import SuspensionTravel
-from active_suspension.metrics.suspension import TireLoad
-from active_suspension.metrics.weighting import frequency_weighting
-from active_suspension.metrics.weighting import weight_signal
-from active_suspension.metrics.weighting import weighting_laplace
-from active_suspension.metrics.weighting import weighting_parameters
-from active_suspension.metrics.weighting import weighting_sos
-from active_suspension.metrics.weighting import WeightingParameters
-from active_suspension.metrics.weighting import WEIGHTINGS
+#: Each name of :data:`__all__`, by the module that defines it: imported when first used
+#: (PEP 562), so that a module of the package (the ride's names, a parameter table) loads
+#: without scipy.signal, which costs a node process about a second of CPU.
+_EXPORTS = {
+    'comfort_metrics': 'comfort',
+    'ComfortMetrics': 'comfort',
+    'crest_factor': 'comfort',
+    'dynamic_tire_load': 'suspension',
+    'energy_balance': 'signals',
+    'EnergyBalance': 'signals',
+    'frequency_weighting': 'weighting',
+    'mtvv': 'comfort',
+    'MTVV_RATIO_LIMIT': 'comfort',
+    'peak': 'signals',
+    'rms': 'signals',
+    'running_rms': 'comfort',
+    'suspension_travel': 'suspension',
+    'SuspensionTravel': 'suspension',
+    'TireLoad': 'suspension',
+    'vdv': 'comfort',
+    'VDV_RATIO_LIMIT': 'comfort',
+    'weight_signal': 'weighting',
+    'weighted_rms': 'comfort',
+    'weighting_laplace': 'weighting',
+    'weighting_parameters': 'weighting',
+    'weighting_sos': 'weighting',
+    'WeightingParameters': 'weighting',
+    'WEIGHTINGS': 'weighting',
+}
 
 __all__ = [
     'ComfortMetrics', 'EnergyBalance', 'MTVV_RATIO_LIMIT', 'SuspensionTravel', 'TireLoad',
@@ -46,3 +51,17 @@ __all__ = [
     'running_rms', 'suspension_travel', 'vdv', 'weight_signal', 'weighted_rms',
     'weighting_laplace', 'weighting_parameters', 'weighting_sos',
 ]
+
+
+def __getattr__(name):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    import importlib
+    value = getattr(importlib.import_module(f'{__name__}.{module}'), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -42,12 +42,10 @@ passive, README), so a car with its active system on rides below the limit at th
 from dataclasses import dataclass
 import math
 
+from active_suspension.metrics.ride_fields import COMFORT_LIMIT
 from active_suspension.metrics.weighting import weighting_sos
 import numpy as np
 from scipy import signal
-
-#: ISO 2631-1:1997 Annex C: below this weighted r.m.s. a ride is "not uncomfortable" [m/s^2].
-COMFORT_LIMIT = 0.315
 
 
 @dataclass(frozen=True)

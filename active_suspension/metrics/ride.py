@@ -34,28 +34,11 @@ import math
 from typing import Optional, Tuple
 
 from active_suspension.metrics._validation import check_rate
+from active_suspension.metrics.ride_fields import (  # noqa: F401 - the ride's names too
+    DEFAULT_WINDOW, RIDE_FIELDS, RIDE_UNITS)
 from active_suspension.metrics.weighting import weighting_sos
 from active_suspension.vehicle import AXLES
 import numpy as np
-
-#: Sliding window of the running r.m.s. unless told otherwise [s] (ISO 2631-1 6.3.1).
-DEFAULT_WINDOW = 1.0
-
-#: The measures of :meth:`RideMonitor.values`, in order (the ``ride/comfort`` layout).
-RIDE_FIELDS = (
-    'a_w_window', 'mtvv', 'a_w', 'vdv', 'peak_weighted', 'peak_unweighted',
-    'travel_used_front', 'travel_used_rear',
-    'min_tire_load_front', 'min_tire_load_rear',
-    'duration',
-)
-
-#: Unit of each of :data:`RIDE_FIELDS` ('' for a ratio).
-RIDE_UNITS = {
-    'a_w_window': 'm/s^2', 'mtvv': 'm/s^2', 'a_w': 'm/s^2', 'vdv': 'm/s^1.75',
-    'peak_weighted': 'm/s^2', 'peak_unweighted': 'm/s^2',
-    'travel_used_front': '', 'travel_used_rear': '',
-    'min_tire_load_front': '', 'min_tire_load_rear': '', 'duration': 's',
-}
 
 
 @dataclass(frozen=True)

@@ -8,8 +8,7 @@ Plain Python: the node declares these, the README shows them, a scenario file's
 
 """
 
-from active_suspension.metrics.advice import AdviceConfig, COMFORT_LIMIT
-from active_suspension.metrics.ride import DEFAULT_WINDOW
+from active_suspension.metrics.ride_fields import COMFORT_LIMIT, DEFAULT_WINDOW
 from active_suspension.params import Param, ParameterError, ParamTable
 
 #: The vehicle frame of ``road/preview`` and of the advice (REP 120 ``base_footprint``).
@@ -84,6 +83,7 @@ def advice_config(params):
         A combination the advisor refuses (``advice.min_speed`` above ``advice.max_speed``).
 
     """
+    from active_suspension.metrics.advice import AdviceConfig   # scipy.signal: when used
     try:
         return AdviceConfig(
             limit=params['advice.limit'], min_speed=params['advice.min_speed'],
