@@ -14,6 +14,8 @@ sensor messages restamped to the wall clock and played, through the names a car 
 (``-r sensors/imu:=/car/imu/data``...), into a realtime estimator and controller with no
 plant, road_profile or /clock: every command they compute equals the recorded run's, bit
 for bit, on actuator/command and on the effort topic in the configured joint order.
+``config/real_car.yaml``, started as docs/vehicle_stack.md says (its model_file a package
+URI), runs the two on a car's topics and answers a bump under the front strut.
 
 """
 
@@ -46,6 +48,7 @@ from std_msgs.msg import Float64MultiArray
 
 ROOT = Path(__file__).resolve().parents[1]
 SEDAN = ROOT / 'config' / 'sedan_iso_c.yaml'
+REAL_CAR = ROOT / 'config' / 'real_car.yaml'
 SUSPENSION = Path(os.environ.get('VIRTUAL_ENV', ROOT / '.venv')) / 'bin' / 'suspension'
 DURATION = 0.5      # [s] of simulated time recorded
 #: The car's joint names (a joint_state_broadcaster's: every joint, its own order).
@@ -237,3 +240,39 @@ def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
     assert efforts == [[m.effort[1], m.effort[0]] for m in command_topic.messages]
     assert math.isfinite(sum(sum(e) for e in efforts))
     assert estimator.running and controller.running
+
+
+def test_the_real_car_params_file_runs_the_estimator_and_controller_on_a_cars_topics(
+        launcher, probe):
+    # config/real_car.yaml as docs/vehicle_stack.md starts it: its model_file a package URI,
+    # the car's joint names, the forward command controller's joints; no plant, no road.
+    remappings = {'sensors/imu': '/imu/data', 'sensors/suspension': '/joint_states'}
+    estimator = launcher.start('estimator', REAL_CAR, {}, remappings)
+    controller = launcher.start('controller', REAL_CAR, {}, {
+        'effort_controller/commands': '/suspension_effort_controller/commands'})
+    efforts = TopicRecorder(probe, Float64MultiArray,
+                            '/suspension_effort_controller/commands', depth=1000)
+    node = probe.node
+    imu = node.create_publisher(Imu, '/imu/data', QoSProfile(
+        depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+    joints = node.create_publisher(JointState, '/joint_states', 100)
+    assert wait_for(lambda: imu.get_subscription_count() and joints.get_subscription_count()
+                    and efforts.connected, 30.0), estimator.describe() + controller.describe()
+    time.sleep(1.0)     # the estimator's estimate/* matched by the controller
+    names = ('steering_joint', 'front_suspension_joint', 'rear_suspension_joint',
+             'front_actuator_joint', 'rear_actuator_joint')
+    for k in range(300):    # the car at rest, then a bump under the front strut
+        now = time.time_ns()
+        deflection = -0.02 if 100 <= k < 120 else 0.0
+        imu.publish(imu_message(now, 0.0, 0.0, GRAVITY))
+        joints.publish(joint_state(names, now, [0.1, deflection, 0.0, 0.0, 0.0],
+                                   [0.0, 0.0, 0.0, 0.0, 0.0], [0.0] * 5))
+        time.sleep(0.001)
+    assert wait_for(lambda: len(efforts.messages) >= 250, 20.0), \
+        f'{len(efforts.messages)} commands\n' + estimator.describe() + controller.describe()
+    data = np.array([list(m.data) for m in efforts.messages])
+    assert data.shape[1] == 2 and np.all(np.isfinite(data))
+    assert np.max(np.abs(data[:, 0])) > 1.0           # the front actuator answers the bump
+    for process in (estimator, controller):
+        assert process.running, process.describe()
+    assert 'suspension_plant' not in {n for n, _ in node.get_node_names_and_namespaces()}
