@@ -98,7 +98,7 @@ def assert_correct_or_stopped(code, stdout, stderr, summary_file, offline_peaks)
 def test_a_second_bringup_on_a_busy_domain_refuses_and_the_first_is_undisturbed(
         tmp_path, offline_peaks):
     domain_id = 100 + private_domain_id()
-    # long enough to be running while the second bringup looks (1.5 s of discovery)
+    # long enough to be running while the second bringup looks (3 s of discovery)
     first = start_bringup(PAPER, domain_id, tmp_path, 'first', duration=FIRST_DURATION)
     try:
         plant_log = tmp_path / 'first' / 'plant.log'

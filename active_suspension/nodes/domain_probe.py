@@ -17,9 +17,11 @@ import time
 from active_suspension.contract import node_names
 import rclpy
 
-#: Wall time the probe waits for discovery [s]: Fast DDS on this machine discovers a
-#: running participant in well under a second.
-DISCOVERY_WAIT = 1.5
+#: Wall time the probe waits for discovery [s]. Fast DDS on an idle machine lists a running
+#: graph's nodes within 0.4 s; while that graph runs flat out in lockstep beside another busy
+#: process its nodes answer late: 1.5 s found none of them in 1 of 2 tries (bringup then
+#: started a second graph, stopped by the foreign publishers), 3 s found some in 5 of 5.
+DISCOVERY_WAIT = 3.0
 
 
 def graph_nodes(node):
