@@ -3,7 +3,7 @@
 """
 A recorder killed with SIGKILL halfway through a lockstep run: its bag is read and rebuilt.
 
-The four nodes run the paper's scenario (1 s, active) in lockstep with the recorder, as
+The four nodes run the paper's scenario (2 s, active) in lockstep with the recorder, as
 ``suspension bringup --record`` starts them; when the graph's ``/clock`` passes half the run
 the recorder is killed (SIGKILL: no drain, no close). Then: ``suspension report`` reads the
 cut bag as it lies (in memory) and says it was cut; ``suspension reindex`` rebuilds it;
@@ -34,7 +34,7 @@ from rosgraph_msgs.msg import Clock
 pytestmark = pytest.mark.slow
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
-DURATION = 1.0  # [s] simulated
+DURATION = 2.0  # [s] simulated
 STEP_NS = 1_000_000
 RUN_TIMEOUT = 180.0  # [s] wall, for half the run on a loaded machine
 GRAPH_TOPICS = ('/road/profile', '/suspension/state', '/sensors/imu', '/sensors/suspension',
