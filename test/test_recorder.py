@@ -172,9 +172,11 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
         assert by_topic[f'{NAMESPACE}/suspension/state'].msgcount == STEPS == len(ticks)
         # one road/profile sample per tick (the node samples a time once, however often
         # the tick is sent): all of them, and the lockstep_lookahead ones past the last
-        # tick
+        # tick; a tick sent again (no sample within 50 ms, on a loaded machine) is answered
+        # with the samples sent from it on again, recorded as they were sent (seen: 3009
+        # messages of 3008 stamps)
         lookahead = ROAD_PROFILE_PARAMS['lockstep_lookahead'].default
-        assert by_topic[f'{NAMESPACE}/road/profile'].msgcount == len(set(profile.stamps))
+        assert by_topic[f'{NAMESPACE}/road/profile'].msgcount >= len(set(profile.stamps))
         assert len(ticks) <= len(set(profile.stamps)) <= len(ticks) + lookahead
         assert by_topic['/clock'].msgcount == clock_published
         assert by_topic['/diagnostics'].msgcount >= 1
@@ -192,7 +194,10 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
     assert all(list(m.name) == ['front', 'center', 'rear', 'pitch'] for m in states)
     profiles = decoded[f'{NAMESPACE}/road/profile']
     profile_stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in profiles]
-    assert profile_stamps[:len(ticks)] == ticks.tolist()     # then the look-ahead ones
+    assert set(profile_stamps) == set(profile.stamps)       # every sample the node sent
+    assert sorted(set(profile_stamps))[:len(ticks)] == ticks.tolist()   # then the look-ahead
+    profiles = sorted(dict(zip(profile_stamps, profiles)).items())
+    profiles = [m for _, m in profiles]
     profiles = profiles[:len(ticks)]
     heights = np.array([m.position for m in profiles])
     np.testing.assert_allclose(heights, np.column_stack(
