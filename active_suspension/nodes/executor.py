@@ -12,9 +12,11 @@ bench/bench_graph.py`` compares the two in the node graph).
 
 :class:`LeanExecutor` is a ``SingleThreadedExecutor`` whose ``spin_once`` waits on one wait
 set kept across wake-ups (rebuilt when the node's subscriptions, timers, services or
-clients change) and calls ready subscriptions' and timers' callbacks directly. Everything
-else goes through rclpy's own path, unchanged: services and clients (parameter requests,
-``controller/set_active``) as soon as one is ready, and guard conditions and QoS event
+clients change) and calls ready subscriptions', timers' and services' callbacks directly
+(services too: rclpy's path takes one ready entity at a time, subscriptions first, and
+starved the services of a node whose subscriptions were always ready). Everything else
+goes through rclpy's own path, unchanged: clients as soon as one is ready (parameter
+requests' answers), and guard conditions and QoS event
 handlers at least every :data:`POLL` seconds, which also bounds how long a wait lasts (how
 soon Ctrl-C ends the spin).
 
@@ -70,11 +72,11 @@ class LeanExecutor(SingleThreadedExecutor):
                  s._callback_type is Subscription.CallbackType.MessageOnly)
                 for s in subscriptions]
             self._timers = [(t, t.handle) for t in timers]
-            self._services = [s.handle for s in services]
+            self._services = [(s, s.handle) for s in services]
             self._clients = [c.handle for c in clients]
-            self._handles = [self._context.handle] + [entry[1] for entry in
-                                                      self._subscriptions + self._timers] \
-                + self._services + self._clients
+            self._handles = [self._context.handle] + [
+                entry[1] for entry in self._subscriptions + self._timers + self._services] \
+                + self._clients
             self._key = key
         return self._wait_set
 
@@ -120,7 +122,7 @@ class LeanExecutor(SingleThreadedExecutor):
             wait_set.add_subscription(entry[1])
         for entry in self._timers:
             wait_set.add_timer(entry[1])
-        for handle in self._services:
+        for _, handle in self._services:
             wait_set.add_service(handle)
         for handle in self._clients:
             wait_set.add_client(handle)
@@ -147,7 +149,19 @@ class LeanExecutor(SingleThreadedExecutor):
                 if handle.pointer in ready and handle.is_timer_ready():
                     handle.call_timer()
                     timer.callback()
-        if wait_set.get_ready_entities('service') or wait_set.get_ready_entities('client'):
+        ready = wait_set.get_ready_entities('service')
+        if ready:
+            # served here: rclpy's own path takes one ready entity per call, subscriptions
+            # first, so a node whose subscriptions are always ready (a realtime plant
+            # behind its deadlines) never answered a get_parameters there (seen: a
+            # restarted controller asked the plant for 35 s)
+            for service, handle in self._services:
+                if handle.pointer in ready:
+                    request, header = handle.service_take_request(service.srv_type.Request)
+                    if header is not None:
+                        service.send_response(
+                            service.callback(request, service.srv_type.Response()), header)
+        if wait_set.get_ready_entities('client'):
             self._last_full = time.monotonic()
             super()._spin_once_impl(0.0, wait_condition)
 
