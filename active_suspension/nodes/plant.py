@@ -15,7 +15,6 @@ Run: ``ros2 run active_suspension plant --ros-args --params-file config/X.yaml``
 
 import dataclasses
 import sys
-import threading
 import time
 
 from active_suspension.contract import (
@@ -51,6 +50,11 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Imu, JointState
 
+#: Most late realtime steps caught up in one timer call (messages are taken in between).
+MAX_CATCH_UP = 10
+#: A realtime step is run when its deadline is less than this many periods ahead (the
+#: timer's calls and the deadlines are on the same grid, up to rounding).
+EARLY_STEP = 0.5
 #: Wall-time period of the /diagnostics status [s].
 DIAGNOSTICS_PERIOD = 1.0
 #: How long the plant waits at the end for its last messages to be acknowledged [s]: a
@@ -216,10 +220,9 @@ class PlantNode(Node):
             self.watchdog_timer = self.create_timer(WATCHDOG_PERIOD, self.on_watchdog,
                                                     clock=steady)
         else:
-            self.stopping = threading.Event()
-            self.step_thread = threading.Thread(
-                target=self.run_realtime, name='realtime_steps', daemon=True)
-            self.step_thread.start()
+            self.step_timer = None
+            self.start_timer = self.create_timer(WATCHDOG_PERIOD, self.on_realtime_start,
+                                                 clock=steady)
         self.diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD, self.on_diagnostics,
                                                    clock=steady)
         self.get_logger().info(
@@ -317,32 +320,35 @@ class PlantNode(Node):
         self.guard.refresh()        # nothing unless a foreign publisher is still unnamed
         self.protocol.tick(time.monotonic())
 
-    def run_realtime(self):
-        """Step on the wall clock until the scenario ends (realtime mode, its own thread)."""
+    def on_realtime_start(self):
+        """Realtime: start once the peers are matched, stepping on a timer of period dt."""
         protocol = self.protocol
-        try:
-            while not protocol.start_realtime(time.monotonic()):
-                if self.stopping.wait(WATCHDOG_PERIOD):
-                    return
-            while protocol.phase is Phase.RUNNING:
-                delay = protocol.deadline() - time.monotonic()
-                if self.stopping.wait(max(delay, 0.0)):
-                    return
-                protocol.realtime_step(time.monotonic(), self.get_clock().now().nanoseconds)
-        except Exception as error:  # noqa: B902 (the context shut down under the thread)
-            if self.context.ok():
-                self.get_logger().error(f'realtime stepping stopped: {error!r}')
-                if not self.finished.done():
-                    self.finished.set_result(1)
+        if not protocol.start_realtime(time.monotonic()):
+            return
+        self.start_timer.cancel()
+        self.destroy_timer(self.start_timer)
+        self.step_timer = self.create_timer(protocol.dt, self.on_realtime_steps,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # The timer fires at its creation + k dt (steady time, time.monotonic's clock):
+        # step k is due at its k-th call, step 0 now.
+        protocol.started_at = (time.monotonic() - protocol.dt
+                               + 1e-9 * self.step_timer.time_until_next_call())
+        self.on_realtime_steps()
+
+    def on_realtime_steps(self):
+        """Realtime: run the steps that are due (late ones caught up, counted as late)."""
+        protocol = self.protocol
+        early = EARLY_STEP * protocol.dt
+        for _ in range(MAX_CATCH_UP):
+            if protocol.phase is not Phase.RUNNING:
+                self.step_timer.cancel()
+                return
+            now = time.monotonic()
+            if protocol.deadline() - now > early:
+                return
+            protocol.realtime_step(now, self.get_clock().now().nanoseconds)
 
     # The end ------------------------------------------------------------------------
-
-    def destroy_node(self):
-        """Stop the realtime thread first: it must not publish through a destroyed node."""
-        if hasattr(self, 'stopping'):
-            self.stopping.set()
-            self.step_thread.join(timeout=1.0)
-        super().destroy_node()
 
     def finished_run(self):
         """End the node once the scenario ended: the last acknowledgements, the report."""
