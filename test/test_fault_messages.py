@@ -522,3 +522,41 @@ def test_strict_reading_holds_every_array_to_the_joint_state_rule():
     assert joint_values(road, AXLES, ('effort',))[0].tolist() == [1.0, 2.0]   # the plant
     road.velocity = [math.nan, 0.0]          # not read, still not finite
     assert reason_of(road_force_values, road) == 'non-finite'
+
+
+def test_a_throttled_warning_is_logged_once_per_place_and_period(monkeypatch):
+    """A flood of drops logs one warning per call site and period, without calling rclpy."""
+    from active_suspension.nodes import common
+
+    logged = []
+
+    class Logger:
+        def warning(self, text, **options):
+            logged.append((text, options))
+
+    class Node:
+        def get_logger(self):
+            return Logger()
+
+    clock = [100.0]
+    monkeypatch.setattr(common.time, 'monotonic', lambda: clock[0])
+    log = common.NodeLog(Node())
+
+    def drop(k):
+        log.warning(f'dropped message {k}', throttle=5.0)
+
+    for k in range(1000):
+        drop(k)
+    log.warning('dropped elsewhere', throttle=5.0)
+    assert [text for text, _ in logged] == ['dropped message 0', 'dropped elsewhere']
+    clock[0] += 4.9
+    drop(1000)
+    assert len(logged) == 2
+    clock[0] += 0.2
+    drop(1001)
+    log.warning('not throttled')
+    log.warning('not throttled')
+    assert [text for text, _ in logged[2:]] == ['dropped message 1001', 'not throttled',
+                                                'not throttled']
+    # rclpy's own throttle (its caller lookup for every call) is not used
+    assert all(options == {} for _, options in logged)

@@ -551,12 +551,17 @@ class NodeLog:
     """
     A node's logger as the protocol objects call it: ``info``, ``warning``, ``error``.
 
-    ``warning(text, throttle=S)`` logs at most once every ``S`` seconds.
+    ``warning(text, throttle=S)`` logs at most once every ``S`` seconds from each place that
+    calls it. The throttle is checked here, before rclpy is called: rclpy finds its caller
+    (``inspect``, reading the source file) for every call, throttled or not, about 50-100
+    us, which a node dropping a message every step (an overloaded realtime loop) paid on
+    each one.
 
     """
 
     def __init__(self, node: Node):
         self._logger = node.get_logger()
+        self._last = {}     # (code, line) of the caller -> time.monotonic() of its last log
 
     def info(self, text):
         """Log ``text`` at INFO."""
@@ -565,9 +570,14 @@ class NodeLog:
     def warning(self, text, throttle=None):
         """Log ``text`` at WARN (at most once every ``throttle`` seconds)."""
         if throttle:
-            self._logger.warning(text, throttle_duration_sec=throttle)
-        else:
-            self._logger.warning(text)
+            caller = sys._getframe(1)
+            place = (caller.f_code, caller.f_lineno)
+            now = time.monotonic()
+            last = self._last.get(place)
+            if last is not None and now - last < throttle:
+                return
+            self._last[place] = now
+        self._logger.warning(text)
 
     def error(self, text):
         """Log ``text`` at ERROR."""
