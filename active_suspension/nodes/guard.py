@@ -13,6 +13,7 @@ publisher from a live one (:data:`~active_suspension.contract.LIVELINESS_LEASE`)
 """
 
 from active_suspension.contract import LIVELINESS_LEASE
+from active_suspension.nodes.cdr import fast_reader
 from active_suspension.protocol.publishers import UNKNOWN_NAME
 from rclpy.duration import Duration
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
@@ -121,14 +122,19 @@ def _qos_text(profile):
 
 
 def guarded_subscription(node, message_type, topic, callback, qos, guard=None, problems=None,
-                         raw=False):
+                         raw=False, fast=False):
     """
     Subscribe ``topic`` with its events to ``guard`` (its publishers) and ``problems`` (QoS).
 
     ``guard``: a PublisherGuard that has ``topic`` among its inputs (None: no guard);
-    ``problems``: a :class:`QosProblems` (None: not reported).
+    ``problems``: a :class:`QosProblems` (None: not reported); ``fast``: a message of a
+    type :mod:`active_suspension.nodes.cdr` reads is read there from its bytes (the
+    callback gets a read-only object with the message's fields).
 
     """
+    if fast and not raw:
+        raw, callback = fast_reader(message_type, callback)
+
     def on_matched(status):
         guard.matched(topic, status.total_count, status.current_count)
 

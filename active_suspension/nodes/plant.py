@@ -191,7 +191,7 @@ class PlantNode(Node):
         self.subscriptions_by_topic = {
             topic: guarded_subscription(self, JointState, topic, callback,
                                         input_qos(depth, lease=not lockstep),
-                                        self.guard, self.qos_problems)
+                                        self.guard, self.qos_problems, fast=True)
             for topic, callback in ((ROAD, self.on_road), (COMMAND, self.on_command))}
         if lockstep:
             self.subscriptions_by_topic[PROGRESS] = lean_subscription(

@@ -33,7 +33,7 @@ from active_suspension.nodes.common import (
     changed_values, declare_parameters, diagnostic_array, NodeLog, parameter_values, run_node)
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, leased_publisher, plant_is_up, QosProblems)
-from active_suspension.nodes.messages import joint_state, queue_depth
+from active_suspension.nodes.messages import joint_state, queue_depth, stamp_ns
 from active_suspension.params import ParameterError
 from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
 from active_suspension.protocol.road import RoadClock
@@ -171,7 +171,7 @@ class RoadProfileNode(Node):
             self.clock_subscription = guarded_subscription(
                 self, ClockMessage, '/clock', self.on_clock,
                 QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT),
-                self.clock_guard, self.qos_problems)
+                self.clock_guard, self.qos_problems, fast=True)
             self.clock_watch = ClockWatch(self.log, time.monotonic())
         else:
             self.sample_timer = self.create_timer(1.0 / self.params['rate_hz'], self.on_timer)
@@ -204,7 +204,7 @@ class RoadProfileNode(Node):
 
     def on_clock(self, message):
         """Sample the road when simulated time reaches the next sample time (and ahead)."""
-        self.road_clock.tick(Time.from_msg(message.clock).nanoseconds)
+        self.road_clock.tick(stamp_ns(message.clock))
 
     def publish_sample(self, nanoseconds):
         """Publish the road under both axles at a time of the node's clock [ns]."""

@@ -363,7 +363,7 @@ class StepNode(LifecycleNode):
         for topic, message_type in self.setup.inputs.items():
             self._inputs.append(guarded_subscription(
                 self, message_type, topic, functools.partial(self.on_input, topic),
-                self.input_qos(topic), self.guard, self.qos_problems))
+                self.input_qos(topic), self.guard, self.qos_problems, fast=True))
 
     def _close_inputs(self):
         for entity in reversed(self._inputs):

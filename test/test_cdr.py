@@ -1,0 +1,108 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The graph's input messages read from their bytes (nodes/cdr.py) equal rclpy's own reading.
+
+Random JointState, Imu and Clock messages (names of any text, arrays of any length with
+nan, inf and extreme values, any stamp) serialized by rclpy, as DDS hands them over, are
+read field for field as ``rclpy.serialization.deserialize_message`` reads them (floats to
+the bit, names exactly); bytes cut short go to rclpy's reading, which raises on them as
+its take would.
+
+"""
+
+import math
+import struct
+
+from active_suspension.nodes.cdr import (CdrError, fast_reader, read_clock, read_imu,
+                                         read_joint_state)
+from hypothesis import given, settings, strategies as st
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+
+doubles = st.floats(allow_nan=True, allow_infinity=True, width=64)
+names = st.text(st.characters(blacklist_categories=('Cs',), blacklist_characters='\x00'),
+                max_size=12)
+stamps = st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1))
+
+
+def bits(values):
+    """The values' IEEE bits (nan equal to nan of the same payload)."""
+    return [struct.pack('<d', v) for v in values]
+
+
+def same_header(view, message):
+    assert (view.header.stamp.sec, view.header.stamp.nanosec) == \
+        (message.header.stamp.sec, message.header.stamp.nanosec)
+    assert view.header.frame_id == message.header.frame_id
+
+
+@settings(max_examples=300, deadline=None)
+@given(stamp=stamps, frame=names, joints=st.lists(names, max_size=6),
+       arrays=st.tuples(*[st.lists(doubles, max_size=7)] * 3))
+def test_joint_state_reads_as_rclpy_reads_it(stamp, frame, joints, arrays):
+    message = JointState(name=joints, position=arrays[0], velocity=arrays[1],
+                         effort=arrays[2])
+    message.header.stamp.sec, message.header.stamp.nanosec = stamp
+    message.header.frame_id = frame
+    data = serialize_message(message)
+    view, reference = read_joint_state(data), deserialize_message(data, JointState)
+    same_header(view, reference)
+    assert list(view.name) == list(reference.name) == joints
+    for field in ('position', 'velocity', 'effort'):
+        assert bits(getattr(view, field)) == bits(getattr(reference, field))
+
+
+@settings(max_examples=200, deadline=None)
+@given(stamp=stamps, frame=names, values=st.lists(doubles, min_size=37, max_size=37))
+def test_imu_reads_as_rclpy_reads_it(stamp, frame, values):
+    message = Imu()
+    message.header.stamp.sec, message.header.stamp.nanosec = stamp
+    message.header.frame_id = frame
+    q = message.orientation
+    q.x, q.y, q.z, q.w = values[0:4]
+    message.orientation_covariance = values[4:13]
+    a = message.angular_velocity
+    a.x, a.y, a.z = values[13:16]
+    message.angular_velocity_covariance = values[16:25]
+    b = message.linear_acceleration
+    b.x, b.y, b.z = values[25:28]
+    message.linear_acceleration_covariance = values[28:37]
+    data = serialize_message(message)
+    view, reference = read_imu(data), deserialize_message(data, Imu)
+    same_header(view, reference)
+    for vector in ('orientation', 'angular_velocity', 'linear_acceleration'):
+        axes = 'xyzw' if vector == 'orientation' else 'xyz'
+        assert bits([getattr(getattr(view, vector), k) for k in axes]) == \
+            bits([getattr(getattr(reference, vector), k) for k in axes])
+        covariance = vector + '_covariance'
+        assert bits(getattr(view, covariance)) == bits(getattr(reference, covariance))
+
+
+@given(stamp=stamps)
+def test_clock_reads_as_rclpy_reads_it(stamp):
+    message = Clock()
+    message.clock.sec, message.clock.nanosec = stamp
+    view = read_clock(serialize_message(message))
+    assert (view.clock.sec, view.clock.nanosec) == stamp
+
+
+def test_bytes_cut_short_go_to_rclpy_which_raises():
+    message = JointState(name=['front', 'rear'], position=[1.0, 2.0], velocity=[3.0, 4.0],
+                         effort=[math.inf, -0.0])
+    data = serialize_message(message)
+    received = []
+    raw, callback = fast_reader(JointState, received.append)
+    assert raw
+    callback(data)
+    assert received[0].effort == (math.inf, -0.0) and received[0].name == ['front', 'rear']
+    for cut in (0, 3, 10, 30, 60, 90):
+        with pytest.raises(CdrError):
+            read_joint_state(data[:cut])
+        with pytest.raises(RuntimeError, match='deserialize'):
+            callback(data[:cut])
+    assert len(received) == 1
+    # another type is subscribed as before: rclpy makes its message
+    assert fast_reader(Imu, print)[0] and not fast_reader(str, print)[0]
