@@ -29,7 +29,7 @@ stamps = st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(0, 2**32 - 1))
 
 
 def bits(values):
-    """The values' IEEE bits (nan equal to nan of the same payload)."""
+    """Return the IEEE 754 bytes of each value (a nan equals a nan of the same payload)."""
     return [struct.pack('<d', v) for v in values]
 
 

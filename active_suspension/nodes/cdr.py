@@ -26,8 +26,8 @@ raises as a take of them would.
 
 import struct
 
-from rosgraph_msgs.msg import Clock
 from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
 
