@@ -7,6 +7,8 @@ The composed graph: the four nodes in one process (``composed``, ``bringup --com
   beside a recorder process: the bag (read by rosbags) has every topic of the graph, and its
   ``suspension/state`` equals ``suspension simulate`` as the separate processes' does
   (test_graph_lockstep.py, with the same check);
+* on the wall clock (realtime, 10 s at 1 kHz) it takes every step and closes the loop on
+  most of them (what this machine achieves printed);
 * a node of the composed process that raises in a callback is named in the log with its
   traceback and reports ERROR on ``/diagnostics``; the process stops every node and exits
   with ``EXIT_NODE_FAILED``.
@@ -15,6 +17,7 @@ The composed graph: the four nodes in one process (``composed``, ``bringup --com
 
 import os
 from pathlib import Path
+import re
 import subprocess
 import sys
 
@@ -128,3 +131,34 @@ def test_a_node_that_raises_is_reported_and_the_process_fails(tmp_path, launcher
     assert 'injected fault' in reports[-1].message
     # the plant had run: it was stopped, not silently left running or lost
     assert 'graph connected: running' in output
+
+
+@pytest.mark.realtime
+def test_composed_realtime_runs_10s_at_1khz(tmp_path, domain_id):
+    """The composed graph on the wall clock: every step taken, the loop closed on most."""
+    scenario = scenario_copy(PAPER, tmp_path / 'paper_realtime.yaml', {
+        'suspension_plant': {'clock_mode': 'realtime', 'duration': 10.0,
+                             'realtime_max_lag': 30.0, 'command_timeout': 0.2}})
+    logs = tmp_path / 'logs'
+    result = subprocess.run(
+        [SUSPENSION, 'bringup', str(scenario), '--composed', '--mode', 'active',
+         '--domain-id', str(domain_id), '--log-dir', str(logs)],
+        capture_output=True, text=True, timeout=RUN_TIMEOUT, stdin=subprocess.DEVNULL)
+    assert result.returncode == 0, result.stdout + result.stderr
+    log = (logs / 'composed.log').read_text()
+    finished = re.search(r'scenario finished: (\d+) steps in ([0-9.]+) s wall time .*?'
+                         r'(\d+) without a command, (\d+) late, \d+ resends, largest lag '
+                         r'([0-9.]+) ms', log)
+    assert finished, log
+    steps, wall, stale, late, lag = (int(finished.group(1)), float(finished.group(2)),
+                                     int(finished.group(3)), int(finished.group(4)),
+                                     float(finished.group(5)))
+    print(f'composed realtime: {steps} steps in {wall:.3f} s, {late} late, {stale} without '
+          f'a command, largest lag {lag:.1f} ms')
+    # As test_graph_realtime holds the separate processes: every step taken at 30 % of the
+    # rate at least, a fresh command on most steps (one process: each step's messages are
+    # taken in the same wake-up; what this machine achieves is printed).
+    assert steps == 10001
+    assert steps / wall > 300.0
+    assert stale < 0.2 * steps
+    assert processes_on_domain(domain_id) == []

@@ -72,7 +72,7 @@ def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_pa
                  if 'latency' in k or 'rate' in k or 'miss' in k}
         print(f'  {name}: ' + ', '.join(f'{k} = {v}' for k, v in shown.items()))
     # Every step taken, late ones caught up, and the loop closed with a fresh command on
-    # almost every step. The plant steps in a thread of its own to absolute deadlines: on
+    # almost every step. The plant steps on a timer to absolute deadlines: on
     # this 2-core machine with nothing else running it held 963-1000 Hz over the 10 s in
     # most runs (load average 3.3-3.8, the graph's own four processes, which use about the
     # two cores between them; many single steps late, caught up), but 889 Hz inside a full
