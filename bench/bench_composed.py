@@ -20,14 +20,20 @@ discovery not counted), over the steps of the run: milliseconds of CPU per step.
 real-time factor is the plant's own (simulated time over its wall time). Medians and ranges
 over ``--repeat`` rounds.
 
-``python bench/bench_composed.py [--duration S] [--repeat N] [--baseline REV]`` prints the
-table.
+``--realtime``: the same graphs on the wall clock (the plant's ``clock_mode realtime``,
+``command_timeout`` 0.2 s), with the plant's counts: steps started more than a period late,
+steps without a fresh command, the largest lag behind the wall clock. ``--busy``: a process
+keeps one core busy (``while True: pass``) during every run.
+
+``python bench/bench_composed.py [--duration S] [--repeat N] [--baseline REV] [--realtime]
+[--busy]`` prints the table.
 
 """
 
 import argparse
 import os
 from pathlib import Path
+import re
 import statistics
 import subprocess
 import sys
@@ -76,9 +82,17 @@ def run(commands, environment, log_dir):
             time.sleep(0.02)
     finally:
         graph.stop()
-    steps, wall = lockstep_factor(graph.output(graph.plant))
+    plant_log = graph.output(graph.plant)
+    steps, wall = lockstep_factor(plant_log)
     start = start or {}
-    return steps, wall, sum(cpu[name] - start.get(name, 0.0) for name in cpu)
+    return steps, wall, sum(cpu[name] - start.get(name, 0.0) for name in cpu), plant_log
+
+
+def realtime_counts(plant_log):
+    """Return (steps without a command, late steps, largest lag [ms]) of a realtime run."""
+    found = re.search(r'(\d+) without a command, (\d+) late, \d+ resends, largest lag '
+                      r'([0-9.]+) ms', plant_log)
+    return int(found.group(1)), int(found.group(2)), float(found.group(3))
 
 
 def main(argv=None):
@@ -87,47 +101,75 @@ def main(argv=None):
     parser.add_argument('--duration', type=float, default=3.0, help='simulated time [s]')
     parser.add_argument('--repeat', type=int, default=3, help='rounds of the three graphs')
     parser.add_argument('--baseline', default=BASELINE, help='git revision of the baseline')
+    parser.add_argument('--realtime', action='store_true', help='on the wall clock')
+    parser.add_argument('--busy', action='store_true',
+                        help='another process keeps one core busy during the runs')
     args = parser.parse_args(argv)
     assert find_executable('plant') and find_executable('composed'), \
         'install the package first (make venv)'
+    mode = 'realtime' if args.realtime else 'lockstep'
+    plant = ('command_timeout: 0.2', 'realtime_max_lag: 30.0') if args.realtime else ()
     results = {kind: [] for kind in ('baseline', 'separate', 'composed')}
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if args.busy else None
     with tempfile.TemporaryDirectory() as directory:
         directory = Path(directory)
         tree = directory / 'baseline'
         subprocess.run(['git', 'worktree', 'add', '--detach', '--quiet', str(tree),
                         args.baseline], cwd=ROOT, check=True)
         try:
-            file = scenario(directory, args.duration, 'lockstep')
-            separate = node_commands(file, True)
+            file = scenario(directory, args.duration, mode, plant)
+            lockstep = not args.realtime
+            separate = node_commands(file, lockstep)
             kinds = {'baseline': (baseline_commands(separate, tree), tree),
                      'separate': (separate, None),
-                     'composed': (node_commands(file, True, composed=True), None)}
+                     'composed': (node_commands(file, lockstep, composed=True), None)}
             for repeat in range(args.repeat):
                 for kind, (commands, path) in kinds.items():
                     environment = environment_with('lean')
                     if path is not None:
                         environment['PYTHONPATH'] = os.pathsep.join(
                             [str(path)] + [p for p in [environment.get('PYTHONPATH')] if p])
-                    steps, wall, cpu = run(commands, environment,
-                                           directory / f'{kind}_{repeat}')
-                    results[kind].append((steps / wall / 1000.0, 1000.0 * cpu / steps))
+                    steps, wall, cpu, plant_log = run(commands, environment,
+                                                      directory / f'{kind}_{repeat}')
+                    counts = realtime_counts(plant_log) if args.realtime else ()
+                    results[kind].append((steps / wall / 1000.0, 1000.0 * cpu / steps)
+                                         + tuple(counts) + (steps,))
+                    extra = (f', {counts[1]} late, {counts[0]} without a command, largest '
+                             f'lag {counts[2]:.1f} ms' if counts else '')
                     print(f'{kind} {repeat}: real-time factor {steps / wall / 1000.0:.2f}, '
-                          f'{1000.0 * cpu / steps:.3f} ms CPU per step', file=sys.stderr)
+                          f'{1000.0 * cpu / steps:.3f} ms CPU per step{extra}',
+                          file=sys.stderr)
         finally:
             subprocess.run(['git', 'worktree', 'remove', '--force', str(tree)], cwd=ROOT,
                            check=False)
+            if busy is not None:
+                busy.kill()
     steps = int(args.duration * 1000) + 1
-    print(f'\nLockstep, 1 kHz, paper scenario active ({args.duration:g} s, {steps} steps), '
-          f'{os.cpu_count()} cores, {args.repeat} rounds, median (range); CPU of every '
-          'process of the graph per step, start-up not counted:\n')
-    print('| graph | CPU per step [ms] | of the baseline | real-time factor |')
-    print('|---|---|---|---|')
-    base = statistics.median(cpu for _, cpu in results['baseline'])
+    print(f'\n{mode.capitalize()}, 1 kHz, paper scenario active ({args.duration:g} s, '
+          f'{steps} steps), {os.cpu_count()} cores'
+          + (', one kept busy by another process' if args.busy else '')
+          + f', {args.repeat} rounds, median (range); CPU of every process of the graph per '
+          'step, start-up not counted:\n')
+    if args.realtime:
+        print('| graph | CPU per step [ms] | of the baseline | late steps [%] | steps '
+              'without a command [%] | largest lag [ms] |')
+        print('|---|---|---|---|---|---|')
+    else:
+        print('| graph | CPU per step [ms] | of the baseline | real-time factor |')
+        print('|---|---|---|---|')
+    base = statistics.median(values[1] for values in results['baseline'])
     for kind, values in results.items():
-        cpu = [c for _, c in values]
-        factor = [f for f, _ in values]
-        print(f'| {kind} | {median_range(cpu, "{:.3f}")} | '
-              f'{statistics.median(cpu) / base:.2f} | {median_range(factor, "{:.2f}")} |')
+        cpu = [v[1] for v in values]
+        row = f'| {kind} | {median_range(cpu, "{:.3f}")} | {statistics.median(cpu) / base:.2f} |'
+        if args.realtime:
+            late = [100.0 * v[3] / v[5] for v in values]
+            stale = [100.0 * v[2] / v[5] for v in values]
+            lag = [v[4] for v in values]
+            row += (f' {median_range(late, "{:.1f}")} | {median_range(stale, "{:.1f}")} | '
+                    f'{median_range(lag, "{:.0f}")} |')
+        else:
+            row += f' {median_range([v[0] for v in values], "{:.2f}")} |'
+        print(row)
     return 0
 
 
