@@ -100,92 +100,77 @@ class ClockView:
         self.clock = clock
 
 
-class _Cursor:
-    """Reads aligned CDR values from ``data`` from ``offset`` on."""
+_HEADER = struct.Struct('<iII').unpack_from       # stamp.sec, stamp.nanosec, len(frame_id)
+_UINT32 = struct.Struct('<I').unpack_from
+_IMU_VALUES = struct.Struct('<37d').unpack_from   # 3 vectors and 3 covariances, in order
+_CLOCK = struct.Struct('<iI').unpack_from
+#: Readers of n doubles, for the n the graph's messages have (others are not kept).
+_DOUBLES = {count: struct.Struct(f'<{count}d').unpack_from for count in range(17)}
 
-    __slots__ = ('data', 'offset', 'order', 'end')
 
-    def __init__(self, data):
-        if len(data) < 4 or data[0] != 0 or data[1] != 1:
-            raise CdrError('not plain little-endian CDR')
-        self.data, self.offset, self.end = data, 4, len(data)
-        self.order = '<'
+def _header(data):
+    # The encapsulation (plain CDR, little endian) and the std_msgs/Header after it, which
+    # starts every message read here at offset 4; returns the header and the offset after.
+    if len(data) < 16 or data[0] != 0 or data[1] != 1:
+        raise CdrError('not plain little-endian CDR')
+    sec, nanosec, length = _HEADER(data, 4)
+    end = 16 + length
+    if length == 0 or end > len(data) or data[end - 1] != 0:
+        raise CdrError('frame_id without its end')
+    return Header(Stamp(sec, nanosec), data[16:end - 1].decode()), end
 
-    def _align(self, size):
-        # alignment counts from the end of the encapsulation header
-        self.offset += -(self.offset - 4) % size
 
-    def uint32(self):
-        self._align(4)
-        offset = self.offset
-        if offset + 4 > self.end:
-            raise CdrError('cut short')
-        self.offset = offset + 4
-        return struct.unpack_from(self.order + 'I', self.data, offset)[0]
-
-    def time(self):
-        self._align(4)
-        offset = self.offset
-        if offset + 8 > self.end:
-            raise CdrError('cut short')
-        self.offset = offset + 8
-        return Stamp(*struct.unpack_from(self.order + 'iI', self.data, offset))
-
-    def string(self):
-        length = self.uint32()
-        offset = self.offset
-        if length == 0 or offset + length > self.end or self.data[offset + length - 1] != 0:
-            raise CdrError('a string without its end')
-        self.offset = offset + length
-        return bytes(self.data[offset:offset + length - 1]).decode('utf-8')
-
-    def doubles(self, count):
-        if count:
-            self._align(8)
-        offset = self.offset
-        if offset + 8 * count > self.end:
-            raise CdrError('cut short')
-        self.offset = offset + 8 * count
-        return struct.unpack_from(f'{self.order}{count}d', self.data, offset)
-
-    def header(self):
-        stamp = self.time()
-        return Header(stamp, self.string())
+def _count(data, offset):
+    # a uint32 (a length or a count), aligned to 4 from the end of the encapsulation
+    offset += -offset % 4
+    return _UINT32(data, offset)[0], offset + 4
 
 
 def read_joint_state(data):
     """Return a :class:`JointStateView` of serialized ``sensor_msgs/JointState`` bytes."""
-    cursor = _Cursor(data)
-    header = cursor.header()
-    count = cursor.uint32()
-    if count > cursor.end:
+    header, offset = _header(data)
+    size = len(data)
+    count, offset = _count(data, offset)
+    if count > size:
         raise CdrError('more names than bytes')
-    names = [cursor.string() for _ in range(count)]
+    names = []
+    for _ in range(count):
+        length, offset = _count(data, offset)
+        end = offset + length
+        if length == 0 or end > size or data[end - 1] != 0:
+            raise CdrError('a name without its end')
+        names.append(data[offset:end - 1].decode())
+        offset = end
     arrays = []
     for _ in range(3):
-        length = cursor.uint32()
-        if length > cursor.end:
+        count, offset = _count(data, offset)
+        if count == 0:
+            arrays.append(())
+            continue
+        offset += -(offset - 4) % 8
+        end = offset + 8 * count
+        if end > size:
             raise CdrError('more values than bytes')
-        arrays.append(cursor.doubles(length))
+        read = _DOUBLES.get(count)
+        arrays.append(read(data, offset) if read is not None
+                      else struct.unpack_from(f'<{count}d', data, offset))
+        offset = end
     return JointStateView(header, names, *arrays)
 
 
 def read_imu(data):
     """Return an :class:`ImuView` of serialized ``sensor_msgs/Imu`` bytes."""
-    cursor = _Cursor(data)
-    header = cursor.header()
-    orientation = Vector(*cursor.doubles(4))
-    orientation_covariance = cursor.doubles(9)
-    angular_velocity = Vector(*cursor.doubles(3))
-    angular_velocity_covariance = cursor.doubles(9)
-    linear_acceleration = Vector(*cursor.doubles(3))
-    return ImuView(header, orientation, orientation_covariance, angular_velocity,
-                   angular_velocity_covariance, linear_acceleration, cursor.doubles(9))
+    header, offset = _header(data)
+    v = _IMU_VALUES(data, offset + -(offset - 4) % 8)
+    return ImuView(header, Vector(v[0], v[1], v[2], v[3]), v[4:13], Vector(*v[13:16]),
+                   v[16:25], Vector(*v[25:28]), v[28:37])
 
 
 def read_clock(data):
     """Return a :class:`ClockView` of serialized ``rosgraph_msgs/Clock`` bytes."""
-    return ClockView(_Cursor(data).time())
+    if len(data) < 12 or data[0] != 0 or data[1] != 1:
+        raise CdrError('not plain little-endian CDR')
+    return ClockView(Stamp(*_CLOCK(data, 4)))
 
 
 #: The message types read here, and their readers.
