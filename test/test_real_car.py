@@ -51,6 +51,8 @@ SEDAN = ROOT / 'config' / 'sedan_iso_c.yaml'
 REAL_CAR = ROOT / 'config' / 'real_car.yaml'
 SUSPENSION = Path(os.environ.get('VIRTUAL_ENV', ROOT / '.venv')) / 'bin' / 'suspension'
 DURATION = 0.5      # [s] of simulated time recorded
+#: Most steps the replay sends ahead of the commands it has received.
+IN_FLIGHT = 50
 #: The car's joint names (a joint_state_broadcaster's: every joint, its own order).
 CAR_JOINTS = ('front_strut', 'rear_strut', 'front_actuator', 'rear_actuator')
 #: The forward command controller's joints, in its order (rear first, on purpose).
@@ -211,7 +213,13 @@ def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
 
     names = ('wheel_front_left',) + CAR_JOINTS
     original_stamp = {}     # the replay's stamp (the wall clock as it is sent) -> the run's
-    for stamp in sorted(imus):
+    for sent, stamp in enumerate(sorted(imus)):
+        # At most IN_FLIGHT steps ahead of the commands: a best-effort reader that falls
+        # further behind than its history (100 in realtime) loses the oldest, as a car's
+        # estimator would on a machine this loaded (468 of 501 steps seen in a full test
+        # run on a loaded machine without this)
+        assert wait_for(lambda: len(command_topic.messages) >= sent - IN_FLIGHT, 30.0), \
+            f'{len(command_topic.messages)} commands after {sent} steps'
         imu_message_, suspension = imus[stamp], struts[stamp]
         now = time.time_ns()
         original_stamp[now] = stamp

@@ -194,7 +194,11 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
     assert all(list(m.name) == ['front', 'center', 'rear', 'pitch'] for m in states)
     profiles = decoded[f'{NAMESPACE}/road/profile']
     profile_stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in profiles]
-    assert set(profile_stamps) == set(profile.stamps)       # every sample the node sent
+    # every sample the node sent, as the test's own subscription saw them; the bag may hold
+    # look-ahead samples past the last tick that the test's subscription, spun in a
+    # thread of a loaded test process, had not taken when the node stopped (seen: three)
+    assert set(profile.stamps) <= set(profile_stamps)
+    assert all(stamp > ticks[-1] for stamp in set(profile_stamps) - set(profile.stamps))
     assert sorted(set(profile_stamps))[:len(ticks)] == ticks.tolist()   # then the look-ahead
     profiles = sorted(dict(zip(profile_stamps, profiles)).items())
     profiles = [m for _, m in profiles]
