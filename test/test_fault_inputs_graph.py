@@ -241,7 +241,7 @@ def realtime_step_scenario(tmp_path, name):
         'road_profile': {'profile': 'step', 'step.height': 0.05, 'step.start_distance': -10.0},
         'suspension_plant': {'clock_mode': 'realtime', 'duration': 120.0,
                              # a fault test, not a timing one: room for a loaded machine
-                             'realtime_max_lag': 30.0,
+                             'realtime_max_lag': 30.0, 'realtime_max_late': 1.0,
                              'command_timeout': 1.0},
         'bump_estimator': STALE_PARAMETERS, 'suspension_controller': STALE_PARAMETERS})
 

@@ -196,7 +196,7 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
         'road_profile': {'profile': 'step', 'step.height': 0.05, 'step.start_distance': -10.0},
         'suspension_plant': {'clock_mode': 'realtime', 'duration': 120.0,
                              # a fault test, not a timing one: room for a loaded machine
-                             'realtime_max_lag': 30.0,
+                             'realtime_max_lag': 30.0, 'realtime_max_late': 1.0,
                              'command_timeout': COMMAND_TIMEOUT,
                              'actuator': {'max_force': MAX_FORCE, 'max_rate': MAX_RATE}}})
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)

@@ -83,7 +83,7 @@ def test_loss_and_jitter_degrade_the_realtime_loop_gracefully(launcher, probe, t
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': DURATION,
                              # a fault test, not a timing one: room for a loaded machine
-                             'realtime_max_lag': 30.0,
+                             'realtime_max_lag': 30.0, 'realtime_max_late': 1.0,
                              'command_timeout': 0.05},
         'road_profile': {'pulse.start_distance': BUMP_AT}})
     passive = simulate(scenario, mode='passive').summary['peak_abs']

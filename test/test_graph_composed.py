@@ -138,7 +138,8 @@ def test_composed_realtime_runs_10s_at_1khz(tmp_path, domain_id):
     """The composed graph on the wall clock: every step taken, the loop closed on most."""
     scenario = scenario_copy(PAPER, tmp_path / 'paper_realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': 10.0,
-                             'realtime_max_lag': 30.0, 'command_timeout': 0.2}})
+                             'realtime_max_lag': 30.0, 'command_timeout': 0.2,
+                             'realtime_max_late': 1.0}})   # printed, not held here
     logs = tmp_path / 'logs'
     result = subprocess.run(
         [SUSPENSION, 'bringup', str(scenario), '--composed', '--mode', 'active',

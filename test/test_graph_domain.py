@@ -199,7 +199,7 @@ def test_nodes_on_sim_time_without_a_clock_say_so_and_the_run_is_not_trusted(
     # like a result with exit 0 before.
     scenario = scenario_copy(PAPER, tmp_path / 'realtime.yaml', {
         'suspension_plant': {'clock_mode': 'realtime', 'duration': 4.0,
-                             'realtime_max_lag': 30.0}})
+                             'realtime_max_lag': 30.0, 'realtime_max_late': 1.0}})
     nodes = {name: launcher.start(name, scenario, {'use_sim_time': True})
              for name in ('road_profile', 'estimator', 'controller')}
     plant = launcher.start('plant', scenario)

@@ -32,6 +32,8 @@ def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_pa
                              # the test reports the lag (a loaded machine falls
                              # behind at times); a plant that stops for it fails it
                              'realtime_max_lag': 30.0,
+                             # nor one with many steps late (reported, printed)
+                             'realtime_max_late': 1.0,
                              # a command older than this is not applied (nor
                              # after this long without one): room for a loaded machine
                              'command_timeout': 0.2}})

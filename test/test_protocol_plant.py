@@ -257,6 +257,26 @@ def test_realtime_steps_with_the_newest_inputs_and_goes_passive_on_stale_command
     assert plant.rejected_reasons['road/profile'] == {'stamp': 2}
 
 
+def test_a_realtime_run_with_more_late_steps_than_realtime_max_late_is_untrusted():
+    plant, _, _ = make_plant(lockstep=False, steps=100)
+    plant.max_late = PLANT_PARAMS.validate({})['realtime_max_late']      # the default, 1 %
+    assert plant.max_late == 0.01
+    assert plant.start_realtime(0.0)
+    clock = 10 ** 9
+    plant.command(clock, np.ones(2), 0.0, clock)
+    for k in range(100):
+        # on time, but for steps 10 and 50: each started 1.5 periods after its deadline
+        late = 1.5e-3 if k in (10, 50) else 0.0
+        plant.realtime_step(k * 1e-3 + late, clock + k * MS)
+        plant.command(clock + k * MS, np.ones(2), k * 1e-3 + late, clock + k * MS)
+    assert plant.phase is Phase.FINISHED and plant.late_steps == 2
+    reasons = plant.untrusted()
+    assert len(reasons) == 1 and reasons[0].startswith(
+        '2 of 100 steps (2.0 %) started more than a period late (realtime_max_late 0.01)')
+    plant.max_late = 0.02       # two late steps in a hundred: a result again
+    assert plant.untrusted() == []
+
+
 class ReportingGraph(Graph):
     """A graph that counts the plant's out-of-period status reports."""
 

@@ -75,6 +75,12 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
           'long ago and not yet run) before it stops the run with an error: a machine too '
           'slow for rate_hz would otherwise drive a road that no longer matches the '
           'simulated time [s]', 0.001, 3600.0, read_only=True),
+    Param('realtime_max_late', float, 0.01,
+          'Realtime mode: the largest share of the steps that may start more than a period '
+          'after their deadline (caught up with the newest road sample, so the road passes '
+          'faster than it drives and the loop delays are not the scenario\'s) for the run '
+          'to count: beyond it the run ends untrusted (exit code 3), the share named '
+          '[fraction of steps]', 0.0, 1.0, read_only=True),
     Param('input_max_ahead', float, 0.1,
           'A road sample or command stamped further ahead than this of the plant (lockstep: '
           'of its step, and at least 100 steps, for the road look-ahead and pipelined '

@@ -202,7 +202,7 @@ class PlantNode(Node):
             p['command_timeout'], StampWindow(p['input_max_ahead'], p['input_max_age']),
             graph=self, outbox=self.outbox, log=self.log,
             wait_for_recorder=p['wait_for_recorder'], now=time.monotonic(), guard=self.guard,
-            max_lag=p['realtime_max_lag'])
+            max_lag=p['realtime_max_lag'], max_late=p['realtime_max_late'])
         self.plant = plant
         self.road_client = self.road_request = None
         self.protocol.road_linear = lockstep and p['road_model'] == 'linear'

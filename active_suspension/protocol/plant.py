@@ -111,13 +111,16 @@ class PlantProtocol:
         Lockstep: wait up to :data:`RECORDER_START_TIMEOUT` for a recorder's first report.
     now : float
         Wall time of creation.
+    max_lag, max_late : float
+        Realtime: the lag behind the wall clock that stops the run [s]; the share of late
+        steps beyond which the run is not trusted (:meth:`untrusted`).
 
     """
 
     def __init__(self, core, steps, rate_hz, lockstep, sensor_steps, actuator_steps,
                  command_timeout, window: StampWindow, graph, outbox, log,
                  wait_for_recorder=False, now=0.0, road_table=None, guard=None,
-                 max_lag=1.0):
+                 max_lag=1.0, max_late=1.0):
         self.core, self.steps, self.rate_hz = core, int(steps), float(rate_hz)
         # lockstep: the road of each step from the configured profile (a RoadInput), the
         # road/profile samples its check
@@ -175,6 +178,7 @@ class PlantProtocol:
         self.guard.on_foreign = self._foreign
         self.conflict_steps = 0     # realtime: steps at zero force for a command conflict
         self.max_lag = float(max_lag)   # realtime: how far behind the wall clock [s]
+        self.max_late = float(max_late)  # realtime: largest share of late steps
         self.lag = 0.0                  # realtime: the largest lag seen [s]
         self.behind = False             # realtime: stopped for falling behind
         self.inputs = {ROAD: InputStatistics(self.dt), COMMAND: InputStatistics(self.dt)}
@@ -495,8 +499,9 @@ class PlantProtocol:
 
         Foreign publishers on an input (either mode); in lockstep, steps that went on with
         zero force for want of their command; in realtime, no command in the whole run, or
-        a plant that fell more than ``realtime_max_lag`` behind the wall clock. A realtime
-        fallback to zero force is what a car does and is reported, not a reason.
+        a plant that fell more than ``realtime_max_lag`` behind the wall clock, or more than
+        ``max_late`` of the steps late (started more than a period after their deadline). A
+        realtime fallback to zero force is what a car does and is reported, not a reason.
 
         """
         reasons = []
@@ -510,6 +515,13 @@ class PlantProtocol:
         if not self.lockstep and self.latest_command is None and self.step > 0:
             reasons.append('no actuator/command in the whole run (a controller on '
                            'use_sim_time without /clock? a controller not running?)')
+        if not self.lockstep and self.step and self.late_steps > self.max_late * self.step:
+            reasons.append(
+                f'{self.late_steps} of {self.step} steps '
+                f'({100.0 * self.late_steps / self.step:.1f} %) started more than a period '
+                f'late (realtime_max_late {self.max_late:g}): this machine did not keep '
+                f'{self.rate_hz:g} Hz, and a late step drives on with the newest road sample '
+                '(lockstep runs at any speed)')
         if self.behind:
             reasons.append(f'stopped {self.lag:.3f} s behind the wall clock at step '
                            f'{self.step} of {self.steps}')
