@@ -21,10 +21,12 @@ from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import LAWS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import flatten
+from active_suspension.road.iso8608 import Iso8608Road
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
+from active_suspension.sim import batch_road
 from active_suspension.sim.batch import simulate_batch
-from active_suspension.sim.offline import simulate
+from active_suspension.sim.offline import plant_road, run_setup, simulate
 import numpy as np
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
@@ -150,3 +152,63 @@ def test_points_with_limits_leave_the_batch(monkeypatch):
     assert calls == points
     for run, point in zip(runs, points):
         assert_same_run(run, simulate(scenario, 'active', point))
+
+
+def test_bessel_functions_against_scipy():
+    """Miller's recurrence: J_m(x) to 4e-16 absolute (|J_m| <= 1) against scipy.special.jv."""
+    from scipy.special import jv
+    x = np.array([1e-3, 0.05, 0.5, 2.0, 9.0, 13.5, 30.0])
+    orders = np.arange(60)
+    np.testing.assert_allclose(batch_road.bessel_j(len(orders), x), jv(orders[:, None], x),
+                               rtol=0, atol=4e-16)
+
+
+def test_iso_roads_sampled_together_against_their_sinusoids():
+    """
+    Every road of a batch, against its sinusoids summed directly and its own sample_offsets.
+
+    Against the direct sum, to the rounding of the angles both share (up to 1e-16 of 4e3
+    rad per sinusoid over 200 m: measured 1.4e-14 of the peak height, 2.2e-13 of the peak
+    slope, as sample_offsets'): 5e-14 and 5e-13. Against sample_offsets, whose anchors'
+    angles are the same numbers: 3e-14 of the peaks (measured 3e-15 and 8e-15). Before the
+    road's start (the rear axle, 2.6 m behind, and a start at 3 m) both are zero.
+
+    """
+    speed, dt, steps = 20.0, 1e-3, 10001
+    distance = speed * dt * np.arange(0, steps, 37)
+    axles = np.stack([distance, distance - 2.6], axis=1)
+    offsets = speed * dt * np.concatenate([[0.0], batch_road.HOLD_NODES])
+    for start in (0.0, 3.0):
+        profiles = [Iso8608Road('C', seed=seed, frequency_count=1000, start_distance=start)
+                    for seed in (0, 1)]
+        heights, slopes = batch_road.sample_iso_roads(profiles, axles, offsets)
+        assert heights.shape == axles.shape + offsets.shape + (2,)
+        for k, profile in enumerate(profiles):
+            height, slope = heights[..., k], slopes[..., k]
+            direct = profile.sample(axles[..., None] + offsets)
+            own = profile.sample_offsets(axles, offsets)
+            for got, truth, reference, tolerance in ((height, direct[0], own[0], 5e-14),
+                                                     (slope, direct[1], own[1], 5e-13)):
+                scale = np.max(np.abs(truth))
+                np.testing.assert_allclose(got, truth, rtol=0, atol=tolerance * scale)
+                np.testing.assert_allclose(got, reference, rtol=0, atol=3e-14 * scale)
+            before = axles[..., None] + offsets < start - 1e-9
+            assert before.any() and not np.any(height[before]) and not np.any(slope[before])
+
+
+def test_batch_roads_equal_plant_road():
+    """ISO roads of two speeds and a pulse road: each equals its own plant_road."""
+    scenario = load_scenario(SEDAN)
+    params = []
+    for overrides in ({'iso8608.seed': 3}, {'iso8608.seed': 4}, {'iso8608.seed': 3},
+                      {'iso8608.seed': 4, 'speed': 12.5}, {'profile': 'pulse'}):
+        point = _short(1.0, road_profile=overrides)
+        params.append(run_setup(scenario, point).road_params)
+    plant = run_setup(scenario, _short(1.0)).plant
+    for road, road_params in zip(batch_road.batch_roads(plant, params, 1.0), params):
+        reference = plant_road(plant, road_params, 1.0)
+        for name in ('height', 'rate', 'forcing', 'coefficients', 'end_jumps'):
+            expected = getattr(reference, name)
+            np.testing.assert_allclose(getattr(road, name), expected, rtol=0,
+                                       atol=1e-13 * np.max(np.abs(expected)), err_msg=name)
+        assert road.pieces.keys() == reference.pieces.keys()

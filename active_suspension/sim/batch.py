@@ -22,6 +22,7 @@ from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matric
 from active_suspension.scenario import load_scenario, Scenario
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               StackedMatrix)
+from active_suspension.sim.batch_road import batch_roads
 from active_suspension.sim.closed_loop import LoopConfig
 from active_suspension.sim.offline import (finish_run, passive_response, plant_road, run_setup,
                                            simulate)
@@ -128,17 +129,21 @@ def _road_key(point):
     return (id(point.plant), point.duration, repr(sorted(point.road_params.items())))
 
 
-class _Roads:
-    """The roads of a batch, each computed once for the points that share it."""
-
-    def __init__(self):
-        self._roads = {}
-
-    def __call__(self, point):
-        key = _road_key(point)
-        if key not in self._roads:
-            self._roads[key] = plant_road(point.plant, point.road_params, point.duration)
-        return self._roads[key]
+def _roads(points):
+    """Set each point's road: ``plant_road``'s, once for the points that share it."""
+    unique = {}
+    for point in points:
+        unique.setdefault(_road_key(point), point)
+    by_plant = {}
+    for key, point in unique.items():
+        by_plant.setdefault((id(point.plant), point.duration), []).append(key)
+    roads = {}
+    for keys in by_plant.values():
+        first = unique[keys[0]]
+        params = [unique[key].road_params for key in keys]
+        roads.update(zip(keys, batch_roads(first.plant, params, first.duration)))
+    for point in points:
+        point.road = roads[_road_key(point)]
 
 
 def _response(point, x, u):
@@ -161,9 +166,7 @@ def _passive_run(point):
 
 def _active_runs(points):
     """Run points of one structure as one batch; return their Runs in order."""
-    roads = _Roads()
-    for point in points:
-        point.road = roads(point)
+    _roads(points)
     history = _closed_loop(points)
     runs = []
     for p, point in enumerate(points):

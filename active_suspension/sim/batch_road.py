@@ -1,0 +1,284 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The roads of a batch: ISO 8608 roads sampled on one grid, together.
+
+:func:`batch_roads` returns, for each point, the :class:`RoadInput` that
+:func:`~active_suspension.sim.offline.plant_road` returns for it. The ISO 8608 roads of
+points that drive the same grid (speed, wheelbase, start, step, duration) are sampled at
+once by :func:`sample_iso_roads`: a Chebyshev series per anchor instead of
+:meth:`~active_suspension.road.iso8608.Iso8608Road.sample_offsets`' Taylor series, the
+same anchors' angles, the series of every point evaluated at the shared sample positions
+by one batched matrix product. The rest of each road (its hold, forcing, breakpoints) is
+:func:`~active_suspension.model.road_input.road_input`'s own.
+
+"""
+
+import math
+
+from active_suspension.model.road_input import HOLD_NODES, road_input
+from active_suspension.road import profile_from_params
+from active_suspension.road.iso8608 import ANCHOR_PHASE, FINE_ANCHORS, Iso8608Road, MAX_ANGLE
+from active_suspension.road.profiles import _on_interval
+import numpy as np
+
+#: Roads whose coefficients are computed at once (memory: 8 (C 2N) bytes each, 2 MB for
+#: the sedan's ISO road over 200 m).
+_PROFILE_BLOCK = 16
+
+#: Truncation of the Chebyshev series of a sinusoid over an anchor: the first coefficient
+#: left out, times the square of its order (the slope's series), below this of its
+#: amplitude.
+TRUNCATION = 1e-17
+
+
+def batch_roads(plant, road_params, duration):
+    """
+    Return ``plant_road(plant, params, duration)`` for each ``params`` of ``road_params``.
+
+    Equal to it to rounding: an ISO 8608 road sampled with the others of its grid differs
+    from its own :meth:`sample_offsets` by the rounding of its series (about 1e-14 of the
+    peak height and slope, test_batch_road.py); every other road is ``road_input``'s.
+
+    """
+    profiles = [profile_from_params(params) for params in road_params]
+    roads = [None] * len(profiles)
+    groups = {}
+    for i, (params, profile) in enumerate(zip(road_params, profiles)):
+        if type(profile) is Iso8608Road:
+            key = (float(params['speed']), params['wheelbase'], params['initial_distance'],
+                   profile.start_distance, _spacing(profile))
+            groups.setdefault(key, []).append(i)
+        else:
+            roads[i] = road_input(plant, profile, params['speed'], params['wheelbase'],
+                                  params['initial_distance'], duration)
+    for (speed, wheelbase, initial, _, _), members in groups.items():
+        distances, offsets = road_grid(plant, speed, wheelbase, initial, duration)
+        sampled = sample_iso_roads([profiles[i] for i in members], distances, offsets)
+        for k, i in enumerate(members):
+            profile = profiles[i]
+            if sampled is not None:
+                profile = _Presampled(profile, distances, offsets, sampled[0][..., k],
+                                      sampled[1][..., k])
+            roads[i] = road_input(plant, profile, speed, wheelbase, initial, duration)
+    return roads
+
+
+def road_grid(plant, speed, wheelbase, initial_distance, duration):
+    """Return the axle distances (T, 2) and offsets (5,) ``road_input`` samples a road at."""
+    dt = plant.dt
+    steps = int(round(duration / dt)) + 1
+    t = np.arange(0, steps) * dt
+    speed = float(speed)
+    distances = initial_distance + speed * t
+    axle_distances = np.stack([distances, distances - wheelbase], axis=1)
+    offsets = speed * dt * np.concatenate([[0.0], HOLD_NODES])
+    return axle_distances, offsets
+
+
+class _Presampled:
+    """A profile whose samples on one grid are known: ``road_input`` reads them."""
+
+    def __init__(self, profile, distances, offsets, heights, slopes):
+        self._profile = profile
+        self._grid = (distances, offsets)
+        self._samples = (heights, slopes)
+
+    def sample_offsets(self, distance, offsets):
+        """Return the known samples on their grid, else the profile's own."""
+        if np.array_equal(distance, self._grid[0]) and np.array_equal(offsets, self._grid[1]):
+            return self._samples
+        return self._profile.sample_offsets(distance, offsets)
+
+    def sample(self, distance):
+        """Return the profile's :meth:`sample`."""
+        return self._profile.sample(distance)
+
+    def breakpoints(self, low, high):
+        """Return the profile's :meth:`breakpoints`."""
+        return self._profile.breakpoints(low, high)
+
+
+def _spacing(profile):
+    """Return the fine anchor spacing of ``Iso8608Road.sample_offsets`` [m]."""
+    return 2.0 ** math.floor(math.log2(ANCHOR_PHASE / float(np.max(profile._wavenumbers))))
+
+
+def sample_iso_roads(profiles, distance, offsets):
+    """
+    Return height and slope of each road at ``distance[..., None] + offsets``.
+
+    Parameters
+    ----------
+    profiles : list of Iso8608Road
+        Roads of one ``start_distance`` and anchor spacing (:func:`batch_roads`' groups).
+    distance : ndarray
+        Distances [m].
+    offsets : ndarray, shape (S,)
+        Offsets [m] added to each.
+
+    Returns
+    -------
+    (ndarray, ndarray) or None
+        Heights and slopes, shape ``distance.shape + (S, P)`` (the roads last); None where
+        ``sample_offsets`` would evaluate its sinusoids directly (beyond ``MAX_ANGLE``).
+
+    Notes
+    -----
+    ``sample_offsets``' coarse anchors ``c`` (``FINE_ANCHORS`` of its fine ones, angles
+    ``A_ci = 2 pi n_i c D + phi_i`` computed as it does) each cover the samples ``x`` of
+    their fine anchors, ``x = mid + half t``, ``-1 <= t <= 1``; with Jacobi-Anger::
+
+        cos(A + w mid + w half t) = Re e^(i (A + w mid)) sum_m eps_m i^m J_m(w half) T_m(t)
+
+        r(x) = sum_m T_m(t) sum_i a_i eps_m J_m(w_i half) cos(A_ci + w_i mid + m pi / 2)
+
+    (``eps_0 = 1``, else 2), truncated where :data:`TRUNCATION` says (its terms are
+    bounded by the amplitudes, with no cancellation of large terms as in a Taylor series).
+    The coefficients of every anchor of a road are one matrix product of the anchors'
+    ``[cos A, sin A]``; the ``T_m`` and ``T_m'`` at the samples are the same for every
+    road of the grid, so the series of all roads at the samples of an anchor are one
+    matrix product.
+
+    """
+    distance = np.asarray(distance, dtype=float)
+    shift = np.asarray(offsets, dtype=float).ravel()
+    flat = distance.ravel()
+    count = len(profiles)
+    shape = distance.shape + shift.shape + (count,)
+    height = np.zeros((flat.size, shift.size, count))
+    slope = np.zeros((flat.size, shift.size, count))
+    start = profiles[0].start_distance
+    if not flat.size:
+        return height.reshape(shape), slope.reshape(shape)
+    reach = np.max(np.abs(flat - start)) + np.max(np.abs(shift))
+    if max(float(np.max(p._wavenumbers)) for p in profiles) * reach > MAX_ANGLE:
+        return None
+    on = _on_interval(flat[:, None] + shift, start)
+    rows = np.flatnonzero(np.any(on, axis=1))
+    if rows.size:
+        local = flat[rows] - start
+        spacing = _spacing(profiles[0])
+        anchor = np.floor(local / spacing)
+        first = int(anchor.min())
+        coarse_index = (anchor.astype(np.int64) - first) // FINE_ANCHORS
+        coarse = first + np.arange(int(coarse_index.max()) + 1) * FINE_ANCHORS
+        x = (local - coarse[coarse_index] * spacing)[:, None] + shift       # (R, S) [m]
+        low, high = float(np.min(shift)), FINE_ANCHORS * spacing + float(np.max(shift))
+        mid, half = 0.5 * (low + high), 0.5 * (high - low)
+        beta = max(float(np.max(p._wavenumbers)) for p in profiles) * half
+        order = chebyshev_order(beta)
+        values, derivatives = _chebyshev((x - mid).ravel() / half, order)
+        pair_anchor = np.repeat(coarse_index, shift.size)
+        basis, where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
+        coefficients = np.concatenate([
+            _coefficients(profiles[k:k + _PROFILE_BLOCK], coarse * spacing, mid, half, order)
+            for k in range(0, count, _PROFILE_BLOCK)], axis=-1)        # (C, M, P)
+        series = np.matmul(basis, coefficients)                      # (C, 2 slots, P)
+        slots = basis.shape[1] // 2
+        at_start = np.array([p._height_at_start for p in profiles])
+        height[rows] = (series[where[0], where[1]] - at_start).reshape(
+            rows.size, shift.size, count)
+        slope[rows] = (series[where[0], where[1] + slots] / half).reshape(
+            rows.size, shift.size, count)
+        height[~on] = 0.0
+        slope[~on] = 0.0
+    return height.reshape(shape), slope.reshape(shape)
+
+
+def chebyshev_order(beta, tolerance=TRUNCATION):
+    """Return M with ``(beta / 2)^M / M! M^2 < tolerance`` (bounds ``|J_M(beta)| M^2``)."""
+    order, term = 0, 1.0
+    while order <= beta or term * max(order, 1) ** 2 >= tolerance:
+        order += 1
+        term *= 0.5 * beta / order
+    return order + 1
+
+
+def _chebyshev(t, order):
+    """Return ``T_m(t)`` and ``T_m'(t) = m U_(m-1)(t)``, shape (len(t), order)."""
+    values = np.empty((order, len(t)))
+    derivatives = np.empty((order, len(t)))
+    values[0], derivatives[0] = 1.0, 0.0
+    if order > 1:
+        values[1], derivatives[1] = t, 1.0
+    u_previous, u = np.ones_like(t), 2.0 * t                # U_0, U_1
+    for m in range(2, order):
+        values[m] = 2.0 * t * values[m - 1] - values[m - 2]
+        derivatives[m] = m * u
+        u_previous, u = u, 2.0 * t * u - u_previous
+    return values.T, derivatives.T
+
+
+def _by_anchor(pair_anchor, anchors, values, derivatives):
+    """
+    Arrange the sample rows by anchor: ``basis`` (anchors, 2 slots, order), ``where``.
+
+    Anchor ``c``'s rows ``basis[c, :slots]`` are ``T_m`` and ``basis[c, slots:]`` are
+    ``T_m'`` of its samples (zero rows pad), sample ``j`` at ``(where[0][j], where[1][j])``.
+
+    """
+    order = np.argsort(pair_anchor, kind='stable')
+    counts = np.bincount(pair_anchor, minlength=anchors)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    slot = np.empty(len(pair_anchor), dtype=np.int64)
+    slot[order] = np.arange(len(pair_anchor)) - starts[pair_anchor[order]]
+    slots = int(counts.max())
+    basis = np.zeros((anchors, 2 * slots, values.shape[1]))
+    basis[pair_anchor, slot] = values
+    basis[pair_anchor, slot + slots] = derivatives
+    return basis, (pair_anchor, slot)
+
+
+def _coefficients(profiles, anchors, mid, half, order):
+    """Return the Chebyshev coefficients (C, M, P) of roads about each anchor [m]."""
+    w = np.array([p._wavenumbers for p in profiles])                # (P, N)
+    angle = anchors[None, :, None] * w[:, None, :]
+    angle += np.array([p.phases for p in profiles])[:, None, :]
+    phases = np.concatenate([np.cos(angle), np.sin(angle)], axis=2)   # (P, C, 2N)
+    m = np.arange(order)
+    weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
+    weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
+    weight[:, 1:] *= 2.0                                            # (P, M, N)
+    turn = w * mid
+    cos_t, sin_t = np.cos(turn)[:, None], np.sin(turn)[:, None]
+    quarter_cos = np.array([1.0, 0.0, -1.0, 0.0])[m % 4][:, None]
+    quarter_sin = np.array([0.0, 1.0, 0.0, -1.0])[m % 4][:, None]
+    # cos(A + t + m pi/2) = cos A cos(t + m pi/2) - sin A sin(t + m pi/2)
+    on_cos = weight * (cos_t * quarter_cos - sin_t * quarter_sin)
+    on_sin = -weight * (sin_t * quarter_cos + cos_t * quarter_sin)
+    matrix = np.concatenate([on_cos, on_sin], axis=2).transpose(0, 2, 1)   # (P, 2N, M)
+    return np.matmul(phases, matrix).transpose(1, 2, 0)
+
+
+def bessel_j(count, x):
+    """
+    Return the Bessel functions ``J_m(x)``, ``m = 0 .. count - 1``, shape (count, len(x)).
+
+    Miller's backward recurrence ``J_(k-1) = (2 k / x) J_k - J_(k+1)`` from an order well
+    above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``.
+
+    """
+    x = np.asarray(x, dtype=float)
+    start = count + int(math.sqrt(160.0 * count)) + int(np.max(x)) + 2
+    start += start % 2
+    result = np.zeros((count, x.size))
+    above = np.zeros(x.size)
+    current = np.full(x.size, 1e-30)
+    total = 2.0 * current
+    filled = count
+    for k in range(start, 0, -1):
+        above, current = current, (2.0 * k / x) * current - above      # J_(k-1)
+        if k - 1 < count:
+            result[k - 1] = current
+            filled = k - 1
+        if k - 1 == 0:
+            total += current
+        elif (k - 1) % 2 == 0:
+            total += 2.0 * current
+        big = np.abs(current) > 1e100
+        if big.any():
+            scale = np.where(big, 1e-100, 1.0)
+            current, above, total = current * scale, above * scale, total * scale
+            result[filled:] *= scale
+    return result / total
