@@ -17,11 +17,11 @@ from active_suspension.control.laws import make_law
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
-from active_suspension.model.road_input import RoadResponse
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               StackedMatrix)
+from active_suspension.sim.batch_columns import batch_state_columns
 from active_suspension.sim.batch_road import batch_roads
 from active_suspension.sim.closed_loop import LoopConfig
 from active_suspension.sim.offline import (finish_run, passive_response, plant_road, run_setup,
@@ -146,16 +146,17 @@ def _roads(points):
         point.road = roads[_road_key(point)]
 
 
-def _response(point, x, u):
-    """Return the response ``run_closed_loop`` makes of ``x``, ``u`` (work follows the road)."""
-    plant = point.plant
-    return RoadResponse(np.arange(len(x)) * plant.dt, x, u, plant, point.road)
+class _Flags:
+    """What ``finish_run`` reads of a batched point's response: times and actuator flags."""
+
+    def __init__(self, t, saturated, rate_limited):
+        self.t, self.saturated, self.rate_limited = t, saturated, rate_limited
 
 
-def _finish(point, response, counts, mode):
+def _finish(point, response, counts, mode, columns=None):
     """Return the Run of a point's response: columns and summary as ``simulate`` makes them."""
     return finish_run(point.plant, point.loop, response, point.road.height, counts, mode,
-                      point.controller_params['law'])
+                      point.controller_params['law'], columns)
 
 
 def _passive_run(point):
@@ -167,21 +168,33 @@ def _passive_run(point):
 def _active_runs(points):
     """Run points of one structure as one batch; return their Runs in order."""
     _roads(points)
-    history = _closed_loop(points)
-    runs = []
+    x, u, saturated, rate_limited = _closed_loop(points)
+    columns = [None] * len(points)
+    by_plant = {}
     for p, point in enumerate(points):
-        x, u, saturated, rate_limited = (array[p] for array in history)
-        response = _response(point, x, u)
-        response.saturated, response.rate_limited = saturated, rate_limited
-        steps = len(x)
+        by_plant.setdefault(id(point.plant), []).append(p)
+    for members in by_plant.values():
+        plant = points[members[0]].plant
+        chunk = slice(members[0], members[-1] + 1) if _contiguous(members) else members
+        for p, point_columns in zip(members, batch_state_columns(
+                plant, x[chunk], u[chunk], [points[p].road for p in members])):
+            columns[p] = point_columns
+    runs = []
+    steps = x.shape[1]
+    for p, point in enumerate(points):
+        response = _Flags(columns[p]['t'], saturated[p], rate_limited[p])
         counts = {'steps': steps, 'actuator': {}}
         for k, axle in enumerate(AXLES):
-            sat, rate = int(saturated[:, k].sum()), int(rate_limited[:, k].sum())
+            sat, rate = int(saturated[p, :, k].sum()), int(rate_limited[p, :, k].sum())
             counts['actuator'][axle] = {
                 'saturated_steps': sat, 'saturated_fraction': sat / steps,
                 'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
-        runs.append(_finish(point, response, counts, 'active'))
+        runs.append(_finish(point, response, counts, 'active', columns[p]))
     return runs
+
+
+def _contiguous(members):
+    return members[-1] - members[0] + 1 == len(members)
 
 
 def _closed_loop(points):

@@ -223,10 +223,17 @@ def run_setup(scenario: Scenario, overrides=None, plants=None) -> RunSetup:
     return RunSetup(road_params, plant_params, controller_params, plant, loop)
 
 
-def finish_run(plant, loop, response, road_height, counts, mode, law) -> Run:
-    """Return the :class:`Run` of a response: its columns, actuator flags and summary."""
+def finish_run(plant, loop, response, road_height, counts, mode, law, columns=None) -> Run:
+    """
+    Return the :class:`Run` of a response: its columns, actuator flags and summary.
+
+    ``columns``, when given, are the response's :func:`state_columns` (computed with
+    others, :mod:`active_suspension.sim.batch_columns`); they are used as they are.
+
+    """
     t = response.t
-    columns = state_columns(plant, response, road_height)
+    if columns is None:
+        columns = state_columns(plant, response, road_height)
     if np.isfinite(loop.max_force) or np.isfinite(loop.max_rate):
         for k, axle in enumerate(AXLES):
             for name in ('saturated', 'rate_limited'):

@@ -1,0 +1,216 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The columns of many runs of one plant at once: :func:`state_columns` with a batch axis.
+
+:func:`batch_state_columns` returns, for states ``x[p]`` and inputs ``u[p]`` of the points
+of one plant, what :func:`~active_suspension.sim.offline.state_columns` returns for each
+point's :class:`~active_suspension.model.road_input.RoadResponse`, equal to rounding: the
+same linear rows and quadratic forms of ``w = [x; u]``, applied to the stacked points as
+one matrix product each; only the columns are computed (not every output of the model).
+Linear runs only (no physical limits: those points leave the batch).
+
+"""
+
+from active_suspension.metrics.summary import COLUMNS, TIRE_COLUMNS, WHEEL_COLUMNS
+from active_suspension.model.road_input import _work_matrices, road_work, RoadHold
+from active_suspension.vehicle import AXLES
+import numpy as np
+
+#: Points whose step work is computed at once (memory: about 1.6 kB a step each).
+WORK_POINTS = 8
+
+
+def batch_state_columns(plant, x, u, roads):
+    """
+    Return the columns of each point (``state_columns`` of its response and road).
+
+    Parameters
+    ----------
+    plant : VehiclePlant
+        The plant of every point (no physical limits).
+    x, u : ndarray, shape (P, T, n), (P, T, m)
+        States at ``t[k]+`` and inputs at the samples, per point.
+    roads : list of RoadInput
+        Each point's road.
+
+    Returns
+    -------
+    list of dict of str -> ndarray
+        Per point, the columns in ``state_columns``' order.
+
+    """
+    vehicle, model = plant.vehicle, plant.model
+    if plant.limits is not None:
+        raise ValueError('batch_state_columns: a plant with physical limits')
+    count, steps, n = x.shape
+    l_, a_f, a_r = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
+    w = np.concatenate([x, u], axis=2)                          # (P, T, n + m)
+    rows = _Rows(model)
+    col = {}
+    for axle in AXLES:
+        for name in (f'z_{axle}', f'v_{axle}'):
+            rows.name(name)
+    v_center = (a_r * model.C[model.output_index('v_front')]
+                + a_f * model.C[model.output_index('v_rear')]) / l_
+    rows.add('a_center', np.concatenate([model.A.T @ v_center, model.B.T @ v_center]))
+    force_mode = plant.config.road_input == 'force'
+    wheels = all(vehicle.has_wheel(axle) for axle in AXLES)
+    for axle in AXLES:
+        rows.power(f'road_{axle}')
+        rows.power(f'actuator_{axle}')
+        if vehicle.has_wheel(axle):
+            rows.name(f'z_wheel_{axle}')
+            rows.name(f'v_wheel_{axle}')
+        elif not force_mode:
+            rows.name(f'z_road_{axle}')
+        rows.name(f'F_act_{axle}')
+        rows.name(f'F_spring_{axle}')
+        if wheels:
+            through = model.signals[f'tire_{axle}'].through[0]
+            if f'tire_damper_{axle}' in model.signals:
+                through = through + model.signals[f'tire_damper_{axle}'].through[0]
+            rows.add(f'tire_{axle}', through)
+    storage = [(name, s) for name, s in model.signals.items() if s.storage]
+    for name, s in storage:
+        for i, row in enumerate(s.across if s.storage == 'capacitive' else s.through):
+            rows.add(('energy', name, i), row)
+    values = rows.apply(w)                                      # (P, T, K)
+
+    def get(key):
+        return values[:, :, rows.index[key]]
+
+    t = np.arange(steps) * plant.dt
+    col['t'] = np.broadcast_to(t, (count, steps))
+    for axle in AXLES:
+        col[f'z_{axle}'] = get(f'z_{axle}')
+        col[f'v_{axle}'] = get(f'v_{axle}')
+    col['z_center'] = (a_r * col['z_front'] + a_f * col['z_rear']) / l_
+    col['v_center'] = (a_r * col['v_front'] + a_f * col['v_rear']) / l_
+    col['pitch'] = (col['z_rear'] - col['z_front']) / l_
+    col['pitch_rate'] = (col['v_rear'] - col['v_front']) / l_
+    col['a_center'] = get('a_center')
+    work = _batch_work(plant, x, u, roads)
+    height = np.stack([road.height for road in roads])          # (P, T, 2)
+    for k, axle in enumerate(AXLES):
+        col[f'z_road_{axle}'] = height[:, :, k]
+        col[f'F_road_{axle}'] = get(('through', f'road_{axle}', 0))
+        col[f'P_{axle}'] = -rows.power_of(f'road_{axle}', get)
+        if vehicle.has_wheel(axle):
+            lower = col[f'z_wheel_{axle}'] = get(f'z_wheel_{axle}')
+            col[f'v_wheel_{axle}'] = get(f'v_wheel_{axle}')
+        elif force_mode:
+            lower = height[:, :, k]
+        else:
+            lower = get(f'z_road_{axle}')
+        col[f'deflection_{axle}'] = col[f'z_{axle}'] - lower
+        col[f'P_act_{axle}'] = -rows.power_of(f'actuator_{axle}', get)
+        col[f'W_act_{axle}'] = -work[f'actuator_{axle}']
+    for axle in AXLES:
+        col[f'F_act_{axle}'] = get(f'F_act_{axle}')
+        col[f'F_spring_{axle}'] = get(f'F_spring_{axle}')
+    energy = 0
+    for name, s in storage:
+        ports = np.stack([get(('energy', name, i)) for i in range(len(s.matrix))], axis=-1)
+        energy = energy + 0.5 * np.sum((ports @ s.matrix) * ports, axis=-1)
+    col['E_stored'] = energy
+    col['W_road'] = -work['road']
+    col['W_dissipated'] = work['dissipated']
+    col['W_actuator'] = -(work['actuator_front'] + work['actuator_rear'])
+    names = list(COLUMNS) + [name for name in WHEEL_COLUMNS if name in col]
+    if wheels:
+        for axle in AXLES:
+            tension = get(f'tire_{axle}')
+            if force_mode:
+                tension = tension - col[f'F_road_{axle}']
+            col[f'tire_load_{axle}'] = -tension
+        names += list(TIRE_COLUMNS)
+    stacked = {name: col[name] + 0.0 for name in names}       # + 0.0: no '-0.0' in the CSV
+    return [{name: stacked[name][p] for name in names} for p in range(count)]
+
+
+class _Rows:
+    """Linear functions of ``w = [x; u]`` by key, applied together as one matrix product."""
+
+    def __init__(self, model):
+        self.model = model
+        self.index = {}
+        self._rows = []
+
+    def add(self, key, row):
+        self.index[key] = len(self._rows)
+        self._rows.append(np.asarray(row, dtype=float))
+
+    def power(self, element):
+        """Add the across and through rows of every port of ``element``."""
+        signals = self.model.signals[element]
+        for i in range(len(signals.across)):
+            self.add(('across', element, i), signals.across[i])
+            self.add(('through', element, i), signals.through[i])
+
+    def power_of(self, element, get):
+        """Return the power ``element`` absorbs (``element_power``'s sum over its ports)."""
+        ports = range(len(self.model.signals[element].across))
+        products = [get(('across', element, i)) * get(('through', element, i)) for i in ports]
+        return products[0] if len(products) == 1 else np.sum(np.stack(products, -1), -1)
+
+    def name(self, name):
+        """Add the row of an output, state or input by name (outputs first, as Response)."""
+        model = self.model
+        n, m = model.nstates, model.ninputs
+        if name in model._output_index:
+            i = model._output_index[name]
+            row = np.concatenate([model.C[i], model.D[i]])
+        elif name in model._state_index:
+            row = np.eye(n + m)[model._state_index[name]]
+        else:
+            row = np.eye(n + m)[n + model._input_index[name]]
+        self.add(name, row)
+
+    def apply(self, w):
+        return w @ np.array(self._rows).T
+
+
+def _batch_work(plant, x, u, roads):
+    """
+    Return the work since ``t[0]`` per point (P, T): actuators, road, dissipation.
+
+    ``road_work``'s quadratic forms of whole steps, those of the two roads summed and of
+    the conductances summed (what the columns need), applied to the points' stacked
+    steps; a point whose road has steps split by breakpoints or height jumps is
+    ``road_work``'s own.
+
+    """
+    model = plant.model
+    count, steps, n = x.shape
+    hold = RoadHold.of(plant)
+    matrices = _work_matrices(hold, model, plant.dt)
+    dissipated = [name for name, kind in model.kinds.items() if kind == 'conductance']
+    forms = {'actuator_front': matrices['actuator_front'],
+             'actuator_rear': matrices['actuator_rear'],
+             'road': matrices['road_front'] + matrices['road_rear'],
+             'dissipated': sum((matrices[name] for name in dissipated),
+                               np.zeros_like(matrices['road_front']))}
+    names = list(forms)
+    size = next(iter(forms.values())).shape[0]
+    stacked = np.concatenate([forms[name] for name in names], axis=1)    # (D, E D)
+    per_step = np.zeros((count, steps - 1, len(names)))
+    simple = [p for p, road in enumerate(roads)
+              if not road.pieces and not np.any(road.end_jumps[:steps - 1])]
+    actuator_columns = plant.actuator_columns
+    for first in range(0, len(simple), WORK_POINTS):
+        chunk = simple[first:first + WORK_POINTS]
+        c = np.stack([roads[p].coefficients[:steps - 1] for p in chunk])
+        z = np.concatenate([x[chunk, :-1], u[chunk, :-1][..., actuator_columns],
+                            c.reshape(len(chunk), steps - 1, -1)], axis=2)
+        products = (z @ stacked).reshape(len(chunk), steps - 1, len(names), size)
+        per_step[chunk] = np.einsum('pten,ptn->pte', products, z)
+    for p in sorted(set(range(count)) - set(simple)):
+        own = road_work(plant, roads[p], x[p], u[p])
+        per_step[p] = np.stack([own['actuator_front'], own['actuator_rear'],
+                                own['road_front'] + own['road_rear'],
+                                sum((own[name] for name in dissipated),
+                                    np.zeros(steps - 1))], axis=1)
+    total = np.zeros((count, steps, len(names)))
+    np.cumsum(per_step, axis=1, out=total[:, 1:])
+    return {name: total[:, :, e] for e, name in enumerate(names)}
