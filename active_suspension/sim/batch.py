@@ -19,9 +19,9 @@ from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
+from active_suspension.sim.batch_columns import batch_state_columns
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               StackedMatrix)
-from active_suspension.sim.batch_columns import batch_state_columns
 from active_suspension.sim.batch_road import batch_roads
 from active_suspension.sim.closed_loop import LoopConfig
 from active_suspension.sim.offline import (finish_run, passive_response, plant_road, run_setup,
@@ -109,11 +109,14 @@ def simulate_batch(scenario, overrides, mode='active'):
             runs[index] = _passive_run(point)
         else:
             groups.setdefault(point.structure(), []).append(point)
+    workspace = {}
     for points in groups.values():
         points.sort(key=lambda point: _road_key(point))
         for first in range(0, len(points), BATCH_POINTS):
-            chunk = points[first:first + BATCH_POINTS]
-            for point, run in zip(chunk, _active_runs(chunk)):
+            # the points of a law together: each law's group of the batch a slice
+            chunk = sorted(points[first:first + BATCH_POINTS],
+                           key=lambda point: point.controller_params['law'])
+            for point, run in zip(chunk, _active_runs(chunk, workspace)):
                 runs[point.index] = run
     return runs
 
@@ -165,10 +168,10 @@ def _passive_run(point):
     return _finish(point, response, {'steps': len(response.t), 'actuator': None}, 'passive')
 
 
-def _active_runs(points):
+def _active_runs(points, workspace):
     """Run points of one structure as one batch; return their Runs in order."""
     _roads(points)
-    x, u, saturated, rate_limited = _closed_loop(points)
+    x, u, saturated, rate_limited = _closed_loop(points, workspace)
     columns = [None] * len(points)
     by_plant = {}
     for p, point in enumerate(points):
@@ -197,14 +200,26 @@ def _contiguous(members):
     return members[-1] - members[0] + 1 == len(members)
 
 
-def _closed_loop(points):
+def _buffer(workspace, name, shape, dtype=float):
+    """Return the workspace's array ``name`` of ``shape`` (new if it has none of them)."""
+    found = workspace.get(name)
+    if found is None or found.shape != shape or found.dtype != dtype:
+        found = workspace[name] = np.empty(shape, dtype=dtype)
+    return found
+
+
+def _closed_loop(points, workspace):
     """
     Step the closed loop of every point at once (:func:`run_closed_loop`'s step order).
+
+    The sensors' reading of the road and their noise are summed a block of steps at a
+    time, so they come in another order than ``run_closed_loop``'s (equal to rounding).
 
     Returns
     -------
     x, u, saturated, rate_limited : ndarray
-        Shapes (P, T, n), (P, T, m), (P, T, 2), (P, T, 2).
+        Shapes (P, T, n), (P, T, m), (P, T, 2), (P, T, 2) (views of arrays stored time
+        first).
 
     """
     count = len(points)
@@ -217,11 +232,14 @@ def _closed_loop(points):
     B_act = StackedMatrix([p.plant.discrete.B0[:, actuator_columns] for p in points])
     sensors = [sensor_matrices(p.plant) for p in points]
     H_x = StackedMatrix([H.H_x for H in sensors])
+    H_force = StackedMatrix([H.H_prev[:, actuator_columns] for H in sensors])
     H_prev = StackedMatrix([H.H_prev for H in sensors])
     H_now = StackedMatrix([H.H_now for H in sensors])
-    forcing = np.stack([p.road.forcing for p in points])
+    forcing = np.stack([p.road.forcing for p in points], axis=1,
+                       out=_buffer(workspace, 'forcing', (steps, count, n)))
     road_inputs = np.stack([p.plant.inputs(p.road.height, p.road.rate,
-                                           np.zeros_like(p.road.height)) for p in points])
+                                           np.zeros_like(p.road.height)) for p in points],
+                           axis=1, out=_buffer(workspace, 'u', (steps, count, m)))
     noise = np.array([loop.noise for loop in loops], dtype=float)
     noisy = np.flatnonzero(np.any(noise != 0.0, axis=1))
     generators = [np.random.default_rng(loops[p].seed) for p in range(count)]
@@ -243,37 +261,42 @@ def _closed_loop(points):
     max_force = np.array([float(loop.max_force) for loop in loops])[:, None]
     max_step = np.array([float(loop.max_rate) * p.plant.dt
                          for p, loop in zip(points, loops)])[:, None]
-    x_history = np.empty((count, steps, n))
-    u_history = np.empty((count, steps, m))
-    saturated = np.zeros((count, steps, 2), dtype=bool)
-    rate_limited = np.zeros((count, steps, 2), dtype=bool)
+    # time first: a step writes one contiguous block of every history; the buffers are
+    # the workspace's, reused from batch to batch (a new page costs as much as its use)
+    x_history = _buffer(workspace, 'x', (steps, count, n))
+    forces = _buffer(workspace, 'force', (steps, count, 2))
+    saturated = _buffer(workspace, 'saturated', (steps, count, 2), bool)
+    rate_limited = _buffer(workspace, 'rate_limited', (steps, count, 2), bool)
     state = np.zeros((count, n))
-    previous = np.zeros((count, m))
     force = np.zeros((count, 2))
-    draws = np.zeros((count, NOISE_BLOCK, len(MEASUREMENTS)))
-    for k in range(steps):
-        j = k % NOISE_BLOCK
-        if j == 0:
-            block = min(NOISE_BLOCK, steps - k)
-            for p in noisy:
-                draws[p, :block] = generators[p].standard_normal((block, len(MEASUREMENTS)))
-        x_history[:, k] = state
-        road_input = road_inputs[:, k]
-        truth = H_x @ state + H_prev @ previous + H_now @ road_input
-        sample = truth + draws[:, j] * noise + AT_REST
-        command = controller_delay.push(laws.command(
-            estimator_delay.push(estimator.update(sensor_delay.push(sample)))))
-        arrived = actuator_delay.push(command)
-        target = lag * force + (1.0 - lag) * arrived
-        wanted = target - force
-        change = np.minimum(np.maximum(wanted, -max_step), max_step)
-        unlimited = force + change
-        force = np.minimum(np.maximum(unlimited, -max_force), max_force)
-        rate_limited[:, k] = change != wanted
-        saturated[:, k] = force != unlimited
-        state_next = Ad @ state + B_act @ force + forcing[:, k]
-        previous = road_input.copy()
-        previous[:, actuator_columns] = force
-        u_history[:, k] = previous
-        state = state_next
-    return x_history, u_history, saturated, rate_limited
+    draws = np.zeros((NOISE_BLOCK, count, len(MEASUREMENTS)))
+    for start in range(0, steps, NOISE_BLOCK):
+        stop = min(start + NOISE_BLOCK, steps)
+        for p in noisy:
+            draws[:stop - start, p] = generators[p].standard_normal((stop - start,
+                                                                     len(MEASUREMENTS)))
+        # what the sensors read of the road (now and over the previous step) and their
+        # noise, for the block at once; the previous step's force is added step by step
+        before = road_inputs[start - 1:stop - 1] if start else np.concatenate(
+            [np.zeros((1, count, m)), road_inputs[:stop - 1]])
+        known = (H_now.rows(road_inputs[start:stop]) + H_prev.rows(before)
+                 + draws[:stop - start] * noise + AT_REST)
+        for k in range(start, stop):
+            x_history[k] = state
+            sample = H_x @ state + H_force @ force + known[k - start]
+            command = controller_delay.push(laws.command(
+                estimator_delay.push(estimator.update(sensor_delay.push(sample)))))
+            arrived = actuator_delay.push(command)
+            target = lag * force + (1.0 - lag) * arrived
+            wanted = target - force
+            change = np.minimum(np.maximum(wanted, -max_step), max_step)
+            unlimited = force + change
+            force = np.minimum(np.maximum(unlimited, -max_force), max_force)
+            rate_limited[k] = change != wanted
+            saturated[k] = force != unlimited
+            forces[k] = force
+            state = Ad @ state + B_act @ force + forcing[k]
+    u_history = road_inputs
+    u_history[:, :, actuator_columns] = forces
+    return tuple(np.moveaxis(history, 1, 0) for history in
+                 (x_history, u_history, saturated, rate_limited))

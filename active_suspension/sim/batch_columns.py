@@ -155,7 +155,7 @@ class _Rows:
         return products[0] if len(products) == 1 else np.sum(np.stack(products, -1), -1)
 
     def name(self, name):
-        """Add the row of an output, state or input by name (outputs first, as Response)."""
+        """Add the row of the output, state or input ``name`` (outputs first, as Response)."""
         model = self.model
         n, m = model.nstates, model.ninputs
         if name in model._output_index:

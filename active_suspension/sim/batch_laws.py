@@ -33,6 +33,12 @@ class StackedMatrix:
             return x @ self._shared
         return np.einsum('pij,pj->pi', self.stack, x)
 
+    def rows(self, x):
+        """Return ``M[p] @ x[k, p]`` for steps ``k`` of every point, shape (K, P, rows)."""
+        if self._shared is not None:
+            return x @ self._shared
+        return np.einsum('pij,kpj->kpi', self.stack, x)
+
 
 class BatchDelay:
     """Delay lines of ``steps[p]`` samples per point (the :class:`DelayLine` of each)."""
@@ -45,13 +51,17 @@ class BatchDelay:
         self._points = np.arange(len(self.steps))
         self._k = 0
         self._zero = not np.any(self.steps)
+        self._uniform = bool(np.all(self.steps == self.length - 1))
 
     def push(self, value):
         """Put this step's samples in, return each point's sample of ``steps[p]`` ago."""
         if self._zero:
             return value.copy()
         self._buffer[:, self._k % self.length] = value
-        out = self._buffer[self._points, (self._k - self.steps) % self.length]
+        if self._uniform:
+            out = self._buffer[:, (self._k - self.length + 1) % self.length].copy()
+        else:
+            out = self._buffer[self._points, (self._k - self.steps) % self.length]
         self._k += 1
         return out
 
@@ -76,60 +86,66 @@ class BatchKalman:
     def __init__(self, filters):
         first = filters[0]
         self._n = first._n
-        count = len(MEASUREMENTS)
-        width = self._n + 2
-        rows = np.zeros((len(filters), count, width))
-        actuator = np.zeros((len(filters), count, 2))
-        gains = np.zeros((len(filters), width, count))
-        for p, f in enumerate(filters):
-            rows[p, f._used] = f._H
-            actuator[p, f._used] = f._Ha
-            gains[p][:, f._used] = f.gain
-        self._F = StackedMatrix([f._F for f in filters])
-        self._G = StackedMatrix([f._G for f in filters])
-        self._H = StackedMatrix(rows)
-        self._Ha = StackedMatrix(actuator)
-        self._gain = StackedMatrix(gains)
-        self._reads = np.array([f.reads_road_force for f in filters])[:, None]
         self._force_mode = first._force_mode
-        self._z = first._z
-        self._velocity = StackedMatrix([f._C[f._v, :self._n] for f in filters])
-        self._wheels = [k is not None for k in first._wheel]
-        if any(self._wheels):
-            self._wheel = StackedMatrix([f._C[[k for k in f._wheel if k is not None],
-                                              :self._n] for f in filters])
-        if not self._force_mode:
-            self._road_z = first._road_z
-            self._stiffness = np.array([f._stiffness for f in filters])
-            self._damping = np.array([f._damping for f in filters])
-        self._xi = np.zeros((len(filters), width))
+        self._z, self._road_z = first._z, first._road_z
+        self._xi = np.zeros((len(filters), self._n + 2))
         self._started = False
+        self._fuse(filters)
+
+    def _fuse(self, filters):
+        """
+        Build the step as two products: ``[xi'; v] = M_xi xi + M_y (y - AT_REST)``.
+
+        With ``a = S y`` the actuator rows, the filter's ``p = F xi + G a`` (``p = xi`` at
+        the first step), ``xi' = p + K (y - H p - Ha a)``; the estimate vector ``v`` is
+        linear in ``xi'`` and ``y`` (the road force measured or estimated, the states and
+        the velocities the laws read), ``v = E xi' + R y``.
+
+        """
+        count = len(MEASUREMENTS)
+        n, width = self._n, self._n + 2
+        select = np.zeros((2, count))
+        select[[0, 1], ACTUATOR_ROWS] = 1.0
+        vector_width = 10 + n
+        steady, first = [], []
+        for p, f in enumerate(filters):
+            H = np.zeros((count, width))
+            Ha = np.zeros((count, 2))
+            K = np.zeros((width, count))
+            H[f._used], Ha[f._used], K[:, f._used] = f._H, f._Ha, f.gain
+            E = np.zeros((vector_width, width))
+            R = np.zeros((vector_width, count))
+            for axle in range(2):
+                if f.reads_road_force:
+                    R[axle, ROAD_FORCE_ROWS[axle]] = 1.0
+                elif self._force_mode:
+                    E[axle, n + axle] = 1.0
+                else:
+                    E[axle, self._road_z[axle]] = f._stiffness[axle]
+                    E[axle, n + axle] = f._damping[axle]
+                E[2 + axle, self._z[axle]] = 1.0
+                E[4 + axle, :n] = f._C[f._v[axle], :n]
+                if f._wheel[axle] is not None:
+                    E[6 + axle, :n] = f._C[f._wheel[axle], :n]
+                if not self._force_mode:
+                    E[8 + axle, n + axle] = 1.0
+            E[10:, :n] = np.eye(n)
+            update = np.eye(width) - K @ H
+            for out, (M_xi, M_a) in ((steady, (update @ f._F, update @ f._G - K @ Ha)),
+                                     (first, (update, -K @ Ha))):
+                M_y = K + M_a @ select
+                out.append((np.vstack([M_xi, E @ M_xi]), np.vstack([M_y, E @ M_y + R])))
+        self._steady = [StackedMatrix([m[i] for m in steady]) for i in range(2)]
+        self._first = [StackedMatrix([m[i] for m in first]) for i in range(2)]
 
     def update(self, y):
         """Take the sensor samples of one step (rows), return the estimate vectors."""
         y = y - AT_REST
-        applied = y[:, ACTUATOR_ROWS]
-        if self._started:
-            predicted = self._F @ self._xi + self._G @ applied
-        else:
-            predicted = self._xi
-            self._started = True
-        innovation = y - self._H @ predicted - self._Ha @ applied
-        self._xi = predicted + self._gain @ innovation
-        n = self._n
-        x, road = self._xi[:, :n], self._xi[:, n:]
-        if self._force_mode:
-            road_velocity = np.zeros_like(road)
-            estimated = road
-        else:
-            road_velocity = road
-            estimated = self._stiffness * x[:, self._road_z] + self._damping * road
-        road_force = np.where(self._reads, y[:, ROAD_FORCE_ROWS], estimated)
-        wheel = np.zeros((len(y), 2))
-        if any(self._wheels):
-            wheel[:, self._wheels] = self._wheel @ x
-        return np.hstack([road_force, x[:, self._z], self._velocity @ x, wheel,
-                          road_velocity, x])
+        M_xi, M_y = self._steady if self._started else self._first
+        self._started = True
+        out = M_xi @ self._xi + M_y @ y
+        self._xi = out[:, :self._n + 2]
+        return out[:, self._n + 2:]
 
 
 class ScalarEstimators:
@@ -293,7 +309,9 @@ class BatchLaws:
         for kind, points in groups.items():
             members = [laws[p] for p in points]
             step = ScalarLaws(members) if kind[0] is ScalarLaws else BATCH_LAWS[kind[0]](members)
-            self._groups.append((np.array(points), step))
+            contiguous = points[-1] - points[0] + 1 == len(points)
+            self._groups.append((slice(points[0], points[-1] + 1) if contiguous
+                                 else np.array(points), step))
         self._whole = len(self._groups) == 1
 
     def command(self, vectors):
