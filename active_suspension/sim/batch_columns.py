@@ -17,8 +17,10 @@ from active_suspension.model.road_input import _work_matrices, road_work, RoadHo
 from active_suspension.vehicle import AXLES
 import numpy as np
 
-#: Points whose step work is computed at once (memory: about 1.6 kB a step each).
-WORK_POINTS = 8
+#: Points whose columns are computed at once (memory: about 1 kB a step each): the
+#: arrays of a chunk stay below glibc's largest mmap threshold (32 MB), in memory reused
+#: from chunk to chunk rather than new pages.
+COLUMN_POINTS = 8
 
 
 def batch_state_columns(plant, x, u, roads):
@@ -40,9 +42,18 @@ def batch_state_columns(plant, x, u, roads):
         Per point, the columns in ``state_columns``' order.
 
     """
-    vehicle, model = plant.vehicle, plant.model
     if plant.limits is not None:
         raise ValueError('batch_state_columns: a plant with physical limits')
+    columns = []
+    for first in range(0, len(x), COLUMN_POINTS):
+        chunk = slice(first, first + COLUMN_POINTS)
+        columns += _columns(plant, x[chunk], u[chunk], roads[chunk])
+    return columns
+
+
+def _columns(plant, x, u, roads):
+    """Return the columns of a few points (:func:`batch_state_columns`)."""
+    vehicle, model = plant.vehicle, plant.model
     count, steps, n = x.shape
     l_, a_f, a_r = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
     w = np.concatenate([x, u], axis=2)                          # (P, T, n + m)
@@ -75,13 +86,12 @@ def batch_state_columns(plant, x, u, roads):
     for name, s in storage:
         for i, row in enumerate(s.across if s.storage == 'capacitive' else s.through):
             rows.add(('energy', name, i), row)
-    values = rows.apply(w)                                      # (P, T, K)
+    values = rows.apply(w)                                      # (P, K, T)
 
     def get(key):
-        return values[:, :, rows.index[key]]
+        return values[:, rows.index[key]]
 
-    t = np.arange(steps) * plant.dt
-    col['t'] = np.broadcast_to(t, (count, steps))
+    col['t'] = np.tile(np.arange(steps) * plant.dt, (count, 1))
     for axle in AXLES:
         col[f'z_{axle}'] = get(f'z_{axle}')
         col[f'v_{axle}'] = get(f'v_{axle}')
@@ -125,8 +135,10 @@ def batch_state_columns(plant, x, u, roads):
                 tension = tension - col[f'F_road_{axle}']
             col[f'tire_load_{axle}'] = -tension
         names += list(TIRE_COLUMNS)
-    stacked = {name: col[name] + 0.0 for name in names}       # + 0.0: no '-0.0' in the CSV
-    return [{name: stacked[name][p] for name in names} for p in range(count)]
+    for name in names:          # + 0.0: no '-0.0' in the CSV (in place: rows of new arrays)
+        col[name] = np.add(col[name], 0.0, out=col[name] if col[name].base is None
+                           or col[name].base is values else None)
+    return [{name: col[name][p] for name in names} for p in range(count)]
 
 
 class _Rows:
@@ -168,7 +180,8 @@ class _Rows:
         self.add(name, row)
 
     def apply(self, w):
-        return w @ np.array(self._rows).T
+        """Return every row applied to ``w`` (P, T, D), as (P, K, T)."""
+        return np.matmul(np.array(self._rows), w.transpose(0, 2, 1))
 
 
 def _batch_work(plant, x, u, roads):
@@ -192,19 +205,20 @@ def _batch_work(plant, x, u, roads):
              'dissipated': sum((matrices[name] for name in dissipated),
                                np.zeros_like(matrices['road_front']))}
     names = list(forms)
-    size = next(iter(forms.values())).shape[0]
-    stacked = np.concatenate([forms[name] for name in names], axis=1)    # (D, E D)
+    # the entries of z = [x; F_act; c] the forms read (the others' rows and columns are 0)
+    used = np.flatnonzero(np.any(np.stack([forms[name] != 0.0 for name in names]),
+                                 axis=(0, 2)))
+    size = len(used)
+    stacked = np.concatenate([forms[name][np.ix_(used, used)] for name in names], axis=1)
     per_step = np.zeros((count, steps - 1, len(names)))
     simple = [p for p, road in enumerate(roads)
               if not road.pieces and not np.any(road.end_jumps[:steps - 1])]
-    actuator_columns = plant.actuator_columns
-    for first in range(0, len(simple), WORK_POINTS):
-        chunk = simple[first:first + WORK_POINTS]
-        c = np.stack([roads[p].coefficients[:steps - 1] for p in chunk])
-        z = np.concatenate([x[chunk, :-1], u[chunk, :-1][..., actuator_columns],
-                            c.reshape(len(chunk), steps - 1, -1)], axis=2)
-        products = (z @ stacked).reshape(len(chunk), steps - 1, len(names), size)
-        per_step[chunk] = np.einsum('pten,ptn->pte', products, z)
+    if simple:
+        c = np.stack([roads[p].coefficients[:steps - 1] for p in simple])
+        z = np.concatenate([x[simple, :-1], u[simple, :-1][..., plant.actuator_columns],
+                            c.reshape(len(simple), steps - 1, -1)], axis=2)[..., used]
+        products = (z @ stacked).reshape(len(simple), steps - 1, len(names), size)
+        per_step[simple] = np.einsum('pten,ptn->pte', products, z)
     for p in sorted(set(range(count)) - set(simple)):
         own = road_work(plant, roads[p], x[p], u[p])
         per_step[p] = np.stack([own['actuator_front'], own['actuator_rear'],
