@@ -13,10 +13,14 @@ sensor seed each. The same run times
 
 and checks that the looped points equal their batched runs (largest column difference
 relative to the column's peak). Time per point, throughput in points and scenario-steps
-per second, and the ratio loop / batch, on one process. The Dask throughput of a study is
-the study runner's (``active_suspension/study``), not measured here.
+per second, and the ratio loop / batch, on one process. With ``--dask-points N``, also N
+such points as a study on a local Dask cluster (the study runner,
+``active_suspension/study/runner.py``: ``run_points`` with ``--workers`` single-threaded
+workers and batches of ``--dask-batch`` points, summaries written to a temporary study
+directory), its wall time from the cluster's start to the last batch written.
 
-Run: ``.venv/bin/python bench/bench_study.py [--points 1000] [--loop-points 20]``.
+Run: ``.venv/bin/python bench/bench_study.py [--points 1000] [--loop-points 20]
+[--dask-points 10000]``.
 
 """
 
@@ -25,10 +29,16 @@ import os
 import platform
 import time
 
-from active_suspension.scenario import load_scenario
-from active_suspension.sim.batch import simulate_batch
-from active_suspension.sim.offline import simulate
-import numpy as np
+# One thread, as simulate() runs and as the study's Dask workers run (distributed sets
+# these in its workers): the engines compared per core, and threaded BLAS kept from
+# spinning against other work on this 2-core machine.
+for _name in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
+    os.environ.setdefault(_name, '1')
+
+from active_suspension.scenario import load_scenario  # noqa: E402 (after the thread settings)
+from active_suspension.sim.batch import simulate_batch  # noqa: E402 (after the thread settings)
+from active_suspension.sim.offline import simulate  # noqa: E402 (after the thread settings)
+import numpy as np  # noqa: E402 (after the thread settings)
 
 SCENARIO = os.path.join(os.path.dirname(__file__), '..', 'config', 'sedan_iso_c.yaml')
 LAWS = ('passive', 'skyhook', 'lqr', 'preview', 'groundhook')
@@ -39,6 +49,28 @@ def points(count, laws, duration):
     return [{'suspension_plant': {'duration': duration, 'sensors.seed': 1000 + k},
              'road_profile': {'iso8608.seed': k},
              'suspension_controller': {'law': laws[k % len(laws)]}} for k in range(count)]
+
+
+def dask_study(scenario, count, laws, duration, workers, batch_size):
+    """Run ``count`` points as a study on a local Dask cluster; return seconds, batches."""
+    import tempfile
+
+    from active_suspension.study.results import StudyStore
+    from active_suspension.study.runner import run_points
+    from active_suspension.study.spec import build_points
+    values = [{'suspension_plant.duration': duration,
+               'suspension_plant.sensors.seed': 1000 + k, 'road_profile.iso8608.seed': k,
+               'suspension_controller.law': laws[k % len(laws)]} for k in range(count)]
+    study = build_points(scenario, values)
+    with tempfile.TemporaryDirectory() as directory:
+        store = StudyStore(directory)
+        store.prepare({'bench': 'bench_study', 'points': count})
+        start = time.perf_counter()
+        batches = run_points(scenario, study, store, workers=workers, batch_size=batch_size,
+                             log=lambda line: None)
+        seconds = time.perf_counter() - start
+        assert len(store.done()) == count
+    return seconds, batches
 
 
 def machine_description():
@@ -71,6 +103,9 @@ def main(argv=None):
     parser.add_argument('--loop-points', type=int, default=20)
     parser.add_argument('--duration', type=float, default=10.0)
     parser.add_argument('--laws', default=','.join(LAWS))
+    parser.add_argument('--dask-points', type=int, default=0)
+    parser.add_argument('--workers', type=int, default=2)
+    parser.add_argument('--dask-batch', type=int, default=256)
     args = parser.parse_args(argv)
     scenario = load_scenario(SCENARIO)
     study = points(args.points, tuple(args.laws.split(',')), args.duration)
@@ -87,18 +122,27 @@ def main(argv=None):
     worst = max(largest_difference(run, reference)
                 for run, reference in zip(batched, references))
     rows = [
-        (f'loop of simulate() ({looped} points, scaled to {args.points})', loop_time),
-        (f'simulate_batch ({args.points} points)', batch_time),
+        (f'loop of simulate() ({looped} points, scaled to {args.points})', loop_time,
+         args.points),
+        (f'simulate_batch ({args.points} points)', batch_time, args.points),
     ]
+    if args.dask_points:
+        seconds, batches = dask_study(scenario, args.dask_points, tuple(args.laws.split(',')),
+                                      args.duration, args.workers, args.dask_batch)
+        rows.append((f'study on a local Dask cluster ({args.dask_points} points, '
+                     f'{args.workers} workers, {batches} batches of up to {args.dask_batch}, '
+                     'from the cluster start)', seconds, args.dask_points))
     print(f'{args.points} closed-loop points, sedan_iso_c, {args.duration:g} s at 1 kHz, '
-          f'laws {args.laws}, a road and sensor seed each; one process')
+          f'laws {args.laws}, a road and sensor seed each; one process, '
+          f'OPENBLAS_NUM_THREADS={os.environ["OPENBLAS_NUM_THREADS"]}')
     print('| engine | wall time [s] | per point [ms] | points/s | scenario-steps/s |'
           ' loop / this |')
     print('|---|---|---|---|---|---|')
-    for name, seconds in rows:
-        print(f'| {name} | {seconds:.1f} | {1e3 * seconds / args.points:.1f} | '
-              f'{args.points / seconds:.1f} | {args.points * steps / seconds:.3g} | '
-              f'{loop_time / seconds:.1f} |')
+    loop_per_point = loop_time / args.points
+    for name, seconds, count in rows:
+        print(f'| {name} | {seconds:.1f} | {1e3 * seconds / count:.1f} | '
+              f'{count / seconds:.1f} | {count * steps / seconds:.3g} | '
+              f'{loop_per_point * count / seconds:.1f} |')
     print(f'largest column difference batch / simulate over the looped points: {worst:.1e} '
           'of the column peak')
 

@@ -30,8 +30,8 @@ from active_suspension.vehicle import AXLES
 import numpy as np
 
 #: Largest number of points stepped together (memory: about 2 (T n + T m) 8 bytes a point,
-#: 30 MB for 10 s at 1 kHz of the sedan).
-BATCH_POINTS = 128
+#: 3 MB for 10 s at 1 kHz of the sedan, in buffers reused from batch to batch).
+BATCH_POINTS = 256
 
 #: Steps of sensor noise drawn at once per point.
 NOISE_BLOCK = 1000

@@ -22,6 +22,9 @@ from active_suspension.road.iso8608 import ANCHOR_PHASE, FINE_ANCHORS, Iso8608Ro
 from active_suspension.road.profiles import _on_interval
 import numpy as np
 
+#: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s).
+ROAD_POINTS = 32
+
 #: Roads whose coefficients are computed at once (memory: 8 (C 2N) bytes each, 2 MB for
 #: the sedan's ISO road over 200 m).
 _PROFILE_BLOCK = 16
@@ -52,16 +55,25 @@ def batch_roads(plant, road_params, duration):
         else:
             roads[i] = road_input(plant, profile, params['speed'], params['wheelbase'],
                                   params['initial_distance'], duration)
-    for (speed, wheelbase, initial, _, _), members in groups.items():
+    for (speed, wheelbase, initial, _, _), group in groups.items():
         distances, offsets = road_grid(plant, speed, wheelbase, initial, duration)
-        sampled = sample_iso_roads([profiles[i] for i in members], distances, offsets)
-        for k, i in enumerate(members):
-            profile = profiles[i]
-            if sampled is not None:
-                profile = _Presampled(profile, distances, offsets, sampled[0][..., k],
-                                      sampled[1][..., k])
-            roads[i] = road_input(plant, profile, speed, wheelbase, initial, duration)
+        for first in range(0, len(group), ROAD_POINTS):
+            members = group[first:first + ROAD_POINTS]
+            _sample_group(plant, profiles, members, roads, speed, wheelbase, initial,
+                          duration, distances, offsets)
     return roads
+
+
+def _sample_group(plant, profiles, members, roads, speed, wheelbase, initial, duration,
+                  distances, offsets):
+    """Sample the ISO roads ``members`` together, then give each its ``road_input``."""
+    sampled = sample_iso_roads([profiles[i] for i in members], distances, offsets)
+    for k, i in enumerate(members):
+        profile = profiles[i]
+        if sampled is not None:
+            profile = _Presampled(profile, distances, offsets, sampled[0][..., k],
+                                  sampled[1][..., k])
+        roads[i] = road_input(plant, profile, speed, wheelbase, initial, duration)
 
 
 def road_grid(plant, speed, wheelbase, initial_distance, duration):
