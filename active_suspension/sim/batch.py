@@ -72,7 +72,10 @@ def simulate_batch(scenario, overrides, mode='active'):
     seed, the sensor delay, the estimators, their delays, the laws, the controllers'
     delays, the actuators' delay, lag, rate limit and saturation) stepping every point of
     the batch at once; each road is ``plant_road``'s, computed once for the points that
-    share it. Points with physical limits
+    share it (the ISO 8608 roads of a batch sampled together,
+    :func:`~active_suspension.sim.batch_road.batch_roads`), and the columns of the points
+    computed together (:func:`~active_suspension.sim.batch_columns.batch_state_columns`).
+    Points with physical limits
     (``plant.limits``: tire lift-off, bump stops, a hybrid model) leave the batch: each is
     its own ``simulate`` run, and so are points whose law reads ``road/preview`` (the
     preview law with a perception source: its buffer and previews are per point).
