@@ -78,7 +78,7 @@ PLANT_PARAMS = ParamTable('suspension_plant', [
     Param('realtime_max_late', float, 0.01,
           'Realtime mode: the largest share of the steps that may start more than a period '
           'after their deadline (caught up with the newest road sample, so the road passes '
-          'faster than it drives and the loop delays are not the scenario\'s) for the run '
+          "faster than it drives and the loop delays are not the scenario's) for the run "
           'to count: beyond it the run ends untrusted (exit code 3), the share named '
           '[fraction of steps]', 0.0, 1.0, read_only=True),
     Param('input_max_ahead', float, 0.1,
