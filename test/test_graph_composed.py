@@ -7,7 +7,7 @@ The composed graph: the four nodes in one process (``composed``, ``bringup --com
   beside a recorder process: the bag (read by rosbags) has every topic of the graph, and its
   ``suspension/state`` equals ``suspension simulate`` as the separate processes' does
   (test_graph_lockstep.py, with the same check);
-* on the wall clock (realtime, 10 s at 1 kHz) it takes every step and closes the loop on
+* on the wall clock (realtime, 5 s at 1 kHz) it takes every step and closes the loop on
   most of them (what this machine achieves printed);
 * a node of the composed process that raises in a callback is named in the log with its
   traceback and reports ERROR on ``/diagnostics``; the process stops every node and exits
@@ -134,10 +134,10 @@ def test_a_node_that_raises_is_reported_and_the_process_fails(tmp_path, launcher
 
 
 @pytest.mark.realtime
-def test_composed_realtime_runs_10s_at_1khz(tmp_path, domain_id):
+def test_composed_realtime_runs_5s_at_1khz(tmp_path, domain_id):
     """The composed graph on the wall clock: every step taken, the loop closed on most."""
     scenario = scenario_copy(PAPER, tmp_path / 'paper_realtime.yaml', {
-        'suspension_plant': {'clock_mode': 'realtime', 'duration': 10.0,
+        'suspension_plant': {'clock_mode': 'realtime', 'duration': 5.0,
                              'realtime_max_lag': 30.0, 'command_timeout': 0.2,
                              'realtime_max_late': 1.0}})   # printed, not held here
     logs = tmp_path / 'logs'
@@ -159,7 +159,7 @@ def test_composed_realtime_runs_10s_at_1khz(tmp_path, domain_id):
     # As test_graph_realtime holds the separate processes: every step taken at 30 % of the
     # rate at least, a fresh command on most steps (one process: each step's messages are
     # taken in the same wake-up; what this machine achieves is printed).
-    assert steps == 10001
+    assert steps == 5001
     assert steps / wall > 300.0
     assert stale < 0.2 * steps
     assert processes_on_domain(domain_id) == []

@@ -102,8 +102,15 @@ def test_switching_active_at_run_time_and_refused_changes(launcher, probe, tmp_p
     assert answer.success, answer.message
     switched_after = round(float(re.search(r'the step after ([0-9.]+) s', answer.message)
                                  .group(1)) * 1e9)
-    count = len(commands.snapshot())
-    assert wait_for(lambda: len(commands.snapshot()) > count + 200, 30.0)
+
+    def latest():
+        # the newest step commanded [ns]: a count of the commands received would be short
+        # of the graph's steps while this process lags behind it, and long with steps a
+        # lockstep plant sent again (seen on a loaded machine: ON again 73 ms after the
+        # switch, after 200 more commands)
+        return max(stamp_of(m) for m in commands.snapshot())
+
+    assert wait_for(lambda: latest() > switched_after + 200 * 1_000_000, 30.0)
     result = call(set_parameters, SetParameters.Request(parameters=[parameter('active', True)]))
     assert result.results[0].successful, result.results[0].reason
 
@@ -116,8 +123,8 @@ def test_switching_active_at_run_time_and_refused_changes(launcher, probe, tmp_p
         result = call(set_parameters, SetParameters.Request(parameters=[parameter(name, value)]))
         assert not result.results[0].successful, name
         assert re.search(reason, result.results[0].reason), (name, result.results[0].reason)
-    count = len(commands.snapshot())
-    assert wait_for(lambda: len(commands.snapshot()) > count + 200, 30.0)
+    count = latest()
+    assert wait_for(lambda: latest() > count + 200 * 1_000_000, 30.0)
 
     by_stamp = {stamp_of(m): m.effort[0] for m in commands.snapshot()}
     estimate = {stamp_of(m): m.effort[0] for m in estimates.snapshot()}
