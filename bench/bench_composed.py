@@ -131,11 +131,15 @@ def main(argv=None):
                             [str(path)] + [p for p in [environment.get('PYTHONPATH')] if p])
                     steps, wall, cpu, plant_log = run(commands, environment,
                                                       directory / f'{kind}_{repeat}')
-                    counts = realtime_counts(plant_log) if args.realtime else ()
-                    results[kind].append((steps / wall / 1000.0, 1000.0 * cpu / steps)
-                                         + tuple(counts) + (steps,))
-                    extra = (f', {counts[1]} late, {counts[0]} without a command, largest '
-                             f'lag {counts[2]:.1f} ms' if counts else '')
+                    result = {'factor': steps / wall / 1000.0, 'cpu': 1000.0 * cpu / steps}
+                    extra = ''
+                    if args.realtime:
+                        stale, late, lag = realtime_counts(plant_log)
+                        result.update(late=100.0 * late / steps, stale=100.0 * stale / steps,
+                                      lag=lag)
+                        extra = (f', {late} late, {stale} without a command, largest lag '
+                                 f'{lag:.1f} ms')
+                    results[kind].append(result)
                     print(f'{kind} {repeat}: real-time factor {steps / wall / 1000.0:.2f}, '
                           f'{1000.0 * cpu / steps:.3f} ms CPU per step{extra}',
                           file=sys.stderr)
@@ -157,19 +161,14 @@ def main(argv=None):
     else:
         print('| graph | CPU per step [ms] | of the baseline | real-time factor |')
         print('|---|---|---|---|')
-    base = statistics.median(values[1] for values in results['baseline'])
-    for kind, values in results.items():
-        cpu = [v[1] for v in values]
-        row = f'| {kind} | {median_range(cpu, "{:.3f}")} | {statistics.median(cpu) / base:.2f} |'
-        if args.realtime:
-            late = [100.0 * v[3] / v[5] for v in values]
-            stale = [100.0 * v[2] / v[5] for v in values]
-            lag = [v[4] for v in values]
-            row += (f' {median_range(late, "{:.1f}")} | {median_range(stale, "{:.1f}")} | '
-                    f'{median_range(lag, "{:.0f}")} |')
-        else:
-            row += f' {median_range([v[0] for v in values], "{:.2f}")} |'
-        print(row)
+    base = statistics.median(result['cpu'] for result in results['baseline'])
+    columns = (('late', '{:.1f}'), ('stale', '{:.1f}'), ('lag', '{:.0f}')) if args.realtime \
+        else (('factor', '{:.2f}'),)
+    for kind, runs in results.items():
+        cpu = [run['cpu'] for run in runs]
+        print(f'| {kind} | {median_range(cpu, "{:.3f}")} | {statistics.median(cpu) / base:.2f} | '
+              + ' | '.join(median_range([run[key] for run in runs], form)
+                           for key, form in columns) + ' |')
     return 0
 
 

@@ -18,6 +18,7 @@ how to run processes and listen to topics, and neither imports a test module.
 """
 
 import math
+import re
 import threading
 import time
 
@@ -102,6 +103,22 @@ def direct_metrics(columns, acceleration=None):
             'energy_absorbed': float(-np.sum(steps[steps < 0.0]))}
         result[f'road_{axle}'] = energy_balance(columns[f'P_{axle}'], fs)
     return result
+
+
+def realtime_summary(plant_log):
+    """
+    Return the counts of a realtime plant's ``scenario finished`` line in ``plant_log``.
+
+    ``(steps, wall time [s], steps without a command, late steps, largest lag [ms])``; the
+    test fails, showing the log, when there is no such line.
+
+    """
+    found = re.search(r'scenario finished: (\d+) steps in ([0-9.]+) s wall time .*?'
+                      r'(\d+) without a command, (\d+) late, \d+ resends, largest lag '
+                      r'([0-9.]+) ms', plant_log)
+    assert found, plant_log
+    steps, wall, stale, late, lag = found.groups()
+    return int(steps), float(wall), int(stale), int(late), float(lag)
 
 
 def latest_status(diagnostics, node, after=0):

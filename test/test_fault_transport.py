@@ -24,6 +24,7 @@ from active_suspension.cli.bringup import PEAK_LOG
 from active_suspension.contract import EXIT_UNTRUSTED, UNTRUSTED_LOG
 from active_suspension.sim.offline import simulate
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_checks import realtime_summary
 import pytest
 from ros_process import scenario_copy, statuses, TopicRecorder, wait_for
 
@@ -101,10 +102,7 @@ def test_loss_and_jitter_degrade_the_realtime_loop_gracefully(launcher, probe, t
 
     finished = {}
     for label, plant in (('clean', clean), ('relay', faulty)):
-        found = re.search(r'scenario finished: (\d+) steps in ([0-9.]+) s wall time .*?'
-                          r'(\d+) without a command, (\d+) late', plant.output)
-        assert found, plant.output
-        finished[label] = found.groups()
+        finished[label] = realtime_summary(plant.output)[:4]
     print('\npassive offline peak |z| [mm]: ' + ', '.join(
         f'{p} {passive["z_" + p] * 1e3:.3f}' for p in POINTS))
     for label, values in (('clean', clean_peaks), ('relay', faulty_peaks)):

@@ -17,14 +17,13 @@ The composed graph: the four nodes in one process (``composed``, ``bringup --com
 
 import os
 from pathlib import Path
-import re
 import subprocess
 import sys
 
 from active_suspension.cli.bringup import node_commands
 from active_suspension.nodes.composed import EXIT_NODE_FAILED
 from diagnostic_msgs.msg import DiagnosticArray
-from graph_checks import assert_equals_offline, level_of
+from graph_checks import assert_equals_offline, level_of, realtime_summary
 import numpy as np
 import pytest
 from ros_process import processes_on_domain, scenario_copy, TopicRecorder, wait_for
@@ -147,13 +146,7 @@ def test_composed_realtime_runs_5s_at_1khz(tmp_path, domain_id):
         capture_output=True, text=True, timeout=RUN_TIMEOUT, stdin=subprocess.DEVNULL)
     assert result.returncode == 0, result.stdout + result.stderr
     log = (logs / 'composed.log').read_text()
-    finished = re.search(r'scenario finished: (\d+) steps in ([0-9.]+) s wall time .*?'
-                         r'(\d+) without a command, (\d+) late, \d+ resends, largest lag '
-                         r'([0-9.]+) ms', log)
-    assert finished, log
-    steps, wall, stale, late, lag = (int(finished.group(1)), float(finished.group(2)),
-                                     int(finished.group(3)), int(finished.group(4)),
-                                     float(finished.group(5)))
+    steps, wall, stale, late, lag = realtime_summary(log)
     print(f'composed realtime: {steps} steps in {wall:.3f} s, {late} late, {stale} without '
           f'a command, largest lag {lag:.1f} ms')
     # As test_graph_realtime holds the separate processes: every step taken at 30 % of the

@@ -10,9 +10,9 @@ answer each step's messages. What this machine achieves is printed (``pytest -s`
 """
 
 from pathlib import Path
-import re
 
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_checks import realtime_summary
 import pytest
 from ros_process import (
     describe_all, scenario_copy, start_graph, statuses, TopicRecorder, wait_for)
@@ -47,11 +47,7 @@ def test_realtime_runs_10s_at_1khz_and_reports_latencies(launcher, probe, tmp_pa
     # suspension/state reaches the test's own (slower) node too.
     assert len(state.snapshot()) > 0.5 * DURATION * RATE
 
-    finished = re.search(r'scenario finished: (\d+) steps in ([0-9.]+) s wall time .*?'
-                         r'(\d+) without a command, (\d+) late', plant.output)
-    assert finished, plant.output
-    steps, wall, stale, late = (int(finished.group(1)), float(finished.group(2)),
-                                int(finished.group(3)), int(finished.group(4)))
+    steps, wall, stale, late, _ = realtime_summary(plant.output)
     plant_status = statuses(diagnostics, 'suspension_plant')
     controller_status = statuses(diagnostics, 'suspension_controller')
     estimator_status = statuses(diagnostics, 'bump_estimator')

@@ -5,10 +5,11 @@ The graph's per-step input messages read from their serialized form (CDR), witho
 
 A subscription of ``sensor_msgs/JointState``, ``sensor_msgs/Imu`` or ``rosgraph_msgs/Clock``
 made with :func:`fast_reader` takes each message as the bytes DDS holds (rclpy's ``raw``
-take) and reads them here into a light, read-only object with the message's field names
+take) and reads them here into a read-only named tuple with the message's field names
 (``header.stamp.sec``, ``name``, ``position``, ``orientation.y``, ``clock.nanosec``, ...),
 instead of rclpy making the message's Python objects (JointState: a Header, a Time, three
-``array.array`` and the names, about 18 us a message here, against about 3 us). What the
+``array.array`` and the names). rclpy's ``deserialize_message`` and this reader, quiet,
+best of 3 here: JointState 17.8 and 4.8 us, Imu 28.6 and 3.6 us, Clock 7.3 and 0.8 us. What the
 nodes read from a message is the same: the values are the bytes' doubles and integers,
 the names their UTF-8 strings (test_cdr.py holds every field equal to rclpy's own
 ``deserialize_message`` over random messages).
@@ -24,6 +25,7 @@ raises as a take of them would.
 
 """
 
+from collections import namedtuple
 import struct
 
 from rclpy.serialization import deserialize_message
@@ -35,69 +37,20 @@ class CdrError(ValueError):
     """The bytes are not a message this reader can read."""
 
 
-class Stamp:
-    """``builtin_interfaces/Time``: ``sec``, ``nanosec``."""
-
-    __slots__ = ('sec', 'nanosec')
-
-    def __init__(self, sec, nanosec):
-        self.sec, self.nanosec = sec, nanosec
-
-
-class Header:
-    """``std_msgs/Header``: ``stamp``, ``frame_id``."""
-
-    __slots__ = ('stamp', 'frame_id')
-
-    def __init__(self, stamp, frame_id):
-        self.stamp, self.frame_id = stamp, frame_id
-
-
-class JointStateView:
-    """``sensor_msgs/JointState`` as read: ``header``, ``name``, ``position``, ..."""
-
-    __slots__ = ('header', 'name', 'position', 'velocity', 'effort')
-
-    def __init__(self, header, name, position, velocity, effort):
-        self.header, self.name = header, name
-        self.position, self.velocity, self.effort = position, velocity, effort
-
-
-class Vector:
-    """``geometry_msgs/Vector3`` or ``Quaternion``: ``x``, ``y``, ``z`` (and ``w``)."""
-
-    __slots__ = ('x', 'y', 'z', 'w')
-
-    def __init__(self, x, y, z, w=None):
-        self.x, self.y, self.z, self.w = x, y, z, w
-
-
-class ImuView:
-    """``sensor_msgs/Imu`` as read: the header, the three vectors and their covariances."""
-
-    __slots__ = ('header', 'orientation', 'orientation_covariance', 'angular_velocity',
-                 'angular_velocity_covariance', 'linear_acceleration',
-                 'linear_acceleration_covariance')
-
-    def __init__(self, header, orientation, orientation_covariance, angular_velocity,
-                 angular_velocity_covariance, linear_acceleration,
-                 linear_acceleration_covariance):
-        self.header = header
-        self.orientation = orientation
-        self.orientation_covariance = orientation_covariance
-        self.angular_velocity = angular_velocity
-        self.angular_velocity_covariance = angular_velocity_covariance
-        self.linear_acceleration = linear_acceleration
-        self.linear_acceleration_covariance = linear_acceleration_covariance
-
-
-class ClockView:
-    """``rosgraph_msgs/Clock`` as read: ``clock``."""
-
-    __slots__ = ('clock',)
-
-    def __init__(self, clock):
-        self.clock = clock
+#: ``builtin_interfaces/Time``.
+Stamp = namedtuple('Stamp', 'sec nanosec')
+#: ``std_msgs/Header``.
+Header = namedtuple('Header', 'stamp frame_id')
+#: ``sensor_msgs/JointState`` as read (the arrays as tuples).
+JointStateView = namedtuple('JointStateView', 'header name position velocity effort')
+#: ``geometry_msgs/Vector3`` (``w`` None) or ``Quaternion``.
+Vector = namedtuple('Vector', 'x y z w', defaults=(None,))
+#: ``sensor_msgs/Imu`` as read: the header, the three vectors and their covariances.
+ImuView = namedtuple('ImuView', 'header orientation orientation_covariance angular_velocity '
+                     'angular_velocity_covariance linear_acceleration '
+                     'linear_acceleration_covariance')
+#: ``rosgraph_msgs/Clock`` as read.
+ClockView = namedtuple('ClockView', 'clock')
 
 
 _HEADER = struct.Struct('<iII').unpack_from       # stamp.sec, stamp.nanosec, len(frame_id)
@@ -108,11 +61,16 @@ _CLOCK = struct.Struct('<iI').unpack_from
 _DOUBLES = {count: struct.Struct(f'<{count}d').unpack_from for count in range(17)}
 
 
-def _header(data):
-    # The encapsulation (plain CDR, little endian) and the std_msgs/Header after it, which
-    # starts every message read here at offset 4; returns the header and the offset after.
-    if len(data) < 16 or data[0] != 0 or data[1] != 1:
+def _check_encapsulation(data, size):
+    # plain CDR, little endian, and at least ``size`` bytes
+    if len(data) < size or data[0] != 0 or data[1] != 1:
         raise CdrError('not plain little-endian CDR')
+
+
+def _header(data):
+    # The std_msgs/Header after the encapsulation, which starts every message read here
+    # at offset 4; returns the header and the offset after it.
+    _check_encapsulation(data, 16)
     sec, nanosec, length = _HEADER(data, 4)
     end = 16 + length
     if length == 0 or end > len(data) or data[end - 1] != 0:
@@ -168,8 +126,7 @@ def read_imu(data):
 
 def read_clock(data):
     """Return a :class:`ClockView` of serialized ``rosgraph_msgs/Clock`` bytes."""
-    if len(data) < 12 or data[0] != 0 or data[1] != 1:
-        raise CdrError('not plain little-endian CDR')
+    _check_encapsulation(data, 12)
     return ClockView(Stamp(*_CLOCK(data, 4)))
 
 
