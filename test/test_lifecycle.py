@@ -324,7 +324,18 @@ def test_managed_estimator_and_controller_through_their_lifecycle_services(loop)
                     TIMEOUT)
 
 
-def test_a_refused_parameter_fails_the_configure_and_leaves_the_node_unconfigured(loop):
+def test_a_refused_parameter_fails_the_configure_and_leaves_the_node_unconfigured(loop, capfd):
+    # The reasons are read from the nodes' log output (stderr), not /rosout: rcl keeps one
+    # rosout publisher per logger name for the whole process, so after another test module
+    # made a bump_estimator in this pytest process (test_contract), this one's /rosout lines
+    # went to that one's publisher and never arrived (each node has a process of its own
+    # outside the tests)
+    logged = []
+
+    def log_output():
+        logged.append(capfd.readouterr().err)
+        return ''.join(logged)
+
     loop, spin = loop
     estimator = EstimatorNode(context=loop.context, parameter_overrides=MANAGED)
     controller = ControllerNode(context=loop.context, parameter_overrides=MANAGED + [
@@ -341,8 +352,8 @@ def test_a_refused_parameter_fails_the_configure_and_leaves_the_node_unconfigure
     # the reason, one line
     reason = 'configure failed, unconfigured: suspension_controller.gain: 99 is above the ' \
         'maximum 10'
-    assert wait_for(lambda: reason in _log_lines(loop, CONTROLLER), TIMEOUT), \
-        _log_lines(loop, CONTROLLER)
+    assert wait_for(lambda: f'[{CONTROLLER}]: {reason}' in log_output(), TIMEOUT), \
+        log_output()
     # nothing published, nothing left: no command publisher, no /diagnostics of it
     assert controller.count_publishers('/actuator/command') == 0
     assert not list(controller.timers)
@@ -364,7 +375,7 @@ def test_a_refused_parameter_fails_the_configure_and_leaves_the_node_unconfigure
     assert loop.state(ESTIMATOR) == 'unconfigured'
     reason = 'activate failed: RuntimeError: filter broke; error processing releases ' \
         'everything (unconfigured)'
-    assert wait_for(lambda: reason in _log_lines(loop, ESTIMATOR), TIMEOUT), \
-        _log_lines(loop, ESTIMATOR)
+    assert wait_for(lambda: f'[{ESTIMATOR}]: {reason}' in log_output(), TIMEOUT), \
+        log_output()
     assert [p.topic_name for p in estimator.publishers] == ['/parameter_events']
     assert estimator.logic is None
