@@ -38,11 +38,10 @@ from lifecycle_msgs.msg import State, Transition, TransitionEvent
 from lifecycle_msgs.srv import ChangeState, GetState
 import numpy as np
 import pytest
-from rcl_interfaces.msg import Log
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ros_process import private_domain_id, wait_for
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
@@ -70,8 +69,7 @@ class Loop:
             (JointState, 'sensors/road_force'))]
         self.clock = self.plant.create_publisher(Clock, '/clock', reliable)
         self.lock = threading.Lock()
-        self.received = {'commands': [], 'estimates': [], 'diagnostics': [], 'events': [],
-                         'log': []}
+        self.received = {'commands': [], 'estimates': [], 'diagnostics': [], 'events': []}
 
         def keep(kind):
             def on_message(message):
@@ -84,10 +82,6 @@ class Loop:
                                         keep('estimates'), reliable)
         self.client.create_subscription(DiagnosticArray, '/diagnostics', keep('diagnostics'),
                                         reliable)
-        # transient local, as rosout's publishers: a line logged before the match is kept
-        self.client.create_subscription(Log, '/rosout', keep('log'), QoSProfile(
-            depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL))
         for node in (ESTIMATOR, CONTROLLER):
             self.client.create_subscription(TransitionEvent, f'{node}/transition_event',
                                             keep('events'), QoSProfile(depth=100))
@@ -203,10 +197,6 @@ def loop():
             node.destroy_node()
         test_side.shutdown()
         context.try_shutdown()
-
-
-def _log_lines(loop, node, since=0):
-    return [entry.msg for entry in loop.messages('log', since) if entry.name == node]
 
 
 def test_managed_estimator_and_controller_through_their_lifecycle_services(loop):
