@@ -41,7 +41,7 @@ KINDS = {
         'test_road_exact', 'test_road_iso8608', 'test_road_profiles', 'test_simulate_cli',
         'test_speed_advice', 'test_study', 'test_study_cluster', 'test_study_spec'),
     'protocol': ('test_cdr', 'test_plant_memory', 'test_protocol_graph', 'test_protocol_plant',
-                 'test_protocol_publishers', 'test_ride_monitor_node'),
+                 'test_protocol_publishers', 'test_protocol_step', 'test_ride_monitor_node'),
     'graph': (
         'test_contract', 'test_executor', 'test_fault_config', 'test_fault_containment',
         'test_fault_inputs_graph', 'test_fault_plant', 'test_fault_stall', 'test_graph_domain',

@@ -18,7 +18,8 @@ import time
 
 from active_suspension.nodes import common
 from active_suspension.nodes.executor import (
-    EXECUTOR_VARIABLE, LeanExecutor, make_executor)
+    DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor)
+import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -96,6 +97,49 @@ def test_lean_executor_runs_subscriptions_timers_services_and_new_entities():
         rclpy.shutdown(context=context)
         spinner.join(timeout=5.0)
     assert not spinner.is_alive()
+
+
+class Batched(Node):
+    """A node told after each wake-up that took its messages (as a step node is)."""
+
+    def __init__(self, context):
+        super().__init__('lean_batched', context=context)
+        self.received, self.wake_ups = [], []
+        self.create_subscription(Int64, 'burst', lambda m: self.received.append(m.data), QOS)
+
+    def after_messages(self):
+        self.wake_ups.append(len(self.received))
+
+
+def test_a_wake_up_takes_what_waits_and_tells_the_node_once():
+    # A node that fell behind reads up to DRAIN messages a wake-up, in order, and is told
+    # after each wake-up (a realtime step node then sends the newest step it computed).
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    node = Batched(context)
+    sender = Node('lean_sender', context=context)
+    publisher = sender.create_publisher(Int64, 'burst', QOS)
+    executor = LeanExecutor(context=context)
+    executor.add_node(node)
+    try:
+        assert wait_for(lambda: publisher.get_subscription_count() == 1, 10.0)
+        executor.spin_once(timeout_sec=0.0)     # the first call is rclpy's own path
+        count = 3 * DRAIN + 5
+        for number in range(count):
+            publisher.publish(Int64(data=number))
+        time.sleep(0.5)                         # delivered to the reader's history
+        calls = 0
+        while len(node.received) < count and calls < 50:
+            executor.spin_once(timeout_sec=1.0)
+            calls += 1
+        assert node.received == list(range(count))
+        # each wake-up took a whole drain (rclpy's own path, every POLL, takes one)
+        taken = np.diff([0] + node.wake_ups)
+        assert max(taken) == DRAIN and calls <= 8, (taken, calls)
+        assert node.wake_ups[-1] == count       # told after the last one too
+    finally:
+        executor.shutdown()
+        rclpy.shutdown(context=context)
 
 
 def test_a_node_refuses_an_unknown_executor_in_one_line(tmp_path):

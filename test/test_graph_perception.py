@@ -196,12 +196,14 @@ def test_bad_previews_are_dropped_counted_and_the_law_falls_back(
         zero = Estimate.zero(plant.model.nstates)
 
         def step(first_ns, count):
-            # count steps of zero estimates; return their commands (front, rear) by stamp
+            # count steps of zero estimates; return their commands (front, rear) by stamp;
+            # each step once the one before is answered (a realtime controller that finds
+            # several waiting answers the newest only)
             wanted = [first_ns + k * 1_000_000 for k in range(1, count + 1)]
             for stamp in wanted:
                 estimates.publish(estimate_road_force_message(stamp, zero, states))
-            assert wait_for(lambda: {stamp_of(m) for m in commands.snapshot()} >=
-                            set(wanted), 20.0), controller.describe()
+                assert wait_for(lambda: stamp in {stamp_of(m) for m in commands.snapshot()},
+                                20.0, 0.001), controller.describe()
             forces = {stamp_of(m): tuple(m.effort) for m in commands.snapshot()}
             return [forces[stamp] for stamp in wanted]
 

@@ -51,8 +51,6 @@ SEDAN = ROOT / 'config' / 'sedan_iso_c.yaml'
 REAL_CAR = ROOT / 'config' / 'real_car.yaml'
 SUSPENSION = Path(os.environ.get('VIRTUAL_ENV', ROOT / '.venv')) / 'bin' / 'suspension'
 DURATION = 0.5      # [s] of simulated time recorded
-#: Most steps the replay sends ahead of the commands it has received.
-IN_FLIGHT = 50
 #: The car's joint names (a joint_state_broadcaster's: every joint, its own order).
 CAR_JOINTS = ('front_strut', 'rear_strut', 'front_actuator', 'rear_actuator')
 #: The forward command controller's joints, in its order (rear first, on purpose).
@@ -214,11 +212,12 @@ def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
     names = ('wheel_front_left',) + CAR_JOINTS
     original_stamp = {}     # the replay's stamp (the wall clock as it is sent) -> the run's
     for sent, stamp in enumerate(sorted(imus)):
-        # At most IN_FLIGHT steps ahead of the commands: a best-effort reader that falls
-        # further behind than its history (100 in realtime) loses the oldest, as a car's
-        # estimator would on a machine this loaded (468 of 501 steps seen in a full test
-        # run on a loaded machine without this)
-        assert wait_for(lambda: len(command_topic.messages) >= sent - IN_FLIGHT, 30.0), \
+        # One step at a time: each step once the previous one's command came. A realtime
+        # estimator and controller that find several steps waiting compute them all and
+        # answer the newest only (a car's loop that fell behind), and a best-effort reader
+        # that falls further behind than its history (100 in realtime) loses the oldest (468
+        # of 501 steps seen in a full test run on a loaded machine, 50 steps ahead)
+        assert wait_for(lambda: len(command_topic.messages) >= sent, 30.0, 0.0005), \
             f'{len(command_topic.messages)} commands after {sent} steps'
         imu_message_, suspension = imus[stamp], struts[stamp]
         now = time.time_ns()
@@ -230,7 +229,6 @@ def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
                                  [0.0] + list(suspension.effort))
         imu.publish(imu_message_)
         joints.publish(car_joints)
-        time.sleep(0.0015)
     assert wait_for(lambda: len(command_topic.messages) >= steps, 30.0), \
         f'{len(command_topic.messages)} commands of {steps}\n' + estimator.describe() + \
         controller.describe()
@@ -270,12 +268,14 @@ def test_the_real_car_params_file_runs_the_estimator_and_controller_on_a_cars_to
     names = ('steering_joint', 'front_suspension_joint', 'rear_suspension_joint',
              'front_actuator_joint', 'rear_actuator_joint')
     for k in range(300):    # the car at rest, then a bump under the front strut
+        # each step once the previous one is answered (a realtime loop that finds several
+        # steps waiting answers the newest only), or after 0.2 s (a best-effort loss)
+        wait_for(lambda: len(efforts.messages) >= k, 0.2, 0.0005)
         now = time.time_ns()
         deflection = -0.02 if 100 <= k < 120 else 0.0
         imu.publish(imu_message(now, 0.0, 0.0, GRAVITY))
         joints.publish(joint_state(names, now, [0.1, deflection, 0.0, 0.0, 0.0],
                                    [0.0, 0.0, 0.0, 0.0, 0.0], [0.0] * 5))
-        time.sleep(0.001)
     assert wait_for(lambda: len(efforts.messages) >= 250, 20.0), \
         f'{len(efforts.messages)} commands\n' + estimator.describe() + controller.describe()
     data = np.array([list(m.data) for m in efforts.messages])

@@ -113,19 +113,23 @@ class ComposedExecutor(LeanExecutor):
 
     def _wait_and_take(self, wait_set, timeout, wait_condition):
         super()._wait_and_take(wait_set, timeout, wait_condition)
-        self._take_chain(wait_condition)
+        told = []
+        self._take_chain(wait_condition, told)
+        for after_messages in told:     # as after a wake-up (LeanExecutor)
+            after_messages()
 
-    def _take_chain(self, wait_condition):
+    def _take_chain(self, wait_condition, told):
         # What the callbacks just published to the process's own nodes is in their readers
         # already (DDS delivers within a process as the publisher writes it): take it now,
         # pass after pass while a pass takes something, instead of a wake-up for each (an
         # empty take costs about 1.5 us, a wake-up 60-140 us). Bounded by CHAIN_LIMIT, so
-        # that timers and services, which only a wake-up serves, get their turn.
+        # that timers and services, which only a wake-up serves, get their turn. The nodes
+        # whose messages it took are added to told.
         deadline = time.monotonic() + CHAIN_LIMIT
         subscriptions = self._subscriptions
         while not (self._is_shutdown or self._changed or wait_condition()):
             taken = False
-            for subscription, handle, message_type, raw, message_only in subscriptions:
+            for subscription, handle, message_type, raw, message_only, owner in subscriptions:
                 try:
                     message = handle.take_message(message_type, raw)
                 except InvalidHandle:       # destroyed by a callback: rebuild, wait again
@@ -134,6 +138,8 @@ class ComposedExecutor(LeanExecutor):
                 if message is None:
                     continue
                 taken = True
+                if owner is not None and owner not in told:
+                    told.append(owner)
                 if message_only:
                     subscription.callback(message[0])
                 else:

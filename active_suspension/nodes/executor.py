@@ -14,7 +14,12 @@ bench/bench_graph.py`` compares the two in the node graph).
 set kept across wake-ups (rebuilt when the node's subscriptions, timers, services or
 clients change) and calls ready subscriptions', timers' and services' callbacks directly
 (services too: rclpy's path takes one ready entity at a time, subscriptions first, and
-starved the services of a node whose subscriptions were always ready). Everything else
+starved the services of a node whose subscriptions were always ready). A ready subscription
+is taken from until it is empty (at most :data:`DRAIN` messages a wake-up), so that a node
+that fell behind catches up in few wake-ups and reads the newest messages, not the oldest
+of a full history; then each node that has an ``after_messages()`` method and had messages
+taken is told so (the realtime estimator and controller send the newest of the steps they
+computed meanwhile, :class:`~active_suspension.protocol.step.StepProtocol`). Everything else
 goes through rclpy's own path, unchanged: clients as soon as one is ready (parameter
 requests' answers), and guard conditions and QoS event
 handlers at least every :data:`POLL` seconds, which also bounds how long a wait lasts (how
@@ -38,6 +43,10 @@ from rclpy.subscription import Subscription
 
 #: Longest wait, and longest time between two passes of rclpy's own path [s].
 POLL = 0.1
+#: Most messages taken from one ready subscription in a wake-up (fewer than the steps a
+#: step protocol holds incomplete, ``MAX_PENDING``: a node that drains one input far ahead of
+#: the others would push out the steps it is completing).
+DRAIN = 32
 #: The environment variable that chooses the executor, and its values.
 EXECUTOR_VARIABLE = 'ACTIVE_SUSPENSION_EXECUTOR'
 EXECUTORS = ('lean', 'rclpy')
@@ -52,12 +61,15 @@ class LeanExecutor(SingleThreadedExecutor):
         self._wait_set = None
         self._subscriptions = self._timers = ()
         self._services = self._clients = self._handles = ()
+        self._hooks = ()
         self._last_full = 0.0
 
     def _current_wait_set(self):
         # One wait set for as long as the nodes' entities stay the same.
         nodes = self.get_nodes()
         subscriptions = [s for node in nodes for s in node.subscriptions]
+        hooks = {node: getattr(node, 'after_messages', None) for node in nodes}
+        owners = [hooks[node] for node in nodes for _ in node.subscriptions]
         timers = [t for node in nodes for t in node.timers]
         services = [s for node in nodes for s in node.services]
         clients = [c for node in nodes for c in node.clients]
@@ -69,23 +81,31 @@ class LeanExecutor(SingleThreadedExecutor):
                     self._context.handle)
             self._subscriptions = [
                 (s, s.handle, s.msg_type, s.raw,
-                 s._callback_type is Subscription.CallbackType.MessageOnly)
-                for s in subscriptions]
+                 s._callback_type is Subscription.CallbackType.MessageOnly, owner)
+                for s, owner in zip(subscriptions, owners)]
             self._timers = [(t, t.handle) for t in timers]
             self._services = [(s, s.handle) for s in services]
             self._clients = [c.handle for c in clients]
             self._handles = [self._context.handle] + [
                 entry[1] for entry in self._subscriptions + self._timers + self._services] \
                 + self._clients
+            self._hooks = [hook for hook in hooks.values() if hook is not None]
             self._key = key
         return self._wait_set
+
+    def _full_pass(self, wait_condition):
+        # rclpy's own path: guard conditions, QoS events, clients, whatever else is ready
+        # (a subscription's message too: its node is told, as after a wake-up of its own)
+        self._last_full = time.monotonic()
+        super()._spin_once_impl(0.0, wait_condition)
+        for after_messages in self._hooks:
+            after_messages()
 
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
         now = time.monotonic()
         if now - self._last_full >= POLL:
-            # rclpy's own path: guard conditions, QoS events, whatever else is ready
-            self._last_full = now
-            super()._spin_once_impl(0.0, wait_condition)
+            self._current_wait_set()
+            self._full_pass(wait_condition)
             return
         if wait_condition() or self._is_shutdown:
             return
@@ -133,14 +153,23 @@ class LeanExecutor(SingleThreadedExecutor):
             raise ExternalShutdownException()
         ready = wait_set.get_ready_entities('subscription')
         if ready:
-            for subscription, handle, message_type, raw, message_only in self._subscriptions:
-                if handle.pointer in ready:
+            told = []
+            for subscription, handle, message_type, raw, message_only, owner in \
+                    self._subscriptions:
+                if handle.pointer not in ready:
+                    continue
+                for _ in range(DRAIN):
                     taken = handle.take_message(message_type, raw)
-                    if taken is not None:
-                        if message_only:
-                            subscription.callback(taken[0])
-                        else:
-                            subscription.callback(*taken)
+                    if taken is None:
+                        break
+                    if message_only:
+                        subscription.callback(taken[0])
+                    else:
+                        subscription.callback(*taken)
+                if owner is not None and owner not in told:
+                    told.append(owner)
+            for after_messages in told:
+                after_messages()
         ready = wait_set.get_ready_entities('timer')
         if ready:
             for timer, handle in self._timers:
@@ -162,8 +191,7 @@ class LeanExecutor(SingleThreadedExecutor):
                         service.send_response(
                             service.callback(request, service.srv_type.Response()), header)
         if wait_set.get_ready_entities('client'):
-            self._last_full = time.monotonic()
-            super()._spin_once_impl(0.0, wait_condition)
+            self._full_pass(wait_condition)
 
 
 def make_executor(environment=None, context=None):

@@ -374,6 +374,21 @@ class StepNode(LifecycleNode):
         """Take one input message of a step."""
         self.protocol.take(topic, message, self._clock_ns, time.monotonic())
 
+    def after_messages(self):
+        """
+        Send the newest step computed (realtime): the executor took what was waiting.
+
+        Called by :class:`~active_suspension.nodes.executor.LeanExecutor` after each wake-up
+        that took messages of the node; the first call makes the realtime protocol send only
+        the newest of the steps computed in a wake-up (in rclpy's own executor, which does
+        not call it, every step is sent).
+
+        """
+        protocol = getattr(self, 'protocol', None)
+        if protocol is not None:
+            protocol.newest_only = not self.lockstep
+            protocol.flush()
+
     def retry_steps(self):
         """Compute the steps held for ``may_compute`` that it lets go now."""
         self.protocol.retry(time.monotonic())

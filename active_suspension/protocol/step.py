@@ -24,6 +24,13 @@ class StepProtocol:
     force, the estimator nothing), and when inputs return ``restart()`` starts the core
     again (what it held is of the car before the gap) before the step is computed.
 
+    Realtime mode with ``newest_only`` (:attr:`newest_only`): every step is computed (the
+    filter and the delay lines see every sample, as offline), but of the steps computed
+    between two :meth:`flush` calls only the newest is sent: a node that fell behind its
+    inputs answers with what is newest instead of working through answers that are already
+    late (the node calls :meth:`flush` once it has taken what was waiting; the steps not
+    sent are counted in :attr:`superseded`). Lockstep sends every step.
+
     Parameters
     ----------
     step_input : StepInput
@@ -63,6 +70,10 @@ class StepProtocol:
         self.stale_periods = 0      # times the node went stale
         self.stale_ticks = 0        # watchdog ticks while stale
         self.last_stamp = None
+        #: realtime: send only the newest step computed before :meth:`flush`
+        self.newest_only = False
+        self.superseded = 0         # steps computed and not sent: a newer one was ready
+        self._unsent = None         # (stamp, answer) computed, not yet sent
 
     def take(self, topic, message, now_ns, wall):
         """Take one message at the node's clock ``now_ns`` (or a function returning it)."""
@@ -101,9 +112,21 @@ class StepProtocol:
                 self.restart()
                 self.log.info(f'{self.what} are back: restarted')
                 self.outbox.report()
-            self.outbox.send(stamp, self.compute(stamp, values))
+            answer = self.compute(stamp, values)
             self.last_stamp = stamp
             self.steps += 1
+            if self.newest_only and not self.lockstep:
+                if self._unsent is not None:
+                    self.superseded += 1
+                self._unsent = (stamp, answer)
+            else:
+                self.outbox.send(stamp, answer)
+
+    def flush(self):
+        """Send the newest step computed and not sent yet (:attr:`newest_only`), if any."""
+        unsent, self._unsent = self._unsent, None
+        if unsent is not None:
+            self.outbox.send(*unsent)
 
     def resume(self):
         """
@@ -114,6 +137,7 @@ class StepProtocol:
 
         """
         self.stale = False
+        self._unsent = None
         self.step_input.last_step_wall = None
         self.step_input.last_valid = dict.fromkeys(self.step_input.topics)
 
@@ -145,5 +169,7 @@ class StepProtocol:
         values = self.step_input.report_values(window, wall)
         stale = self.stale_report(wall, now_ns)
         values['stale'] = stale or 'no'
+        if not self.lockstep:
+            values['steps not sent (a newer one was ready)'] = self.superseded
         level = ERROR if stale else WARN if self.step_input.troubled else OK
         return level, stale, values

@@ -1,0 +1,139 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The estimator's and controller's step protocol (``active_suspension.protocol.step``).
+
+A realtime node that finds several steps waiting computes every one of them (its filter and
+delay lines see every sample) and sends only the newest, once the executor has taken what
+was waiting (``flush``): a loop that fell behind answers with what is newest instead of
+working through answers already late. Lockstep sends every step, as does a realtime node in
+an executor that never calls ``flush`` (rclpy's own).
+
+"""
+
+from active_suspension.model.sensors import MEASUREMENTS
+from active_suspension.nodes.messages import sensor_messages, SENSOR_PARSERS
+from active_suspension.protocol.inputs import StepInput
+from active_suspension.protocol.step import StepProtocol
+import numpy as np
+
+SENSOR_TOPICS = ('sensors/imu', 'sensors/suspension', 'sensors/road_force')
+DT_NS = 1_000_000
+#: The clock a little past the steps: every stamp is in the realtime window.
+CLOCK_NS = 50 * DT_NS
+
+
+class Outbox:
+    """What the protocol sends, by stamp."""
+
+    def __init__(self):
+        self.sent = []
+
+    def send(self, stamp, answer):
+        self.sent.append((stamp, answer))
+
+    def resend(self, stamp):
+        self.sent.append((stamp, 'again'))
+
+    def stale(self, clock_ns):
+        pass
+
+    def report(self):
+        pass
+
+
+class Log:
+    def info(self, text):
+        pass
+
+    def warning(self, text, throttle=None):
+        raise AssertionError(text)
+
+
+def protocol(lockstep):
+    inputs = StepInput({t: SENSOR_PARSERS[t] for t in SENSOR_TOPICS}, lockstep, 1e-3,
+                       0.1, 0.5)
+    computed = []
+
+    def compute(stamp, values):
+        computed.append(stamp)
+        return float(np.sum(values['sensors/imu']))   # what this step's sample gives
+
+    outbox = Outbox()
+    step = StepProtocol(inputs, compute, outbox, lambda: None, 0.5, 'sensors', Log())
+    return step, outbox, computed
+
+
+def take_step(step, k, wall=0.0):
+    sample = np.full(len(MEASUREMENTS), 0.01 * k)
+    messages = sensor_messages(k * DT_NS, sample, np.zeros(len(MEASUREMENTS)))
+    for topic, message in zip(SENSOR_TOPICS, messages):
+        step.take(topic, message, CLOCK_NS, wall)
+
+
+def test_realtime_sends_only_the_newest_of_the_steps_computed_before_a_flush():
+    step, outbox, computed = protocol(lockstep=False)
+    step.newest_only = True
+    for k in range(1, 4):
+        take_step(step, k)
+    assert computed == [DT_NS, 2 * DT_NS, 3 * DT_NS]    # every sample went through
+    assert outbox.sent == []                            # nothing yet: more may be waiting
+    step.flush()
+    assert [stamp for stamp, _ in outbox.sent] == [3 * DT_NS]
+    assert step.superseded == 2 and step.steps == 3
+    step.flush()                                        # nothing new: nothing sent again
+    assert len(outbox.sent) == 1
+    take_step(step, 4)
+    step.flush()                                        # one step a wake-up: each one sent
+    assert [stamp for stamp, _ in outbox.sent] == [3 * DT_NS, 4 * DT_NS]
+    assert step.superseded == 2
+    _, _, values = step.status(0.0, CLOCK_NS, window=False)
+    assert values['steps not sent (a newer one was ready)'] == 2
+
+
+def test_the_answer_sent_is_the_newest_steps_own():
+    step, outbox, _ = protocol(lockstep=False)
+    step.newest_only = True
+    answers = {}
+    original = step.compute
+
+    def compute(stamp, values):
+        answers[stamp] = original(stamp, values)
+        return answers[stamp]
+
+    step.compute = compute
+    take_step(step, 1)
+    take_step(step, 2)
+    step.flush()
+    assert outbox.sent == [(2 * DT_NS, answers[2 * DT_NS])]
+    assert answers[1 * DT_NS] != answers[2 * DT_NS]
+
+
+def test_realtime_without_flushes_sends_every_step():
+    step, outbox, computed = protocol(lockstep=False)     # newest_only off: rclpy's executor
+    for k in range(1, 4):
+        take_step(step, k)
+    assert [stamp for stamp, _ in outbox.sent] == computed == [DT_NS, 2 * DT_NS, 3 * DT_NS]
+
+
+def test_lockstep_sends_every_step_whatever_the_executor():
+    step, outbox, computed = protocol(lockstep=True)
+    step.newest_only = True
+    for k in range(1, 4):
+        take_step(step, k)
+        step.flush()
+    take_step(step, 4)
+    take_step(step, 5)
+    assert [stamp for stamp, _ in outbox.sent] == computed == [k * DT_NS for k in range(1, 6)]
+    assert step.superseded == 0
+    _, _, values = step.status(0.0, CLOCK_NS, window=False)
+    assert 'steps not sent (a newer one was ready)' not in values
+
+
+def test_a_step_computed_before_the_node_resumes_is_not_sent_after_it():
+    step, outbox, _ = protocol(lockstep=False)
+    step.newest_only = True
+    take_step(step, 1)
+    step.resume()           # deactivated and active again: what it held is of before
+    step.flush()
+    assert outbox.sent == []
