@@ -25,7 +25,10 @@ the end.
 """
 
 import os
+import shutil
+import tempfile
 
+from active_suspension.control.gain_cache import CACHE_VARIABLE
 import pytest
 from ros_process import GraphProbe, private_domain_id, ProcessLauncher
 
@@ -33,7 +36,7 @@ from ros_process import GraphProbe, private_domain_id, ProcessLauncher
 KINDS = {
     'unit': (
         'test_active_laws', 'test_active_offline', 'test_batch', 'test_drive_advice',
-        'test_fault_messages', 'test_metrics', 'test_metrics_summary',
+        'test_fault_messages', 'test_gain_cache', 'test_metrics', 'test_metrics_summary',
         'test_metrics_weighting', 'test_netlists', 'test_network_eigen',
         'test_network_energy', 'test_network_equivalence', 'test_network_errors',
         'test_observer', 'test_paper_quantities', 'test_perception', 'test_physical_limits',
@@ -64,6 +67,24 @@ KIND_OF = {module: kind for kind, modules in KINDS.items() for module in modules
 #: wall clock, whose result depends on the CPU they get), ``others`` all but those; unset,
 #: every test. ``make test`` runs the others on pytest-xdist, then the realtime ones alone.
 SELECTION = os.environ.get('SUSPENSION_TESTS', '')
+
+
+#: The gain cache directory this run made (the first process of the run makes it, its
+#: workers and node processes inherit the variable): a run reads no gain an earlier one kept.
+_MADE_CACHE = []
+
+
+def pytest_configure(config):
+    """Give the run a filter-gain cache of its own, shared by all its processes."""
+    if CACHE_VARIABLE not in os.environ:
+        os.environ[CACHE_VARIABLE] = tempfile.mkdtemp(prefix='active_suspension_gains_')
+        _MADE_CACHE.append(os.environ[CACHE_VARIABLE])
+
+
+def pytest_unconfigure(config):
+    """Remove the run's gain cache."""
+    for directory in _MADE_CACHE:
+        shutil.rmtree(directory, ignore_errors=True)
 
 
 def pytest_collection_modifyitems(config, items):

@@ -21,6 +21,8 @@ table (:mod:`active_suspension.control.parameters`) and the README take the meth
 from dataclasses import dataclass, field
 from typing import Callable, Tuple
 
+from active_suspension.control.gain_cache import (
+    cache_directory, cache_key, load_gain, store_gain)
 from active_suspension.model.sensors import (
     AT_REST, by_measurement, MEASUREMENTS, NOISE_FLOOR, sensor_matrices)
 from active_suspension.params import Param
@@ -48,12 +50,24 @@ def steady_state_gain(F, H, Q, R, tolerance=1e-11, max_iterations=200000):
     -----
     Iterates the Riccati recursion ``P = F (P - P H^T S^-1 H P) F^T + Q`` from a large
     ``P`` until it settles. Unlike a direct DARE solver it copes with the marginal, weakly
-    excited modes of the plant's integrated displacements (eigenvalue 1). Cached per model.
+    excited modes of the plant's integrated displacements (eigenvalue 1). Cached per model,
+    in the process and on disk (:mod:`~active_suspension.control.gain_cache`).
 
     """
     key = (F.tobytes(), H.tobytes(), Q.tobytes(), R.tobytes())
     if key in _GAINS:
         return _GAINS[key]
+    directory = cache_directory()
+    disk_key = cache_key(_iterated_gain, (F, H, Q, R), (tolerance, max_iterations))
+    gain = load_gain(directory, disk_key, (F.shape[0], H.shape[0]))
+    if gain is None:
+        gain = _iterated_gain(F, H, Q, R, tolerance, max_iterations)
+        store_gain(directory, disk_key, gain)
+    _GAINS[key] = gain
+    return gain
+
+
+def _iterated_gain(F, H, Q, R, tolerance, max_iterations):
     P = np.eye(F.shape[0])
     for iteration in range(max_iterations):
         S = H @ P @ H.T + R
@@ -67,9 +81,7 @@ def steady_state_gain(F, H, Q, R, tolerance=1e-11, max_iterations=200000):
                 break
         P = updated
     S = H @ P @ H.T + R
-    gain = np.linalg.solve(S, H @ P).T
-    _GAINS[key] = gain
-    return gain
+    return np.linalg.solve(S, H @ P).T
 
 
 @dataclass(frozen=True)
