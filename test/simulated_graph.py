@@ -24,6 +24,7 @@ import random
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.nodes.cdr import read_clock, read_joint_state
 from active_suspension.nodes.controller import ControllerStep, estimate_topics
 from active_suspension.nodes.estimator import EstimatorStep, SENSOR_INPUTS
 from active_suspension.nodes.messages import clock_message, estimate_parsers, SENSOR_PARSERS
@@ -183,7 +184,7 @@ class Bus:
     def publish(self, node, topic, message):
         """Send ``message`` on ``topic`` to every subscription matched now."""
         self.sent[topic] += 1
-        message = _copy(message)
+        message = _copy(message, topic)
         faults = self.faults
         faulty = faults.topics is None or topic in faults.topics
         for receiver, callback, matched_at in self.subscriptions[topic]:
@@ -221,10 +222,14 @@ class Bus:
         return done()
 
 
-def _copy(message):
-    # What the subscribers get: a copy the publisher's next fill does not change. The
+def _copy(message, topic):
+    # What the subscribers get: a copy the publisher's next fill does not change. Bytes
+    # (what the nodes' outboxes serialize: /clock, the JointStates) are read as the nodes'
+    # fast subscriptions read them (nodes/cdr.py). The
     # package's JointState builders assign new arrays and a new stamp at every fill (the
     # names stay), so a copy of the message and its header serves; anything else in full.
+    if isinstance(message, bytes):
+        return read_clock(message) if topic == '/clock' else read_joint_state(message)
     kind = type(message).__name__
     if kind == 'JointState':
         duplicate = copy.copy(message)

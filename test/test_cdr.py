@@ -9,14 +9,26 @@ read field for field as ``rclpy.serialization.deserialize_message`` reads them (
 the bit, names exactly); bytes cut short go to rclpy's reading, which raises on them as
 its take would.
 
+The writers (the graph's per-step outputs serialized for rclpy's ``publish`` of bytes) are
+held to rclpy the other way round: what they write, rclpy's ``deserialize_message`` reads
+as the message of those fields (floats to the bit), as long as rclpy's own serialization of
+it (whose padding bytes it leaves as they were in memory: only the fields are compared);
+each builder of the outboxes writes what its message builder makes.
+
 """
 
 import math
 import struct
 
+from active_suspension.control.estimators import Estimate
+from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.nodes.cdr import (CdrError, fast_reader, read_clock, read_imu,
-                                         read_joint_state)
+                                         read_joint_state, write_clock, write_joint_state)
+from active_suspension.nodes.messages import (
+    command_bytes, command_message, estimate_road_force_bytes, estimate_road_force_message,
+    estimate_state_bytes, estimate_state_message, sensor_messages, sensor_payloads)
 from hypothesis import given, settings, strategies as st
+import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
@@ -106,3 +118,72 @@ def test_bytes_cut_short_go_to_rclpy_which_raises():
     assert len(received) == 1
     # another type is subscribed as before: rclpy makes its message
     assert fast_reader(Imu, print)[0] and not fast_reader(str, print)[0]
+
+
+ns_stamps = st.integers(0, 2**31 * 1_000_000_000 - 1)
+
+
+def same_joint_state(read, message):
+    same_header(read, message)
+    assert list(read.name) == list(message.name)
+    for field in ('position', 'velocity', 'effort'):
+        assert bits(getattr(read, field)) == bits(getattr(message, field))
+
+
+@settings(max_examples=300, deadline=None)
+@given(stamp=ns_stamps, frame=names, data=st.data(),
+       joints=st.lists(names, min_size=1, max_size=8))
+def test_a_joint_state_written_is_what_rclpy_reads(stamp, frame, data, joints):
+    arrays = [data.draw(st.lists(doubles, min_size=len(joints), max_size=len(joints)))
+              for _ in range(3)]
+    written = write_joint_state(tuple(joints), stamp, *arrays, frame_id=frame)
+    message = JointState(name=joints, position=arrays[0], velocity=arrays[1],
+                         effort=arrays[2])
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+    message.header.frame_id = frame
+    same_joint_state(deserialize_message(written, JointState), message)
+    assert len(written) == len(serialize_message(message))
+    same_joint_state(read_joint_state(written), message)
+
+
+def test_a_joint_state_with_arrays_not_as_long_as_its_names_is_refused():
+    with pytest.raises(ValueError, match='2 names but arrays of lengths 2, 1, 2'):
+        write_joint_state(('front', 'rear'), 0, [0.0, 0.0], [0.0], [0.0, 0.0])
+
+
+@given(stamp=ns_stamps)
+def test_a_clock_written_is_what_rclpy_reads(stamp):
+    clock = deserialize_message(write_clock(stamp), Clock).clock
+    assert (clock.sec, clock.nanosec) == divmod(stamp, 1_000_000_000)
+
+
+#: The sedan's states (with wheels) and the paper's (without).
+SEDAN_STATES = ['v_front', 'v_rear', 'v_wheel_front', 'v_wheel_rear', 'F_tire_front',
+                'F_spring_front', 'F_tire_rear', 'F_spring_rear', 'z_front', 'z_rear',
+                'z_road_front', 'z_wheel_front', 'z_road_rear', 'z_wheel_rear']
+PAPER_STATES = ['v_front', 'v_rear', 'F_spring_front', 'F_spring_rear', 'z_front', 'z_rear']
+
+
+@settings(max_examples=100, deadline=None)
+@given(stamp=ns_stamps, seed=st.integers(0, 2**32 - 1), wheels=st.booleans())
+def test_the_outboxes_write_what_their_message_builders_make(stamp, seed, wheels):
+    rng = np.random.default_rng(seed)
+    sample = rng.normal(size=len(MEASUREMENTS)) * 10.0 ** rng.integers(-6, 6)
+    noise = rng.uniform(size=len(MEASUREMENTS))
+    imu, suspension, road_force = sensor_messages(stamp, sample, noise)
+    written = sensor_payloads(stamp, sample, noise)
+    assert written[0] == imu
+    same_joint_state(deserialize_message(written[1], JointState), suspension)
+    same_joint_state(deserialize_message(written[2], JointState), road_force)
+    force = rng.normal(size=2) * 1e3
+    same_joint_state(deserialize_message(command_bytes(stamp, force), JointState),
+                     command_message(stamp, force))
+    states = SEDAN_STATES if wheels else PAPER_STATES
+    estimate = Estimate.from_vector(rng.normal(size=len(Estimate.zero(
+        len(states)).to_vector())))
+    same_joint_state(deserialize_message(
+        estimate_road_force_bytes(stamp, estimate, states), JointState),
+        estimate_road_force_message(stamp, estimate, states))
+    same_joint_state(deserialize_message(
+        estimate_state_bytes(stamp, estimate, states), JointState),
+        estimate_state_message(stamp, estimate, states))

@@ -1,7 +1,7 @@
 # Copyright 2026 active_suspension maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-The graph's per-step input messages read from their serialized form (CDR), without rclpy.
+The graph's per-step messages read from and written as their serialized form (CDR).
 
 A subscription of ``sensor_msgs/JointState``, ``sensor_msgs/Imu`` or ``rosgraph_msgs/Clock``
 made with :func:`fast_reader` takes each message as the bytes DDS holds (rclpy's ``raw``
@@ -13,6 +13,12 @@ best of 3 here: JointState 17.8 and 4.8 us, Imu 28.6 and 3.6 us, Clock 7.3 and 0
 nodes read from a message is the same: the values are the bytes' doubles and integers,
 the names their UTF-8 strings (test_cdr.py holds every field equal to rclpy's own
 ``deserialize_message`` over random messages).
+
+The other way, :func:`write_joint_state` and :func:`write_clock` give the bytes of the
+graph's per-step outputs (the plant's JointStates and ``/clock``, the estimates, the
+commands), which rclpy's ``publish`` sends as they are: rclpy converting a Python message
+for its serializer cost about 12 us of the 18 a JointState took to publish here. rclpy's
+``deserialize_message`` reads them as the message of the same fields (test_cdr.py).
 
 The format: an encapsulation header of 4 bytes (``00 01 00 00``: plain CDR, little
 endian), then the fields in order, each aligned to its own size from the end of the header
@@ -155,3 +161,75 @@ def fast_reader(message_type, callback):
         callback(message)
 
     return True, on_bytes
+
+
+# Writing ---------------------------------------------------------------------------------
+
+_ENCAPSULATION = b'\x00\x01\x00\x00'
+_JOINT_STATE_LAYOUTS = {}
+
+
+def _cdr_string(part, text):
+    # a string at the end of ``part`` (a bytearray of the fields from offset 0, the end of
+    # the encapsulation): aligned to 4, its length with the NUL, its bytes and the NUL
+    part.extend(bytes(-len(part) % 4))
+    encoded = text.encode() + b'\0'
+    part.extend(struct.pack('<I', len(encoded)))
+    part.extend(encoded)
+
+
+def _joint_state_layout(frame_id, names, count):
+    # The struct that packs a JointState of these names and frame, its arrays ``count``
+    # long: the stamp, the bytes of the frame and names (the same for every message), then
+    # the three arrays, each its count and its doubles (aligned to 8).
+    key = (frame_id, names, count)
+    layout = _JOINT_STATE_LAYOUTS.get(key)
+    if layout is None:
+        fixed = bytearray(8)                # the stamp's place
+        _cdr_string(fixed, frame_id)
+        fixed.extend(bytes(-len(fixed) % 4))
+        fixed.extend(struct.pack('<I', len(names)))
+        for name in names:
+            _cdr_string(fixed, name)
+        form, offset = f'<4siI{len(fixed) - 8}s', len(fixed)
+        for _ in range(3):
+            padding = -offset % 4
+            form += f'{padding}xI'
+            offset += padding + 4
+            if count:
+                padding = -offset % 8
+                form += f'{padding}x{count}d'
+                offset += padding + 8 * count
+        layout = (struct.Struct(form).pack, bytes(fixed[8:]))
+        if len(_JOINT_STATE_LAYOUTS) < 256:
+            _JOINT_STATE_LAYOUTS[key] = layout
+    return layout
+
+
+def write_joint_state(names, stamp, position, velocity, effort, frame_id=''):
+    """
+    Return the serialized ``sensor_msgs/JointState`` of ``names`` at ``stamp`` [ns >= 0].
+
+    The bytes rclpy's ``serialize_message`` gives for the message of these fields
+    (test_cdr.py), so a publisher sends them as they are (rclpy's ``publish`` of bytes).
+    ``names``: a tuple of str; ``position``, ``velocity``, ``effort``: as many floats as
+    names each.
+
+    """
+    count = len(names)
+    if not len(position) == len(velocity) == len(effort) == count:
+        raise ValueError(f'write_joint_state: {count} names but arrays of lengths '
+                         f'{len(position)}, {len(velocity)}, {len(effort)}')
+    pack, fixed = _joint_state_layout(frame_id, names, count)
+    sec, nanosec = divmod(stamp, 1_000_000_000)
+    return pack(_ENCAPSULATION, sec, nanosec, fixed, count, *position, count, *velocity,
+                count, *effort)
+
+
+_CLOCK_WRITE = struct.Struct('<4siI').pack
+
+
+def write_clock(stamp):
+    """Return the serialized ``rosgraph_msgs/Clock`` at ``stamp`` [ns >= 0]."""
+    sec, nanosec = divmod(stamp, 1_000_000_000)
+    return _CLOCK_WRITE(_ENCAPSULATION, sec, nanosec)

@@ -46,12 +46,13 @@ from active_suspension.control.preview import (
     preview_buffer, PREVIEW_DROP_REASONS, PreviewError, uses_perception)
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
+from active_suspension.nodes.cdr import read_joint_state
 from active_suspension.nodes.cloud import preview_points
 from active_suspension.nodes.common import (
     changed_values, parameter_values, peer_parameters, run_node)
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
-    command_message, effort_command_message, estimate_from_values, estimate_parsers,
+    command_bytes, effort_command_message, estimate_from_values, estimate_parsers,
     queue_depth, stamp_ns)
 from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import Param, ParameterError, ParamTable
@@ -157,11 +158,12 @@ class CommandPublisher:
         self._effort = None
 
     def publish(self, message):
-        """Publish a command (JointState, effort per axle) on every output."""
+        """Publish a command (a JointState, or its bytes: effort per axle) on every output."""
         self.commands.publish(message)
         if self.efforts is not None:
-            self._effort = effort_command_message(message.effort, self.order,
-                                                  into=self._effort)
+            effort = read_joint_state(message).effort if isinstance(message, bytes) \
+                else message.effort
+            self._effort = effort_command_message(effort, self.order, into=self._effort)
             self.efforts.publish(self._effort)
 
 
@@ -223,8 +225,8 @@ class ControllerStep:
         return self.gate.ready(stamp, wall)
 
     def send(self, stamp, force):
-        """Publish a step's command (the same message filled again: the last answer)."""
-        self.answer = command_message(stamp, force, into=self.answer)
+        """Publish a step's command (serialized: :func:`~.messages.command_bytes`)."""
+        self.answer = command_bytes(stamp, force)
         self.publisher.publish(self.answer)
         self.answers.keep(stamp, force)
 
@@ -233,11 +235,11 @@ class ControllerStep:
         force = self.answers.get(stamp)
         if force is not None:
             self.publisher.publish(self.answer if stamp == self.answers.last
-                                   else command_message(stamp, force))
+                                   else command_bytes(stamp, force))
 
     def stale(self, clock_ns):
         """Realtime, estimates stale: zero force, stamped with the node's clock."""
-        self.publisher.publish(command_message(max(clock_ns, 0), (0.0, 0.0)))
+        self.publisher.publish(command_bytes(max(clock_ns, 0), (0.0, 0.0)))
 
     def report(self):
         """Publish the status now (the node sets this)."""

@@ -31,7 +31,7 @@ from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.nodes.common import peer_parameters, run_node
 from active_suspension.nodes.guard import leased_publisher
 from active_suspension.nodes.messages import (
-    estimate_road_force_message, estimate_state_message, measurement_from_values,
+    estimate_road_force_bytes, estimate_state_bytes, measurement_from_values,
     named_suspension_parser, queue_depth, SENSOR_PARSERS)
 from active_suspension.nodes.step_node import AnswerMemory, StepNode, StepSetup
 from active_suspension.params import ParameterError
@@ -88,10 +88,9 @@ class EstimatorStep:
 
     def send(self, stamp, estimate):
         """Publish a step's estimate (estimate/road_force first: the controller waits for it)."""
-        road_force = estimate_road_force_message(stamp, estimate, self.state_names,
-                                                 into=self.answer[0])
+        road_force = estimate_road_force_bytes(stamp, estimate, self.state_names)
         self.publishers[0].publish(road_force)
-        state = estimate_state_message(stamp, estimate, self.state_names, into=self.answer[1])
+        state = estimate_state_bytes(stamp, estimate, self.state_names)
         self.publishers[1].publish(state)
         self.answer = (road_force, state)
         self.answers.keep(stamp, estimate)
@@ -102,8 +101,8 @@ class EstimatorStep:
         if estimate is None:
             return
         answer = self.answer if stamp == self.answers.last else (
-            estimate_road_force_message(stamp, estimate, self.state_names),
-            estimate_state_message(stamp, estimate, self.state_names))
+            estimate_road_force_bytes(stamp, estimate, self.state_names),
+            estimate_state_bytes(stamp, estimate, self.state_names))
         for publisher, message in zip(self.publishers, answer):
             publisher.publish(message)
 

@@ -19,6 +19,7 @@ import sys
 from active_suspension.contract import GRAPH_DEPTH, IMU_FRAME, SUSPENSION_JOINTS
 from active_suspension.control.estimators import Estimate
 from active_suspension.model.sensors import MEASUREMENTS, pitch_quaternion, quaternion_pitch
+from active_suspension.nodes.cdr import write_joint_state
 from active_suspension.protocol.stamps import InputError
 from active_suspension.vehicle import AXLES
 from builtin_interfaces.msg import Time
@@ -276,20 +277,45 @@ def sensor_messages(stamp, sample, noise, into=None):
         sensor) and ``sensors/road_force`` (effort: the measured road force per axle).
 
     """
+    imu, suspension, road_force = _sensor_fields(sample, noise)
+    into = into or (None, None, None)
+    return (imu_message(stamp, *imu, into=into[0]),
+            joint_state(SUSPENSION_NAMES, stamp, *suspension, into=into[1]),
+            joint_state(AXLES, stamp, *road_force, into=into[2]))
+
+
+def sensor_payloads(stamp, sample, noise, imu_into=None):
+    """
+    Return :func:`sensor_messages` as the plant sends them: the JointStates serialized.
+
+    ``(Imu, bytes, bytes)``: the JointStates as :func:`~active_suspension.nodes.cdr.
+    write_joint_state` writes them (rclpy's ``publish`` sends bytes as they are, without
+    converting a message); ``imu_into`` as ``into[0]`` there.
+
+    """
+    imu, suspension, road_force = _sensor_fields(sample, noise)
+    return (imu_message(stamp, *imu, into=imu_into),
+            write_joint_state(_SUSPENSION_TUPLE, stamp, *suspension),
+            write_joint_state(_AXLES_TUPLE, stamp, *road_force))
+
+
+_SUSPENSION_TUPLE = tuple(SUSPENSION_NAMES)
+_AXLES_TUPLE = tuple(AXLES)
+
+
+def _sensor_fields(sample, noise):
+    # The fields of the three sensor messages: (imu_message's arguments, the suspension's
+    # and the road force's position, velocity, effort)
     # Python floats: numpy's per-call overhead on these few values cost more than the rest
     values = [float(v) for v in sample]
     noise = [float(v) for v in noise]
-    into = into or (None, None, None)
-    imu = imu_message(stamp, *(values[k] for k in _IMU),
-                      variances=[noise[k] * noise[k] for k in _IMU], into=into[0])
+    imu = [values[k] for k in _IMU] + [[noise[k] * noise[k] for k in _IMU]]
     deflection = [values[k] for k in _DEFLECTION]
     rate = [values[k] for k in _DEFLECTION_RATE]
-    suspension = joint_state(
-        SUSPENSION_NAMES, stamp, deflection + deflection, rate + rate,
-        [values[k] for k in _STRUT_FORCE] + [values[k] for k in _ACTUATOR_FORCE],
-        into=into[1])
-    road_force = joint_state(AXLES, stamp, effort=[values[k] for k in _ROAD_FORCE],
-                             into=into[2])
+    suspension = (deflection + deflection, rate + rate,
+                  [values[k] for k in _STRUT_FORCE] + [values[k] for k in _ACTUATOR_FORCE])
+    zeros = [0.0] * len(AXLES)
+    road_force = (zeros, zeros, [values[k] for k in _ROAD_FORCE])
     return imu, suspension, road_force
 
 
@@ -394,6 +420,17 @@ def estimate_messages(stamp, estimate: Estimate, state_names):
 
 def estimate_road_force_message(stamp, estimate: Estimate, state_names, into=None):
     """Return ``estimate/road_force`` (see :func:`estimate_messages`; ``into``: joint_state)."""
+    names, position, velocity, effort = _estimate_road_force_fields(estimate, state_names)
+    return joint_state(names, stamp, position, velocity, effort, into=into)
+
+
+def estimate_road_force_bytes(stamp, estimate: Estimate, state_names):
+    """Return ``estimate/road_force`` serialized (:func:`~.cdr.write_joint_state`)."""
+    names, position, velocity, effort = _estimate_road_force_fields(estimate, state_names)
+    return write_joint_state(names, stamp, position, velocity, effort)
+
+
+def _estimate_road_force_fields(estimate, state_names):
     wheels, names = _estimate_names(tuple(state_names))
     position = estimate.body_displacement.tolist()
     velocity = estimate.body_velocity.tolist()
@@ -402,12 +439,19 @@ def estimate_road_force_message(stamp, estimate: Estimate, state_names, into=Non
         position += [float(estimate.state[k]) for k in wheels] + [0.0, 0.0]
         velocity += estimate.wheel_velocity.tolist() + estimate.road_velocity.tolist()
         effort += [0.0, 0.0, 0.0, 0.0]
-    return joint_state(names, stamp, position, velocity, effort, into=into)
+    return names, position, velocity, effort
 
 
 def estimate_state_message(stamp, estimate: Estimate, state_names, into=None):
     """Return ``estimate/state`` (see :func:`estimate_messages`; ``into``: joint_state)."""
     return joint_state(state_names, stamp, estimate.state.tolist(), into=into)
+
+
+def estimate_state_bytes(stamp, estimate: Estimate, state_names):
+    """Return ``estimate/state`` serialized (:func:`~.cdr.write_joint_state`)."""
+    count = len(state_names)
+    zeros = [0.0] * count
+    return write_joint_state(tuple(state_names), stamp, estimate.state.tolist(), zeros, zeros)
 
 
 @functools.lru_cache(maxsize=16)
@@ -474,6 +518,15 @@ def estimate_from_messages(road_force, state, state_names, limit=VALUE_LIMIT):
 def command_message(stamp, force, into=None):
     """Return ``actuator/command``: effort = the force per axle [N] (``into``: joint_state)."""
     return joint_state(AXLES, stamp, effort=force, into=into)
+
+
+def command_bytes(stamp, force):
+    """Return ``actuator/command`` serialized (:func:`~.cdr.write_joint_state`)."""
+    return write_joint_state(_AXLES_TUPLE, stamp, _ZEROS_2, _ZEROS_2,
+                             [float(value) for value in force])
+
+
+_ZEROS_2 = (0.0, 0.0)
 
 
 def effort_command_message(force, order, into=None):

@@ -23,14 +23,15 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.road_input import configured_road, ROAD_BLOCK, road_problem
+from active_suspension.nodes.cdr import write_clock, write_joint_state
 from active_suspension.nodes.common import (
     answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, input_qos, leased_publisher, QosProblems)
 from active_suspension.nodes.messages import (
-    clock_message, command_values, joint_state, joint_values, queue_depth, sensor_messages,
-    stamp_ns, truth_road_force, VALUE_LIMIT)
+    command_values, joint_values, queue_depth, sensor_payloads, stamp_ns, truth_road_force,
+    VALUE_LIMIT)
 from active_suspension.params import ParameterError
 from active_suspension.protocol.inputs import header_stamp
 from active_suspension.protocol.plant import (
@@ -62,6 +63,10 @@ DIAGNOSTICS_PERIOD = 1.0
 FINAL_ACK_TIMEOUT = 10.0
 
 
+_AXLES = tuple(AXLES)
+_ZEROS = (0.0,) * len(AXLES)
+
+
 def _without_processing(table):
     # The plant builds its part of the loop (sensor and actuator delays, noise, limits); the
     # estimator's and controller's delays are theirs.
@@ -74,8 +79,10 @@ class PlantMessages:
 
     ``publishers``: topic -> an object with ``publish(message)`` (``/clock``,
     ``sensors/imu``, ``sensors/suspension``, ``sensors/road_force``, ``suspension/state``,
-    ``actuator/state``); ``finished``: called once the scenario ended. Messages are filled
-    again at every step (a publisher sends a copy); a resent sensor set gets its own.
+    ``actuator/state``); ``finished``: called once the scenario ended. The JointStates and
+    the clock go out serialized (:mod:`~active_suspension.nodes.cdr`: rclpy sends bytes as
+    they are, without converting a message), the Imu as a message filled again at every
+    step (a publisher sends a copy; a resent sensor set gets its own).
 
     """
 
@@ -86,18 +93,19 @@ class PlantMessages:
         self.sensor_publishers = [publishers[topic] for topic in SENSOR_TOPICS]
         self.finished_run = finished
         self.peak_displacement = np.zeros(len(self.points.names))
-        self.sensor_out = self.state_out = self.actuator_out = None
+        self.sensor_out = None      # the Imu, filled again at every step
+        self.names = tuple(self.points.names)
 
     def clock(self, stamp):
         """Send ``/clock``."""
-        self.publishers['/clock'].publish(clock_message(stamp))
+        self.publishers['/clock'].publish(write_clock(stamp))
 
     def sensors(self, stamp, sample, resend=False):
         """Send a sensor set."""
-        messages = sensor_messages(stamp, sample, self.noise,
-                                   into=None if resend else self.sensor_out)
+        messages = sensor_payloads(stamp, sample, self.noise,
+                                   imu_into=None if resend else self.sensor_out)
         if not resend:
-            self.sensor_out = messages
+            self.sensor_out = messages[0]
         for publisher, message in zip(self.sensor_publishers, messages):
             publisher.publish(message)
 
@@ -107,11 +115,11 @@ class PlantMessages:
         road_force = truth_road_force(truth)
         point_force = [road_force[0], road_force[0] + road_force[1], road_force[1]]
         point_force += [road_force[AXLES.index(a)] for a in self.points.wheel_axles] + [0.0]
-        self.state_out = joint_state(self.points.names, stamp, displacement, velocity,
-                                     point_force, into=self.state_out)
-        self.publishers['suspension/state'].publish(self.state_out)
-        self.actuator_out = joint_state(AXLES, stamp, effort=applied, into=self.actuator_out)
-        self.publishers['actuator/state'].publish(self.actuator_out)
+        self.publishers['suspension/state'].publish(write_joint_state(
+            self.names, stamp, displacement.tolist(), velocity.tolist(),
+            [float(force) for force in point_force]))
+        self.publishers['actuator/state'].publish(write_joint_state(
+            _AXLES, stamp, _ZEROS, _ZEROS, [float(force) for force in applied]))
         np.maximum(self.peak_displacement, np.abs(displacement), out=self.peak_displacement)
 
     def peaks(self):
