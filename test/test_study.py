@@ -19,7 +19,8 @@ from active_suspension.sim.offline import simulate
 from active_suspension.sim.sweep import delay_sweep, POINTS
 from active_suspension.study.figures import pareto_front
 from active_suspension.study.results import summary_row
-from active_suspension.study.runner import Batcher, BatchResult
+from active_suspension.sim.batch import BATCH_POINTS
+from active_suspension.study.runner import Batcher
 from active_suspension.study.spec import Point
 import numpy as np
 import pyarrow.parquet as pq
@@ -137,23 +138,29 @@ def test_sweep_is_a_study_of_the_loop_delay(tmp_path, capsys):
     assert 'largest loop delay with every peak |z| 10x smaller' in capsys.readouterr().out
 
 
-@pytest.mark.parametrize('setup, per_point, expected', [
-    (0.02, 0.002, 239),     # cheap points: batches of about 0.5 s
-    (1.1, 0.25, 13),        # a set-up of 1.1 s (the sedan's here): batches of 4 set-ups
-], ids=['cheap', 'set-up'])
-def test_batches_are_cut_for_half_a_second_or_to_amortise_their_set_up(
-        setup, per_point, expected):
-    points = [Point(k, {}, {}, 'active', f'key{k}', 1001, ('active', 'lqr', 'observer'))
-              for k in range(1000)]
+@pytest.mark.parametrize('count, parallel, first', [
+    (10000, 2, 256),        # a large study: the engine's batch
+    (1000, 2, 250),         # ceil(1000 / 4): every worker thread two batches at least
+    (3, 4, 1),              # fewer points than threads: one point each
+], ids=['large', 'medium', 'small'])
+def test_batches_are_the_engines_size_or_what_keeps_every_worker_busy(count, parallel,
+                                                                      first):
+    """Points per batch: min(BATCH_POINTS, ceil(remaining / (2 threads)), the group's left)."""
+    groups = (('active', 'lqr', 'observer'), ('active', 'skyhook', 'observer'))
+    points = [Point(k, {}, {}, 'active', f'key{k}', 1001, groups[k % 2])
+              for k in range(count)]
+    left = {group: sum(point.group == group for point in points) for group in groups}
     batcher = Batcher(points)
-    sizes = []
+    sizes, remaining = [], count
     while True:
-        batch = batcher.next_batch(parallel=2)
+        batch = batcher.next_batch(parallel=parallel)
         if batch is None:
             break
+        group = batch[0].group
+        assert all(point.group == group for point in batch)
+        assert len(batch) == min(BATCH_POINTS, -(-remaining // (2 * parallel)), left[group])
+        remaining -= len(batch)
+        left[group] -= len(batch)
         sizes.append(len(batch))
-        batcher.observe(batch, BatchResult([p.key for p in batch], [], None,
-                                           setup + per_point * len(batch), 1001 * len(batch)))
-    assert sum(sizes) == 1000 and sizes[1] == 2 * sizes[0]     # the second size: to fit
-    assert sizes[2] == expected
-    assert max(sizes[-4:]) <= 2             # the last ones small: every worker busy to the end
+    assert remaining == 0 and sizes[0] == first and sizes[-1] < 2 * parallel
+    assert len(Batcher(points, size=7).next_batch(parallel)) == min(7, (count + 1) // 2)

@@ -4,9 +4,9 @@
 A study's points in batches on Dask, each batch written as it completes.
 
 The points not yet in the study directory are grouped by what a batch shares (mode, law,
-estimator; :attr:`~active_suspension.study.spec.Point.group`) and cut into batches worth
-about :data:`BATCH_SECONDS` of compute (:class:`Batcher`: guessed at first, then fitted to
-the finished batches). One batch is one Dask task,
+estimator; :attr:`~active_suspension.study.spec.Point.group`) and cut into batches of the
+batched engine's size, fewer points where that keeps every worker busy (:class:`Batcher`).
+One batch is one Dask task,
 :func:`compute_batch`, which runs
 :func:`~active_suspension.sim.batch.simulate_batch` and returns the summaries as rows; the
 client writes each batch file as its result comes in (:class:`~.results.StudyStore`), so a
@@ -32,18 +32,13 @@ from typing import List, Optional
 import uuid
 
 from active_suspension.study.results import StudyStore, summary_row
-import numpy as np
 
-#: Compute per batch the batches are cut for [s] (the issue's 0.1-1 s).
-BATCH_SECONDS = 0.5
 #: A study guessed to need less compute than this [s] runs in this process by default: a
 #: local cluster of two workers takes about this long to start and import the package here.
 IN_PROCESS_SECONDS = 5.0
-#: First guess of the compute per step of one point, by mode [s], until batches are timed
-#: (the batched engine on one point here: the paper's scenario 2e-5 passive, 1e-4 active).
+#: Guess of the compute per step of one point, by mode [s], for where a study runs (the
+#: batched engine on one point here: the paper's scenario 2e-5 passive, 1e-4 active).
 FIRST_GUESS = {'passive': 2e-5, 'active': 1e-4}
-#: Largest batch [points].
-MAX_BATCH = 4096
 #: How long to try to reach a scheduler given by its address [s].
 CONNECT_TIMEOUT = 30.0
 
@@ -80,49 +75,30 @@ def compute_batch(scenario, points, keep_timeseries=False):
 
 class Batcher:
     """
-    Cuts the points to compute into batches of about ``seconds`` of compute each.
+    Cuts the points to compute into batches the batched engine runs efficiently.
 
-    The compute of a batch of a group is modelled as ``a + b S``: a set-up ``a`` per batch
-    (building the model, designing the law) and ``b`` per point-step, ``S`` the batch's
-    point-steps; ``a`` and ``b`` are fitted (least squares) to the group's finished batches
-    once they have two sizes, the second batch of a group being twice the first to get
-    them. A batch is cut for ``seconds``; where the set-up alone is over a quarter of that,
-    for a set-up of a quarter of the batch instead (a batched engine gains per point with
-    the batch). At most :data:`MAX_BATCH` points, and at most half of what is left per
-    worker thread, so every worker has work to the end.
+    ``simulate_batch`` steps up to :data:`~active_suspension.sim.batch.BATCH_POINTS` points
+    at once and its cost per point falls with the batch up to there (numpy calls on rows of
+    every point: their overhead shared), so a batch is that many points, and at most
+    ``ceil(remaining / (2 parallel))``, half of what is left per worker thread, so every
+    worker has work to the end (the last batches small).
 
     Parameters
     ----------
     points : list of Point
         To compute, in table order; grouped by ``Point.group``, groups in order of their
         first point.
-    seconds : float
-        Target compute per batch [s].
     size : int, optional
-        Points per batch, instead of the timed size.
+        Points per batch, instead of the engine's size.
 
     """
 
-    def __init__(self, points, seconds=BATCH_SECONDS, size=None):
+    def __init__(self, points, size=None):
         self.groups = {}
         for point in points:
             self.groups.setdefault(point.group, deque()).append(point)
-        self.seconds, self.size = seconds, size
-        self.observed = {}      # group -> [(point-steps, seconds)] of its finished batches
-        self.sizes = {}         # group -> sizes of its batches so far
+        self.size = size
         self.remaining = len(points)
-
-    def model(self, group, mode):
-        """Return ``(a, b)``: set-up [s] and compute per point-step [s] of a group's batch."""
-        seen = self.observed.get(group, [])[-16:]
-        if len({steps for steps, _ in seen}) >= 2:
-            steps, seconds = (np.array(v, dtype=float) for v in zip(*seen))
-            b, a = np.polyfit(steps, seconds, 1)
-            if b > 0.0:
-                return max(a, 0.0), b
-        if seen:
-            return 0.0, sum(t for _, t in seen) / sum(n for n, _ in seen)
-        return 0.0, FIRST_GUESS.get(mode, FIRST_GUESS['active'])
 
     def next_batch(self, parallel=1):
         """Return the next batch (a list of points of one group), or None when none is left."""
@@ -133,33 +109,20 @@ class Batcher:
             del self.groups[group]
         else:
             return None
-        size = self.size or self._size(group, queue[0], parallel)
+        size = self.size or batch_points(self.remaining, parallel)
         batch = [queue.popleft() for _ in range(min(size, len(queue)))]
-        self.sizes.setdefault(group, []).append(len(batch))
         self.remaining -= len(batch)
         return batch
-
-    def _size(self, group, point, parallel):
-        sizes = self.sizes.get(group, [])
-        seen = {steps for steps, _ in self.observed.get(group, [])}
-        if len(sizes) == 1 and len(seen) < 2:       # the second batch: twice the first
-            size = 2 * sizes[0]
-        else:
-            a, b = self.model(group, point.mode)
-            budget = self.seconds - a if a <= self.seconds / 4 else 3.0 * a
-            size = int(budget / (b * point.steps))
-        balance = math.ceil(self.remaining / (2 * parallel))
-        return max(1, min(size, MAX_BATCH, balance))
-
-    def observe(self, batch, result):
-        """Take the compute time of a finished batch into its group's model."""
-        if result.point_steps and result.seconds > 0.0:
-            self.observed.setdefault(batch[0].group, []).append(
-                (result.point_steps, result.seconds))
 
     def guess_seconds(self, points):
         """Return the compute the points are guessed to need, by the first guesses [s]."""
         return sum(FIRST_GUESS[point.mode] * point.steps for point in points)
+
+
+def batch_points(remaining, parallel):
+    """Return the size of the next batch, ``min(BATCH_POINTS, ceil(remaining / (2 parallel)))``."""
+    from active_suspension.sim.batch import BATCH_POINTS
+    return max(1, min(BATCH_POINTS, math.ceil(remaining / (2 * max(1, parallel)))))
 
 
 def cores():
@@ -207,7 +170,7 @@ def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=N
         Workers of the local cluster; 0: in this process; None: one per core, or in this
         process for a study guessed under :data:`IN_PROCESS_SECONDS`.
     batch_size : int, optional
-        Points per batch instead of the timed size.
+        Points per batch instead of the engine's size (:class:`Batcher`).
     keep_timeseries : bool
         Also write each point's time series.
     progress : callable, optional
@@ -238,9 +201,8 @@ def run_points(scenario, todo, store, scheduler=None, workers=None, batch_size=N
                     log)
 
 
-def _write(store, batcher, batch, result, progress):
+def _write(store, result, progress):
     store.write_batch(result.keys, result.rows, result.timeseries)
-    batcher.observe(batch, result)
     if progress is not None:
         progress(result)
 
@@ -252,8 +214,7 @@ def _in_process(scenario, batcher, store, keep_timeseries, progress):
             batch = batcher.next_batch()
             if batch is None:
                 return count
-            _write(store, batcher, batch, compute_batch(scenario, batch, keep_timeseries),
-                   progress)
+            _write(store, compute_batch(scenario, batch, keep_timeseries), progress)
             count += 1
     except KeyboardInterrupt:
         raise StudyInterrupted() from None
@@ -316,7 +277,6 @@ def _submit_all(client, as_completed, scenario, batcher, store, parallel, keep_t
                 progress):
     """Keep two batches per thread in flight; write each result as it comes."""
     pending = as_completed()
-    batches = {}
     count = 0
 
     def submit():
@@ -325,7 +285,6 @@ def _submit_all(client, as_completed, scenario, batcher, store, parallel, keep_t
             future = client.submit(compute_batch, scenario, batch, keep_timeseries,
                                    key=f'study-batch-{batch[0].key}-{uuid.uuid4().hex[:8]}',
                                    pure=False)
-            batches[future.key] = batch
             pending.add(future)
 
     try:
@@ -333,9 +292,8 @@ def _submit_all(client, as_completed, scenario, batcher, store, parallel, keep_t
             submit()
         for future in pending:
             result = future.result()
-            batch = batches.pop(future.key)
             future.release()
-            _write(store, batcher, batch, result, progress)
+            _write(store, result, progress)
             count += 1
             submit()
         return count
