@@ -10,21 +10,24 @@ differs by the reference's own rounding of its angles (about 1e-16 of up to 1e4 
 sinusoid), so a sample near a zero crossing has no relative precision to keep. Summary:
 ``rtol=1e-12`` with the same floors, except the ISO 2631-1 comfort block, whose Wk
 weighting (resampling and SOS filtering, metrics/comfort.py) moves by up to 4e-12 relative
-when ``a_center`` is perturbed by 1e-15 relative (measured): 2e-11 there; and the energy
-balance residual, zero but for rounding, to 1e-12 of the energies that make it.
+when ``a_center`` is perturbed by 1e-15 relative (measured): 2e-11 there; the energy
+balance residual, zero but for rounding, to 1e-12 of the energies that make it; and an
+actuator's net energy, its delivered less its absorbed energy (10.62 J less 10.56 J is
+0.069 J on a counter-force point, where the batch was 2e-12 relative off before and after
+the loop's products were fused), to 1e-12 of the two.
 
 """
 
 from pathlib import Path
 
 from active_suspension.control.estimators import ESTIMATORS
-from active_suspension.control.laws import LAWS
+from active_suspension.control.laws import LAWS, make_law
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import flatten
 from active_suspension.road.iso8608 import Iso8608Road
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
-from active_suspension.sim import batch_road
+from active_suspension.sim import batch_laws, batch_road
 from active_suspension.sim.batch import simulate_batch
 from active_suspension.sim.offline import plant_road, run_setup, simulate
 import numpy as np
@@ -58,6 +61,11 @@ def assert_same_run(run, reference):
             np.testing.assert_allclose(got[key], value, rtol=2e-11, err_msg=key)
         elif key == 'energy.balance_residual':
             np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-12 * energies)
+        elif key.endswith('.energy_net'):        # delivered less absorbed
+            parts = [abs(expected[key.replace('_net', f'_{part}')])
+                     for part in ('delivered', 'absorbed')]
+            np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-12 * sum(parts),
+                                       err_msg=key)
         else:
             np.testing.assert_allclose(got[key], value, rtol=1e-12, atol=1e-300, err_msg=key)
 
@@ -109,6 +117,37 @@ def test_loop_delays_and_noise_off_with_the_direct_estimator():
                suspension_controller={'law': 'groundhook'}),
     ]
     _check(SEDAN, points)
+
+
+def _delayed(law, **controller):
+    return _short(0.4, suspension_plant={'sensor_delay': 0.001, 'actuator_delay': 0.002},
+                  bump_estimator={'processing_delay': 0.003},
+                  suspension_controller={'law': law, 'processing_delay': 0.001, **controller})
+
+
+def test_laws_with_a_state_and_every_delay_when_the_delays_are_one_line():
+    """The laws' delays as one line of commands: lagged LQR, preview, distinct gains."""
+    points = [_delayed('lqr', **{'lqr.actuator_bandwidth': 30.0}), _delayed('preview'),
+              _delayed('lqr'), _delayed('passive')]
+    points += [_delayed('counter_force', gain=0.5 + 0.1 * k) for k in range(3)]
+    _check(SEDAN, points)
+
+
+def test_many_distinct_gains_in_one_batch():
+    """More distinct gains than BatchLinear.SHARED: the batched product of each point's."""
+    count = batch_laws.BatchLinear.SHARED + 2
+    _check(SEDAN, [_short(0.2, suspension_controller={
+        'law': 'skyhook', 'skyhook.damping': 1000.0 + 50.0 * k}) for k in range(count)])
+
+
+def test_laws_without_a_batched_form_keep_every_delay_line(monkeypatch):
+    """A law subclass steps point by point, after the estimator's and the controller's delays."""
+    def subclassed(*args, **kwargs):
+        law = make_law(*args, **kwargs)
+        law.__class__ = type('Own' + type(law).__name__, (type(law),), {})
+        return law
+    monkeypatch.setattr(batch_module, 'make_law', subclassed)
+    _check(SEDAN, [_delayed('skyhook'), _delayed('lqr', **{'lqr.actuator_bandwidth': 30.0})])
 
 
 def test_without_wheels_the_paper_scenario():

@@ -21,7 +21,7 @@ from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matric
 from active_suspension.scenario import load_scenario, Scenario
 from active_suspension.sim.batch_columns import batch_state_columns
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
-                                              StackedMatrix)
+                                              law_order, StackedMatrix)
 from active_suspension.sim.batch_road import batch_roads
 from active_suspension.sim.closed_loop import LoopConfig
 from active_suspension.sim.offline import (finish_run, passive_response, plant_road, run_setup,
@@ -118,7 +118,7 @@ def simulate_batch(scenario, overrides, mode='active'):
         for first in range(0, len(points), BATCH_POINTS):
             # the points of a law together: each law's group of the batch a slice
             chunk = sorted(points[first:first + BATCH_POINTS],
-                           key=lambda point: point.controller_params['law'])
+                           key=lambda point: law_order(point.controller_params['law']))
             for point, run in zip(chunk, _active_runs(chunk, workspace)):
                 runs[point.index] = run
     return runs
@@ -211,6 +211,17 @@ def _buffer(workspace, name, shape, dtype=float):
     return found
 
 
+class _Delays:
+    """Two delay lines one after the other."""
+
+    def __init__(self, first, second):
+        self._first, self._second = first, second
+
+    def push(self, value):
+        """Return ``value`` through both lines."""
+        return self._second.push(self._first.push(value))
+
+
 def _closed_loop(points, workspace):
     """
     Step the closed loop of every point at once (:func:`run_closed_loop`'s step order).
@@ -231,11 +242,17 @@ def _closed_loop(points, workspace):
     n, m = first.model.nstates, first.model.ninputs
     actuator_columns = first.actuator_columns
     loops = [point.loop for point in points]
-    Ad = StackedMatrix([p.plant.discrete.Ad for p in points])
-    B_act = StackedMatrix([p.plant.discrete.B0[:, actuator_columns] for p in points])
-    sensors = [sensor_matrices(p.plant) for p in points]
-    H_x = StackedMatrix([H.H_x for H in sensors])
-    H_force = StackedMatrix([H.H_prev[:, actuator_columns] for H in sensors])
+    sensors = {}
+    for point in points:        # the points of a plant share its sensor matrices
+        if id(point.plant) not in sensors:
+            sensors[id(point.plant)] = sensor_matrices(point.plant)
+    sensors = [sensors[id(point.plant)] for point in points]
+    # z = [x; F]: the sensors read [x[k]; F[k-1]], the step [x[k]; F[k]], each one product
+    step = StackedMatrix([np.hstack([p.plant.discrete.Ad,
+                                     p.plant.discrete.B0[:, actuator_columns]])
+                          for p in points])
+    reading = StackedMatrix([np.hstack([H.H_x, H.H_prev[:, actuator_columns]])
+                             for H in sensors])
     H_prev = StackedMatrix([H.H_prev for H in sensors])
     H_now = StackedMatrix([H.H_now for H in sensors])
     forcing = np.stack([p.road.forcing for p in points], axis=1,
@@ -252,26 +269,36 @@ def _closed_loop(points, workspace):
         make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(), p.plant,
                        np.asarray(loop.noise, float)) for p, loop in zip(points, loops)])
     width = 10 + n
-    estimator_delay = BatchDelay([loop.estimator_steps for loop in loops], width)
     laws = BatchLaws([
         make_law(loop.law, loop.controller, p.plant, loop.loop_steps, p.road_params['speed'])
-        for p, loop in zip(points, loops)])
-    controller_delay = BatchDelay([loop.controller_steps for loop in loops], 2)
-    actuator_delay = BatchDelay([loop.actuator_steps for loop in loops], 2)
+        for p, loop in zip(points, loops)], width)
+    if laws.linear:
+        # the laws commute with delays: the estimator's, the controller's and the
+        # actuators' delays one line of commands (the same numbers, steps later)
+        estimator_delay = None
+        command_delay = BatchDelay([loop.estimator_steps + loop.controller_steps
+                                    + loop.actuator_steps for loop in loops], 2)
+    else:
+        estimator_delay = BatchDelay([loop.estimator_steps for loop in loops], width)
+        command_delay = _Delays(BatchDelay([loop.controller_steps for loop in loops], 2),
+                                BatchDelay([loop.actuator_steps for loop in loops], 2))
     lag = np.array([0.0 if loop.bandwidth <= 0.0 else
                     np.exp(-2.0 * np.pi * loop.bandwidth * p.plant.dt)
                     for p, loop in zip(points, loops)])[:, None]
+    follow = 1.0 - lag
     max_force = np.array([float(loop.max_force) for loop in loops])[:, None]
     max_step = np.array([float(loop.max_rate) * p.plant.dt
                          for p, loop in zip(points, loops)])[:, None]
+    low_force, low_step = -max_force, -max_step
     # time first: a step writes one contiguous block of every history; the buffers are
     # the workspace's, reused from batch to batch (a new page costs as much as its use)
     x_history = _buffer(workspace, 'x', (steps, count, n))
     forces = _buffer(workspace, 'force', (steps, count, 2))
     saturated = _buffer(workspace, 'saturated', (steps, count, 2), bool)
     rate_limited = _buffer(workspace, 'rate_limited', (steps, count, 2), bool)
-    state = np.zeros((count, n))
-    force = np.zeros((count, 2))
+    z = np.zeros((count, n + 2))
+    state, force = z[:, :n], z[:, n:]
+    target, wanted, change, unlimited = (np.empty((count, 2)) for _ in range(4))
     draws = np.zeros((NOISE_BLOCK, count, len(MEASUREMENTS)))
     for start in range(0, steps, NOISE_BLOCK):
         stop = min(start + NOISE_BLOCK, steps)
@@ -286,19 +313,25 @@ def _closed_loop(points, workspace):
                  + draws[:stop - start] * noise + AT_REST)
         for k in range(start, stop):
             x_history[k] = state
-            sample = H_x @ state + H_force @ force + known[k - start]
-            command = controller_delay.push(laws.command(
-                estimator_delay.push(estimator.update(sensor_delay.push(sample)))))
-            arrived = actuator_delay.push(command)
-            target = lag * force + (1.0 - lag) * arrived
-            wanted = target - force
-            change = np.minimum(np.maximum(wanted, -max_step), max_step)
-            unlimited = force + change
-            force = np.minimum(np.maximum(unlimited, -max_force), max_force)
-            rate_limited[k] = change != wanted
-            saturated[k] = force != unlimited
+            sample = reading @ z
+            sample += known[k - start]
+            estimate = estimator.update(sensor_delay.push(sample))
+            if estimator_delay is not None:
+                estimate = estimator_delay.push(estimate)
+            arrived = command_delay.push(laws.command(estimate))
+            # target = lag F + (1 - lag) arrived; the rate limit, then the saturation
+            np.multiply(lag, force, out=target)
+            np.multiply(follow, arrived, out=wanted)
+            target += wanted
+            np.subtract(target, force, out=wanted)
+            np.minimum(np.maximum(wanted, low_step, out=change), max_step, out=change)
+            np.add(force, change, out=unlimited)
+            np.minimum(np.maximum(unlimited, low_force, out=force), max_force, out=force)
+            np.not_equal(change, wanted, out=rate_limited[k])
+            np.not_equal(force, unlimited, out=saturated[k])
             forces[k] = force
-            state = Ad @ state + B_act @ force + forcing[k]
+            state[:] = step @ z
+            state += forcing[k]
     u_history = road_inputs
     u_history[:, :, actuator_columns] = forces
     return tuple(np.moveaxis(history, 1, 0) for history in

@@ -88,13 +88,12 @@ class BatchKalman:
         self._n = first._n
         self._force_mode = first._force_mode
         self._z, self._road_z = first._z, first._road_z
-        self._xi = np.zeros((len(filters), self._n + 2))
         self._started = False
         self._fuse(filters)
 
     def _fuse(self, filters):
         """
-        Build the step as two products: ``[xi'; v] = M_xi xi + M_y (y - AT_REST)``.
+        Build the step as one product: ``[xi'; v] = M_xi xi + M_y (y - AT_REST)``.
 
         With ``a = S y`` the actuator rows, the filter's ``p = F xi + G a`` (``p = xi`` at
         the first step), ``xi' = p + K (y - H p - Ha a)``; the estimate vector ``v`` is
@@ -135,17 +134,19 @@ class BatchKalman:
                                      (first, (update, -K @ Ha))):
                 M_y = K + M_a @ select
                 out.append((np.vstack([M_xi, E @ M_xi]), np.vstack([M_y, E @ M_y + R])))
-        self._steady = [StackedMatrix([m[i] for m in steady]) for i in range(2)]
-        self._first = [StackedMatrix([m[i] for m in first]) for i in range(2)]
+        # one product of q = [xi; y - AT_REST] per step: [M_xi M_y] q
+        self._steady = StackedMatrix([np.hstack(m) for m in steady])
+        self._first = StackedMatrix([np.hstack(m) for m in first])
+        self._q = np.zeros((len(filters), width + count))
 
     def update(self, y):
         """Take the sensor samples of one step (rows), return the estimate vectors."""
-        y = y - AT_REST
-        M_xi, M_y = self._steady if self._started else self._first
+        width = self._n + 2
+        np.subtract(y, AT_REST, out=self._q[:, width:])
+        out = (self._steady if self._started else self._first) @ self._q
         self._started = True
-        out = M_xi @ self._xi + M_y @ y
-        self._xi = out[:, :self._n + 2]
-        return out[:, self._n + 2:]
+        self._q[:, :width] = out[:, :width]
+        return out[:, width:]
 
 
 class ScalarEstimators:
@@ -168,17 +169,6 @@ def batch_estimator(filters):
 
 # -- laws ------------------------------------------------------------------------------------
 
-class BatchCounterForce:
-    """:class:`CounterForce` of each point."""
-
-    def __init__(self, laws):
-        self._gain = np.array([law.gain for law in laws])[:, None]
-
-    def command(self, estimate):
-        """Return ``-gain * road_force`` per point."""
-        return -self._gain * estimate.road_force
-
-
 class BatchSkyhook:
     """:class:`Skyhook` of each point."""
 
@@ -192,52 +182,21 @@ class BatchSkyhook:
         return -self._damping * body + self._compensation * (body - estimate.wheel_velocity)
 
 
-class BatchGroundhook:
-    """:class:`Groundhook` of each point."""
-
-    def __init__(self, laws):
-        self._damping = np.array([law.damping for law in laws])[:, None]
-
-    def command(self, estimate):
-        """Return ``c_gnd * v_wheel`` per point."""
-        return self._damping * estimate.wheel_velocity
-
-
-class BatchPassive:
-    """:class:`Passive`: no force."""
-
-    def __init__(self, laws):
-        self._count = len(laws)
-
-    def command(self, estimate):
-        """Return zeros."""
-        return np.zeros((self._count, 2))
-
-
 class BatchLqr:
-    """:class:`Lqr` of each point, with or without the tracked actuator lag."""
+    """:class:`Lqr` of each point with the tracked actuator lag (without: :class:`BatchLinear`)."""
 
     def __init__(self, laws):
         self._states = laws[0]._states
         n = laws[0]._n
-        lags = [law._lag for law in laws]
-        self._lagged = lags[0] is not None
-        if any((lag is None) != (not self._lagged) for lag in lags):
-            raise ValueError('BatchLqr: lagged and unlagged designs in one group')
-        if self._lagged:
-            self._state_gain = StackedMatrix([-law.K[:, :n] for law in laws])
-            self._force_gain = StackedMatrix([law.K[:, n:] for law in laws])
-            self._lag = np.array(lags)[:, None]
-            self._force = np.array([law._force for law in laws], dtype=float)
-        else:
-            self._gain = StackedMatrix([-law.K for law in laws])
+        self._state_gain = StackedMatrix([-law.K[:, :n] for law in laws])
+        self._force_gain = StackedMatrix([law.K[:, n:] for law in laws])
+        self._lag = np.array([law._lag for law in laws])[:, None]
+        self._force = np.array([law._force for law in laws], dtype=float)
 
     def command(self, estimate):
-        """Return ``-K x`` per point (minus the tracked force's part, when lagged)."""
-        x = estimate.state[:, self._states]
-        if not self._lagged:
-            return self._gain @ x
-        command = self._state_gain @ x - self._force_gain @ self._force
+        """Return ``-K x`` minus the tracked force's part per point."""
+        command = (self._state_gain @ estimate.state[:, self._states]
+                   - self._force_gain @ self._force)
         self._force = self._lag * self._force + (1.0 - self._lag) * command
         return command
 
@@ -266,6 +225,58 @@ class BatchPreview:
         return command
 
 
+#: Entries of the estimate vector (:meth:`Estimate.to_vector`) per quantity, front and rear.
+_ROAD_FORCE, _BODY_VELOCITY, _WHEEL_VELOCITY, _STATE = (0, 1), (4, 5), (6, 7), 10
+
+
+def _linear_gain(law, width):
+    """Return the gain ``G`` (2, width) with ``command = G v`` of a memoryless linear law."""
+    gain = np.zeros((2, width))
+    axles = np.arange(2)
+    if type(law) is CounterForce:
+        gain[axles, _ROAD_FORCE] = -law.gain
+    elif type(law) is Skyhook:       # -c_sky v_body + c_comp (v_body - v_wheel)
+        gain[axles, _BODY_VELOCITY] = law.compensation - law.damping
+        gain[axles, _WHEEL_VELOCITY] = -law.compensation
+    elif type(law) is Groundhook:
+        gain[axles, _WHEEL_VELOCITY] = law.damping
+    elif type(law) is Lqr:          # unlagged: -K x
+        gain[:, _STATE + np.asarray(law._states)] = -law.K
+    return gain
+
+
+class BatchLinear:
+    """
+    Memoryless linear laws of each point (counter force, skyhook, groundhook, passive, LQR
+    without the lag), in any mix: ``command = G[p] v[p]``.
+
+    The few distinct gains of a batch are one product of every point's estimate with all
+    of them, each point then taking its own; many distinct gains, a batched product.
+
+    """
+
+    #: Most distinct gains taken as one product.
+    SHARED = 16
+
+    def __init__(self, laws, width):
+        gains = np.array([_linear_gain(law, width) for law in laws])
+        distinct, which = np.unique(gains.reshape(len(laws), -1), axis=0, return_inverse=True)
+        self._points = np.arange(len(laws))
+        if len(distinct) <= self.SHARED:
+            self._which = which.ravel()
+            self._all = distinct.reshape(-1, 2, width).transpose(2, 0, 1).reshape(width, -1)
+            self._stack = None
+        else:
+            self._stack = StackedMatrix(gains)
+
+    def command(self, estimate):
+        """Return each point's ``G v``."""
+        if self._stack is not None:
+            return self._stack @ estimate.vectors
+        every = (estimate.vectors @ self._all).reshape(len(self._points), -1, 2)
+        return every[self._points, self._which]
+
+
 class ScalarLaws:
     """Laws without a batched form, stepped point by point (any registered law)."""
 
@@ -278,18 +289,23 @@ class ScalarLaws:
                          for law, v in zip(self._laws, estimate.vectors)])
 
 
-#: The batched twin of each law class (exact classes: a subclass steps point by point).
-BATCH_LAWS = {CounterForce: BatchCounterForce, Skyhook: BatchSkyhook,
-              Groundhook: BatchGroundhook, Passive: BatchPassive, Lqr: BatchLqr,
-              Preview: BatchPreview}
+#: The batched twin of each law class with a state (exact classes: a subclass steps point
+#: by point); the memoryless linear ones are :class:`BatchLinear`.
+BATCH_LAWS = {Lqr: BatchLqr, Preview: BatchPreview}
+
+
+#: Laws whose batched form is :class:`BatchLinear` (LQR: without the lag).
+LINEAR_LAWS = (CounterForce, Skyhook, Groundhook, Passive)
 
 
 def _law_kind(law):
     cls = type(law)
+    if cls in LINEAR_LAWS or cls is Lqr and law._lag is None:
+        return (BatchLinear,)
     if cls not in BATCH_LAWS:
         return (ScalarLaws,)
     if cls is Lqr:
-        return (cls, law._lag is None)
+        return (cls,)
     if cls is Preview:
         if law.timed:       # reads road/preview: simulate_batch runs it alone
             raise ValueError('a batch cannot step the preview law with road/preview')
@@ -297,18 +313,32 @@ def _law_kind(law):
     return (cls,)
 
 
+def law_order(name):
+    """Return where the points of law ``name`` go in a batch: the linear laws together."""
+    return (name not in ('counter_force', 'skyhook', 'groundhook', 'passive'), name)
+
+
 class BatchLaws:
     """The control laws of a batch: the points of each law (and form) stepped together."""
 
-    def __init__(self, laws):
+    def __init__(self, laws, width):
         groups = {}
         for p, law in enumerate(laws):
             groups.setdefault(_law_kind(law), []).append(p)
         self._count = len(laws)
         self._groups = []
+        #: True: every law is linear and time-invariant from rest (a batched form: zero
+        #: estimates give zero commands and leave its state as it was), so a delay of its
+        #: estimates may as well delay its commands.
+        self.linear = ScalarLaws not in {kind[0] for kind in groups}
         for kind, points in groups.items():
             members = [laws[p] for p in points]
-            step = ScalarLaws(members) if kind[0] is ScalarLaws else BATCH_LAWS[kind[0]](members)
+            if kind[0] is ScalarLaws:
+                step = ScalarLaws(members)
+            elif kind[0] is BatchLinear:
+                step = BatchLinear(members, width)
+            else:
+                step = BATCH_LAWS[kind[0]](members)
             contiguous = points[-1] - points[0] + 1 == len(points)
             self._groups.append((slice(points[0], points[-1] + 1) if contiguous
                                  else np.array(points), step))
