@@ -251,3 +251,35 @@ def test_batch_roads_equal_plant_road():
             np.testing.assert_allclose(getattr(road, name), expected, rtol=0,
                                        atol=1e-13 * np.max(np.abs(expected)), err_msg=name)
         assert road.pieces.keys() == reference.pieces.keys()
+
+
+def test_quadratic_forms_by_their_covers_against_the_direct_sum():
+    """
+    The work's forms as one product over their covers, against ``z' Q z`` summed directly.
+
+    Random forms: one reading a single entry against all (as an actuator's work), one
+    reading a block of entries (as the roads'), one full (as the dissipation), one zero;
+    to 1e-14 of ``sum |Q_ij z_i z_j|`` (rounding of sums of 24 to 48 products).
+
+    """
+    from active_suspension.model.road_input import RoadHold
+    from active_suspension.sim.batch_columns import _cover_forms
+    rng = np.random.default_rng(7)
+    size = 12
+    forms = [np.zeros((size, size)) for _ in range(4)]
+    forms[0][3, :] = forms[0][:, 3] = rng.standard_normal(size)
+    forms[1][8:, :] = rng.standard_normal((4, size))
+    forms[1] += forms[1].T
+    forms[2] = rng.standard_normal((size, size))
+    hold = RoadHold.of(run_setup(load_scenario(SEDAN), _short()).plant)
+    products, covers, sums = _cover_forms(hold, forms)
+    assert products.shape == (size, 1 + 4 + size)     # the covers: 1, 4, 12 and no entry
+    z = rng.standard_normal((size, 50))
+    y = products.T @ z
+    for columns, entries in covers:
+        y[columns] *= z[entries]
+    got = sums.T @ y
+    for e, Q in enumerate(forms):
+        expected = np.einsum('it,ij,jt->t', z, Q, z)
+        scale = np.einsum('it,ij,jt->t', np.abs(z), np.abs(Q), np.abs(z))
+        np.testing.assert_array_less(np.abs(got[e] - expected), 1e-14 * scale + 1e-300)

@@ -190,8 +190,8 @@ def _batch_work(plant, x, u, roads):
 
     ``road_work``'s quadratic forms of whole steps, those of the two roads summed and of
     the conductances summed (what the columns need), applied to the points' stacked
-    steps; a point whose road has steps split by breakpoints or height jumps is
-    ``road_work``'s own.
+    steps as :func:`_cover_forms` writes them; a point whose road has steps split by
+    breakpoints or height jumps is ``road_work``'s own.
 
     """
     model = plant.model
@@ -205,26 +205,73 @@ def _batch_work(plant, x, u, roads):
              'dissipated': sum((matrices[name] for name in dissipated),
                                np.zeros_like(matrices['road_front']))}
     names = list(forms)
-    # the entries of z = [x; F_act; c] the forms read (the others' rows and columns are 0)
-    used = np.flatnonzero(np.any(np.stack([forms[name] != 0.0 for name in names]),
-                                 axis=(0, 2)))
-    size = len(used)
-    stacked = np.concatenate([forms[name][np.ix_(used, used)] for name in names], axis=1)
-    per_step = np.zeros((count, steps - 1, len(names)))
+    products, covers, sums = _cover_forms(hold, [forms[name] for name in names])
+    per_step = np.zeros((len(names), count, steps - 1))
     simple = [p for p, road in enumerate(roads)
               if not road.pieces and not np.any(road.end_jumps[:steps - 1])]
     if simple:
+        # entries first: each entry of z = [x; F_act; c] of every step a contiguous row
         c = np.stack([roads[p].coefficients[:steps - 1] for p in simple])
-        z = np.concatenate([x[simple, :-1], u[simple, :-1][..., plant.actuator_columns],
-                            c.reshape(len(simple), steps - 1, -1)], axis=2)[..., used]
-        products = (z @ stacked).reshape(len(simple), steps - 1, len(names), size)
-        per_step[simple] = np.einsum('pten,ptn->pte', products, z)
+        z = np.empty((products.shape[0], len(simple), steps - 1))
+        z[:n] = x[simple, :-1].transpose(2, 0, 1)
+        z[n:n + 2] = u[simple, :-1][..., plant.actuator_columns].transpose(2, 0, 1)
+        z[n + 2:] = c.reshape(len(simple), steps - 1, -1).transpose(2, 0, 1)
+        z = z.reshape(products.shape[0], -1)
+        y = products.T @ z
+        for columns, entries in covers:
+            y[columns] *= z[entries]
+        per_step[:, simple] = (sums.T @ y).reshape(len(names), len(simple), steps - 1)
     for p in sorted(set(range(count)) - set(simple)):
         own = road_work(plant, roads[p], x[p], u[p])
-        per_step[p] = np.stack([own['actuator_front'], own['actuator_rear'],
-                                own['road_front'] + own['road_rear'],
-                                sum((own[name] for name in dissipated),
-                                    np.zeros(steps - 1))], axis=1)
-    total = np.zeros((count, steps, len(names)))
-    np.cumsum(per_step, axis=1, out=total[:, 1:])
-    return {name: total[:, :, e] for e, name in enumerate(names)}
+        per_step[:, p] = np.stack([own['actuator_front'], own['actuator_rear'],
+                                   own['road_front'] + own['road_rear'],
+                                   sum((own[name] for name in dissipated),
+                                       np.zeros(steps - 1))])
+    total = np.zeros((len(names), count, steps))
+    np.cumsum(per_step, axis=2, out=total[:, :, 1:])
+    return {name: total[e] for e, name in enumerate(names)}
+
+
+def _cover_forms(hold, forms):
+    """
+    Return the quadratic forms ``z' Q_e z`` as one product: ``products``, ``covers``, ``sums``.
+
+    A form whose nonzero entries all lie in the rows or columns ``S`` (a cover, chosen
+    greedily: the actuators' work reads the force and the whole step, the roads' the road
+    coefficients and the whole step) is ``sum_(i in S) z_i (W_i z)``, with ``W_ij`` =
+    ``Q_ij + Q_ji`` for ``j`` outside ``S``, ``Q_ij`` inside: ``y = z @ products`` has a
+    column per entry of each form's cover (28 for the sedan's four forms of 24 entries,
+    where ``z @ [Q_e]`` had 96); ``y[..., columns] *= z[..., entries]`` for each
+    ``(columns, entries)`` of ``covers`` (runs of consecutive entries: slices), and
+    ``y @ sums`` adds each form's columns (entries first, as :func:`_batch_work` applies
+    them: the transposes of these).
+
+    """
+    key = ('batch work covers',) + tuple(Q.tobytes() for Q in forms)
+    found = hold.cache.get(key)
+    if found is not None:
+        return found
+    rows, entries, form_of = [], [], []
+    for e, Q in enumerate(forms):
+        left = (Q != 0.0) | (Q != 0.0).T
+        cover = []
+        while left.any():
+            i = int(np.argmax(left.sum(axis=1)))
+            cover.append(i)
+            left[i, :] = left[:, i] = False
+        inside = np.zeros(len(Q), dtype=bool)
+        inside[cover] = True
+        for i in sorted(cover):
+            rows.append(np.where(inside, Q[i], Q[i] + Q[:, i]))
+            entries.append(i)
+            form_of.append(e)
+    products = np.array(rows).T
+    sums = np.zeros((len(rows), len(forms)))
+    sums[np.arange(len(rows)), form_of] = 1.0
+    covers, first = [], 0
+    for k in range(1, len(entries) + 1):
+        if k == len(entries) or entries[k] != entries[k - 1] + 1:
+            covers.append((slice(first, k), slice(entries[first], entries[k - 1] + 1)))
+            first = k
+    found = hold.cache[key] = (products, covers, sums)
+    return found
