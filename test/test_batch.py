@@ -31,6 +31,7 @@ from active_suspension.sim import batch_laws, batch_road
 from active_suspension.sim.batch import simulate_batch
 from active_suspension.sim.offline import plant_road, run_setup, simulate
 import numpy as np
+import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SEDAN = CONFIG / 'sedan_iso_c.yaml'
@@ -235,11 +236,19 @@ def test_iso_roads_sampled_together_against_their_sinusoids():
             assert before.any() and not np.any(height[before]) and not np.any(slope[before])
 
 
-def test_batch_roads_equal_plant_road():
-    """ISO roads of two speeds and a pulse road: each equals its own plant_road."""
+@pytest.mark.parametrize('road_points', [batch_road.ROAD_POINTS, 2])
+def test_batch_roads_equal_plant_road(monkeypatch, road_points):
+    """
+    ISO roads of two speeds and a pulse road: each equals its own plant_road.
+
+    With 2 roads sampled at once, a grid's basis serves three groups of its roads.
+
+    """
+    monkeypatch.setattr(batch_road, 'ROAD_POINTS', road_points)
     scenario = load_scenario(SEDAN)
     params = []
     for overrides in ({'iso8608.seed': 3}, {'iso8608.seed': 4}, {'iso8608.seed': 3},
+                      {'iso8608.seed': 5}, {'iso8608.seed': 6},
                       {'iso8608.seed': 4, 'speed': 12.5}, {'profile': 'pulse'}):
         point = _short(1.0, road_profile=overrides)
         params.append(run_setup(scenario, point).road_params)

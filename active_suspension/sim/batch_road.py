@@ -57,21 +57,22 @@ def batch_roads(plant, road_params, duration):
                                   params['initial_distance'], duration)
     for (speed, wheelbase, initial, _, _), group in groups.items():
         distances, offsets = road_grid(plant, speed, wheelbase, initial, duration)
+        grid = IsoGrid.of([profiles[i] for i in group], distances, offsets)
         for first in range(0, len(group), ROAD_POINTS):
             members = group[first:first + ROAD_POINTS]
             _sample_group(plant, profiles, members, roads, speed, wheelbase, initial,
-                          duration, distances, offsets)
+                          duration, grid)
     return roads
 
 
 def _sample_group(plant, profiles, members, roads, speed, wheelbase, initial, duration,
-                  distances, offsets):
-    """Sample the ISO roads ``members`` together, then give each its ``road_input``."""
-    sampled = sample_iso_roads([profiles[i] for i in members], distances, offsets)
+                  grid):
+    """Sample the ISO roads ``members`` on ``grid``, then give each its ``road_input``."""
+    sampled = None if grid is None else grid.sample([profiles[i] for i in members])
     for k, i in enumerate(members):
         profile = profiles[i]
         if sampled is not None:
-            profile = _Presampled(profile, distances, offsets, sampled[0][..., k],
+            profile = _Presampled(profile, grid.distance, grid.offsets, sampled[0][..., k],
                                   sampled[1][..., k])
         roads[i] = road_input(plant, profile, speed, wheelbase, initial, duration)
 
@@ -137,7 +138,9 @@ def sample_iso_roads(profiles, distance, offsets):
 
     Notes
     -----
-    ``sample_offsets``' coarse anchors ``c`` (``FINE_ANCHORS`` of its fine ones, angles
+    The sample positions' part (their anchors, the ``T_m`` and ``T_m'``) is
+    :class:`IsoGrid`'s, computed once for every road of a grid; ``sample_offsets``' coarse
+    anchors ``c`` (``FINE_ANCHORS`` of its fine ones, angles
     ``A_ci = 2 pi n_i c D + phi_i`` computed as it does) each cover the samples ``x`` of
     their fine anchors, ``x = mid + half t``, ``-1 <= t <= 1``; with Jacobi-Anger::
 
@@ -153,49 +156,87 @@ def sample_iso_roads(profiles, distance, offsets):
     matrix product.
 
     """
-    distance = np.asarray(distance, dtype=float)
-    shift = np.asarray(offsets, dtype=float).ravel()
-    flat = distance.ravel()
-    count = len(profiles)
-    shape = distance.shape + shift.shape + (count,)
-    height = np.zeros((flat.size, shift.size, count))
-    slope = np.zeros((flat.size, shift.size, count))
-    start = profiles[0].start_distance
-    if not flat.size:
-        return height.reshape(shape), slope.reshape(shape)
-    reach = np.max(np.abs(flat - start)) + np.max(np.abs(shift))
-    if max(float(np.max(p._wavenumbers)) for p in profiles) * reach > MAX_ANGLE:
-        return None
-    on = _on_interval(flat[:, None] + shift, start)
-    rows = np.flatnonzero(np.any(on, axis=1))
-    if rows.size:
+    grid = IsoGrid.of(profiles, distance, offsets)
+    return None if grid is None else grid.sample(profiles)
+
+
+class IsoGrid:
+    """
+    The sample positions of roads of one grid: their coarse anchors and Chebyshev basis.
+
+    For :func:`sample_iso_roads`: built once for the roads of a grid (:meth:`of`: the
+    series' order for the fastest sinusoid of all), then :meth:`sample` for any of them.
+
+    """
+
+    @classmethod
+    def of(cls, profiles, distance, offsets):
+        """
+        Return the grid of ``profiles`` (one start and anchor spacing), or None.
+
+        None beyond ``MAX_ANGLE``, where ``sample_offsets`` evaluates the sinusoids
+        directly.
+
+        """
+        distance = np.asarray(distance, dtype=float)
+        shift = np.asarray(offsets, dtype=float).ravel()
+        flat = distance.ravel()
+        start = profiles[0].start_distance
+        fastest = max(float(np.max(p._wavenumbers)) for p in profiles)
+        if flat.size and fastest * (np.max(np.abs(flat - start))
+                                    + np.max(np.abs(shift))) > MAX_ANGLE:
+            return None
+        return cls(distance, shift, start, _spacing(profiles[0]), fastest)
+
+    def __init__(self, distance, shift, start, spacing, fastest):
+        self.distance, self.offsets = distance, shift
+        flat = distance.ravel()
+        self._shape = (flat.size, shift.size)
+        self._out_shape = distance.shape + shift.shape
+        self._rows = np.zeros(0, dtype=np.int64)
+        if not flat.size:
+            return
+        self._on = _on_interval(flat[:, None] + shift, start)
+        self._rows = rows = np.flatnonzero(np.any(self._on, axis=1))
+        if not rows.size:
+            return
         local = flat[rows] - start
-        spacing = _spacing(profiles[0])
         anchor = np.floor(local / spacing)
         first = int(anchor.min())
         coarse_index = (anchor.astype(np.int64) - first) // FINE_ANCHORS
         coarse = first + np.arange(int(coarse_index.max()) + 1) * FINE_ANCHORS
         x = (local - coarse[coarse_index] * spacing)[:, None] + shift       # (R, S) [m]
         low, high = float(np.min(shift)), FINE_ANCHORS * spacing + float(np.max(shift))
-        mid, half = 0.5 * (low + high), 0.5 * (high - low)
-        beta = max(float(np.max(p._wavenumbers)) for p in profiles) * half
-        order = chebyshev_order(beta)
-        values, derivatives = _chebyshev((x - mid).ravel() / half, order)
+        self._mid, self._half = 0.5 * (low + high), 0.5 * (high - low)
+        self._order = chebyshev_order(fastest * self._half)
+        values, derivatives = _chebyshev((x - self._mid).ravel() / self._half, self._order)
         pair_anchor = np.repeat(coarse_index, shift.size)
-        basis, where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
-        coefficients = np.concatenate([
-            _coefficients(profiles[k:k + _PROFILE_BLOCK], coarse * spacing, mid, half, order)
-            for k in range(0, count, _PROFILE_BLOCK)], axis=-1)        # (C, M, P)
-        series = np.matmul(basis, coefficients)                      # (C, 2 slots, P)
-        slots = basis.shape[1] // 2
-        at_start = np.array([p._height_at_start for p in profiles])
-        height[rows] = (series[where[0], where[1]] - at_start).reshape(
-            rows.size, shift.size, count)
-        slope[rows] = (series[where[0], where[1] + slots] / half).reshape(
-            rows.size, shift.size, count)
-        height[~on] = 0.0
-        slope[~on] = 0.0
-    return height.reshape(shape), slope.reshape(shape)
+        self._basis, self._where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
+        self._anchors = coarse * spacing
+
+    def sample(self, profiles):
+        """Return heights and slopes of ``profiles`` (:func:`sample_iso_roads`)."""
+        count = len(profiles)
+        height = np.zeros(self._shape + (count,))
+        slope = np.zeros(self._shape + (count,))
+        rows = self._rows
+        if rows.size:
+            coefficients = np.concatenate([
+                _coefficients(profiles[k:k + _PROFILE_BLOCK], self._anchors, self._mid,
+                              self._half, self._order)
+                for k in range(0, count, _PROFILE_BLOCK)], axis=-1)      # (C, M, P)
+            series = np.matmul(self._basis, coefficients)                # (C, 2 slots, P)
+            slots = self._basis.shape[1] // 2
+            at_start = np.array([p._height_at_start for p in profiles])
+            where, shift = self._where, self._shape[1]
+            height[rows] = (series[where[0], where[1]] - at_start).reshape(
+                rows.size, shift, count)
+            slope[rows] = (series[where[0], where[1] + slots] / self._half).reshape(
+                rows.size, shift, count)
+            height[~self._on] = 0.0
+            slope[~self._on] = 0.0
+        return (height.reshape(self._out_shape + (count,)),
+                slope.reshape(self._out_shape + (count,)))
 
 
 def chebyshev_order(beta, tolerance=TRUNCATION):
