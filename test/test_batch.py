@@ -19,6 +19,8 @@ the loop's products were fused), to 1e-12 of the two.
 """
 
 from pathlib import Path
+import platform
+import sys
 
 from active_suspension.control.estimators import ESTIMATORS
 from active_suspension.control.laws import LAWS, make_law
@@ -292,3 +294,19 @@ def test_quadratic_forms_by_their_covers_against_the_direct_sum():
         expected = np.einsum('it,ij,jt->t', z, Q, z)
         scale = np.einsum('it,ij,jt->t', np.abs(z), np.abs(Q), np.abs(z))
         np.testing.assert_array_less(np.abs(got[e] - expected), 1e-14 * scale + 1e-300)
+
+
+def test_runs_keep_their_columns_when_the_workspace_serves_the_next_call():
+    """The closed loop's buffers serve call after call; no run of one call shares them."""
+    scenario = load_scenario(SEDAN)
+    first = [_short(0.3, suspension_controller={'law': 'skyhook'},
+                    road_profile={'iso8608.seed': 1})]
+    runs = simulate_batch(scenario, first)
+    kept = {name: column.copy() for name, column in runs[0].columns.items()}
+    simulate_batch(scenario, [_short(0.3, suspension_controller={'law': 'lqr'},
+                                     road_profile={'iso8608.seed': 2})])
+    for name, column in kept.items():
+        np.testing.assert_array_equal(runs[0].columns[name], column, err_msg=name)
+    assert_same_run(runs[0], simulate(scenario, 'active', first[0]))
+    glibc = sys.platform.startswith('linux') and platform.libc_ver()[0] == 'glibc'
+    assert batch_module.keep_freed_memory() is glibc       # mallopt took both settings

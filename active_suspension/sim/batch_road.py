@@ -22,12 +22,13 @@ from active_suspension.road.iso8608 import ANCHOR_PHASE, FINE_ANCHORS, Iso8608Ro
 from active_suspension.road.profiles import _on_interval
 import numpy as np
 
-#: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s).
-ROAD_POINTS = 32
+#: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s; the
+#: 16 roads' arrays below 32 MB, from malloc's heap: ``batch.keep_freed_memory``).
+ROAD_POINTS = 16
 
 #: Roads whose coefficients are computed at once (memory: 8 (C 2N) bytes each, 2 MB for
-#: the sedan's ISO road over 200 m).
-_PROFILE_BLOCK = 16
+#: the sedan's ISO road over 200 m; 8 roads' arrays below 32 MB).
+_PROFILE_BLOCK = 8
 
 #: Truncation of the Chebyshev series of a sinusoid over an anchor: the first coefficient
 #: left out, times the square of its order (the slope's series), below this of its
