@@ -12,12 +12,14 @@ sensor seed each. The same run times
   ``--points`` (said so in the table);
 
 and checks that the looped points equal their batched runs (largest column difference
-relative to the column's peak). Time per point, throughput in points and scenario-steps
-per second, and the ratio loop / batch, on one process. With ``--dask-points N``, also N
+relative to the column's peak). Wall and CPU time; per point, throughput in points and
+scenario-steps per second, and the ratio loop / batch of CPU time (``process_time``: on a
+machine shared with other work, wall time counts theirs too), on one process. With ``--dask-points N``, also N
 such points as a study on a local Dask cluster (the study runner,
 ``active_suspension/study/runner.py``: ``run_points`` with ``--workers`` single-threaded
-workers and batches of ``--dask-batch`` points, summaries written to a temporary study
-directory), its wall time from the cluster's start to the last batch written.
+workers and batches of the runner's size or ``--dask-batch`` points, summaries written to
+a temporary study directory), its wall time from the cluster's start to the last batch
+written.
 
 Run: ``.venv/bin/python bench/bench_study.py [--points 1000] [--loop-points 20]
 [--dask-points 10000]``.
@@ -73,6 +75,13 @@ def dask_study(scenario, count, laws, duration, workers, batch_size):
     return seconds, batches
 
 
+def timed(run):
+    """Return ``run()``, its wall time and its CPU time (this process) [s]."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    result = run()
+    return result, time.perf_counter() - wall, time.process_time() - cpu
+
+
 def machine_description():
     """One line naming the machine and the libraries."""
     model = '?'
@@ -105,44 +114,46 @@ def main(argv=None):
     parser.add_argument('--laws', default=','.join(LAWS))
     parser.add_argument('--dask-points', type=int, default=0)
     parser.add_argument('--workers', type=int, default=2)
-    parser.add_argument('--dask-batch', type=int, default=256)
+    parser.add_argument('--dask-batch', type=int, default=0,
+                        help="points per batch (default 0: the study runner's size)")
     args = parser.parse_args(argv)
     scenario = load_scenario(SCENARIO)
     study = points(args.points, tuple(args.laws.split(',')), args.duration)
     steps = int(round(args.duration * 1000.0)) + 1
     print(machine_description())
     simulate(scenario, 'active', study[0])          # warm-up: imports, filter gain cache
-    start = time.perf_counter()
-    batched = simulate_batch(scenario, study)
-    batch_time = time.perf_counter() - start
+    batched, batch_wall, batch_cpu = timed(lambda: simulate_batch(scenario, study))
     looped = min(args.loop_points, args.points)
-    start = time.perf_counter()
-    references = [simulate(scenario, 'active', point) for point in study[:looped]]
-    loop_time = (time.perf_counter() - start) * args.points / looped
+    references, loop_wall, loop_cpu = timed(
+        lambda: [simulate(scenario, 'active', point) for point in study[:looped]])
+    scale = args.points / looped
     worst = max(largest_difference(run, reference)
                 for run, reference in zip(batched, references))
     rows = [
-        (f'loop of simulate() ({looped} points, scaled to {args.points})', loop_time,
-         args.points),
-        (f'simulate_batch ({args.points} points)', batch_time, args.points),
+        (f'loop of simulate() ({looped} points, scaled to {args.points})',
+         loop_wall * scale, loop_cpu * scale, args.points),
+        (f'simulate_batch ({args.points} points)', batch_wall, batch_cpu, args.points),
     ]
     if args.dask_points:
         seconds, batches = dask_study(scenario, args.dask_points, tuple(args.laws.split(',')),
-                                      args.duration, args.workers, args.dask_batch)
+                                      args.duration, args.workers, args.dask_batch or None)
+        size = args.dask_batch or "the runner's size"
         rows.append((f'study on a local Dask cluster ({args.dask_points} points, '
-                     f'{args.workers} workers, {batches} batches of up to {args.dask_batch}, '
-                     'from the cluster start)', seconds, args.dask_points))
+                     f'{args.workers} workers, {batches} batches of {size}, '
+                     'from the cluster start; wall time)', seconds, None, args.dask_points))
     print(f'{args.points} closed-loop points, sedan_iso_c, {args.duration:g} s at 1 kHz, '
           f'laws {args.laws}, a road and sensor seed each; one process, '
-          f'OPENBLAS_NUM_THREADS={os.environ["OPENBLAS_NUM_THREADS"]}')
-    print('| engine | wall time [s] | per point [ms] | points/s | scenario-steps/s |'
-          ' loop / this |')
-    print('|---|---|---|---|---|---|')
-    loop_per_point = loop_time / args.points
-    for name, seconds, count in rows:
-        print(f'| {name} | {seconds:.1f} | {1e3 * seconds / count:.1f} | '
-              f'{count / seconds:.1f} | {count * steps / seconds:.3g} | '
-              f'{loop_per_point * count / seconds:.1f} |')
+          f'OPENBLAS_NUM_THREADS={os.environ["OPENBLAS_NUM_THREADS"]}; per point, '
+          'throughput and ratio of CPU time (process_time), the Dask row of wall time')
+    print('| engine | wall time [s] | CPU time [s] | per point [ms] | points/s |'
+          ' scenario-steps/s | loop / this |')
+    print('|---|---|---|---|---|---|---|')
+    loop_per_point = loop_cpu * scale / args.points
+    for name, wall, cpu, count in rows:
+        seconds = wall if cpu is None else cpu
+        print(f'| {name} | {wall:.1f} | {"-" if cpu is None else f"{cpu:.1f}"} | '
+              f'{1e3 * seconds / count:.1f} | {count / seconds:.1f} | '
+              f'{count * steps / seconds:.3g} | {loop_per_point * count / seconds:.1f} |')
     print(f'largest column difference batch / simulate over the looped points: {worst:.1e} '
           'of the column peak')
 
