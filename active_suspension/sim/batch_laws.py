@@ -93,27 +93,28 @@ class BatchKalman:
 
     def _fuse(self, filters):
         """
-        Build the step as one product: ``[xi'; v] = M_xi xi + M_y (y - AT_REST)``.
+        Build the step as one product: ``[v_head; xi'] = M_xi xi + M_y (y - AT_REST)``.
 
         With ``a = S y`` the actuator rows, the filter's ``p = F xi + G a`` (``p = xi`` at
         the first step), ``xi' = p + K (y - H p - Ha a)``; the estimate vector ``v`` is
         linear in ``xi'`` and ``y`` (the road force measured or estimated, the states and
-        the velocities the laws read), ``v = E xi' + R y``.
+        the velocities the laws read), ``v = E xi' + R y``; its states are the first ``n``
+        entries of ``xi'``, so the product gives ``[v_head; xi']`` and ``v`` is its first
+        ``10 + n`` entries.
 
         """
         count = len(MEASUREMENTS)
         n, width = self._n, self._n + 2
         select = np.zeros((2, count))
         select[[0, 1], ACTUATOR_ROWS] = 1.0
-        vector_width = 10 + n
         steady, first = [], []
         for p, f in enumerate(filters):
             H = np.zeros((count, width))
             Ha = np.zeros((count, 2))
             K = np.zeros((width, count))
             H[f._used], Ha[f._used], K[:, f._used] = f._H, f._Ha, f.gain
-            E = np.zeros((vector_width, width))
-            R = np.zeros((vector_width, count))
+            E = np.zeros((10, width))      # the vector's entries before its states
+            R = np.zeros((10, count))
             for axle in range(2):
                 if f.reads_road_force:
                     R[axle, ROAD_FORCE_ROWS[axle]] = 1.0
@@ -128,12 +129,13 @@ class BatchKalman:
                     E[6 + axle, :n] = f._C[f._wheel[axle], :n]
                 if not self._force_mode:
                     E[8 + axle, n + axle] = 1.0
-            E[10:, :n] = np.eye(n)
             update = np.eye(width) - K @ H
             for out, (M_xi, M_a) in ((steady, (update @ f._F, update @ f._G - K @ Ha)),
                                      (first, (update, -K @ Ha))):
                 M_y = K + M_a @ select
-                out.append((np.vstack([M_xi, E @ M_xi]), np.vstack([M_y, E @ M_y + R])))
+                # the vector's last n entries are the states, xi's first n: the rows
+                # [E_head; I] give [v_head; xi'], v its first 10 + n columns
+                out.append((np.vstack([E @ M_xi, M_xi]), np.vstack([E @ M_y + R, M_y])))
         # one product of q = [xi; y - AT_REST] per step: [M_xi M_y] q
         self._steady = StackedMatrix([np.hstack(m) for m in steady])
         self._first = StackedMatrix([np.hstack(m) for m in first])
@@ -145,8 +147,8 @@ class BatchKalman:
         np.subtract(y, AT_REST, out=self._q[:, width:])
         out = (self._steady if self._started else self._first) @ self._q
         self._started = True
-        self._q[:, :width] = out[:, :width]
-        return out[:, width:]
+        self._q[:, :width] = out[:, 10:]
+        return out[:, :10 + self._n]
 
 
 class ScalarEstimators:
