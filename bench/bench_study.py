@@ -14,8 +14,8 @@ sensor seed each. The same run times
 and checks that the looped points equal their batched runs (largest column difference
 relative to the column's peak). Wall and CPU time; per point, throughput in points and
 scenario-steps per second, and the ratio loop / batch of CPU time (``process_time``: on a
-machine shared with other work, wall time counts theirs too), on one process. With ``--dask-points N``, also N
-such points as a study on a local Dask cluster (the study runner,
+machine shared with other work, wall time counts theirs too), on one process. With
+``--dask-points N``, also N such points as a study on a local Dask cluster (the study runner,
 ``active_suspension/study/runner.py``: ``run_points`` with ``--workers`` single-threaded
 workers and batches of the runner's size or ``--dask-batch`` points, summaries written to
 a temporary study directory), its wall time from the cluster's start to the last batch

@@ -15,11 +15,11 @@ from pathlib import Path
 
 from active_suspension.cli.main import main
 from active_suspension.scenario import load_scenario
+from active_suspension.sim.batch import BATCH_POINTS
 from active_suspension.sim.offline import simulate
 from active_suspension.sim.sweep import delay_sweep, POINTS
 from active_suspension.study.figures import pareto_front
 from active_suspension.study.results import summary_row
-from active_suspension.sim.batch import BATCH_POINTS
 from active_suspension.study.runner import Batcher
 from active_suspension.study.spec import Point
 import numpy as np

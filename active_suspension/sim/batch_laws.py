@@ -249,11 +249,11 @@ def _linear_gain(law, width):
 
 class BatchLinear:
     """
-    Memoryless linear laws of each point (counter force, skyhook, groundhook, passive, LQR
-    without the lag), in any mix: ``command = G[p] v[p]``.
+    Memoryless linear laws of each point, in any mix: ``command = G[p] v[p]``.
 
-    The few distinct gains of a batch are one product of every point's estimate with all
-    of them, each point then taking its own; many distinct gains, a batched product.
+    Counter force, skyhook, groundhook, passive and the LQR without the lag. The few
+    distinct gains of a batch are one product of every point's estimate with all of them,
+    each point then taking its own; many distinct gains, a batched product.
 
     """
 
