@@ -10,24 +10,30 @@ differs by the reference's own rounding of its angles (about 1e-16 of up to 1e4 
 sinusoid), so a sample near a zero crossing has no relative precision to keep. Summary:
 ``rtol=1e-12`` with the same floors, except the ISO 2631-1 comfort block, whose Wk
 weighting (resampling and SOS filtering, metrics/comfort.py) moves by up to 4e-12 relative
-when ``a_center`` is perturbed by 1e-15 relative (measured): 2e-11 there; and the energy
-balance residual, zero but for rounding, to 1e-12 of the energies that make it.
+when ``a_center`` is perturbed by 1e-15 relative (measured): 2e-11 there; the energy
+balance residual, zero but for rounding, to 1e-12 of the energies that make it; and an
+actuator's net energy, its delivered less its absorbed energy (10.62 J less 10.56 J is
+0.069 J on a counter-force point, where the batch was 2e-12 relative off before and after
+the loop's products were fused), to 1e-12 of the two.
 
 """
 
 from pathlib import Path
+import platform
+import sys
 
 from active_suspension.control.estimators import ESTIMATORS
-from active_suspension.control.laws import LAWS
+from active_suspension.control.laws import LAWS, make_law
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import flatten
 from active_suspension.road.iso8608 import Iso8608Road
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
-from active_suspension.sim import batch_road
+from active_suspension.sim import batch_laws, batch_road
 from active_suspension.sim.batch import simulate_batch
 from active_suspension.sim.offline import plant_road, run_setup, simulate
 import numpy as np
+import pytest
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SEDAN = CONFIG / 'sedan_iso_c.yaml'
@@ -58,6 +64,11 @@ def assert_same_run(run, reference):
             np.testing.assert_allclose(got[key], value, rtol=2e-11, err_msg=key)
         elif key == 'energy.balance_residual':
             np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-12 * energies)
+        elif key.endswith('.energy_net'):        # delivered less absorbed
+            parts = [abs(expected[key.replace('_net', f'_{part}')])
+                     for part in ('delivered', 'absorbed')]
+            np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-12 * sum(parts),
+                                       err_msg=key)
         else:
             np.testing.assert_allclose(got[key], value, rtol=1e-12, atol=1e-300, err_msg=key)
 
@@ -109,6 +120,37 @@ def test_loop_delays_and_noise_off_with_the_direct_estimator():
                suspension_controller={'law': 'groundhook'}),
     ]
     _check(SEDAN, points)
+
+
+def _delayed(law, **controller):
+    return _short(0.4, suspension_plant={'sensor_delay': 0.001, 'actuator_delay': 0.002},
+                  bump_estimator={'processing_delay': 0.003},
+                  suspension_controller={'law': law, 'processing_delay': 0.001, **controller})
+
+
+def test_laws_with_a_state_and_every_delay_when_the_delays_are_one_line():
+    """The laws' delays as one line of commands: lagged LQR, preview, distinct gains."""
+    points = [_delayed('lqr', **{'lqr.actuator_bandwidth': 30.0}), _delayed('preview'),
+              _delayed('lqr'), _delayed('passive')]
+    points += [_delayed('counter_force', gain=0.5 + 0.1 * k) for k in range(3)]
+    _check(SEDAN, points)
+
+
+def test_many_distinct_gains_in_one_batch():
+    """More distinct gains than BatchLinear.SHARED: the batched product of each point's."""
+    count = batch_laws.BatchLinear.SHARED + 2
+    _check(SEDAN, [_short(0.2, suspension_controller={
+        'law': 'skyhook', 'skyhook.damping': 1000.0 + 50.0 * k}) for k in range(count)])
+
+
+def test_laws_without_a_batched_form_keep_every_delay_line(monkeypatch):
+    """A law subclass steps point by point, after the estimator's and the controller's delays."""
+    def subclassed(*args, **kwargs):
+        law = make_law(*args, **kwargs)
+        law.__class__ = type('Own' + type(law).__name__, (type(law),), {})
+        return law
+    monkeypatch.setattr(batch_module, 'make_law', subclassed)
+    _check(SEDAN, [_delayed('skyhook'), _delayed('lqr', **{'lqr.actuator_bandwidth': 30.0})])
 
 
 def test_without_wheels_the_paper_scenario():
@@ -196,11 +238,19 @@ def test_iso_roads_sampled_together_against_their_sinusoids():
             assert before.any() and not np.any(height[before]) and not np.any(slope[before])
 
 
-def test_batch_roads_equal_plant_road():
-    """ISO roads of two speeds and a pulse road: each equals its own plant_road."""
+@pytest.mark.parametrize('road_points', [batch_road.ROAD_POINTS, 2])
+def test_batch_roads_equal_plant_road(monkeypatch, road_points):
+    """
+    ISO roads of two speeds and a pulse road: each equals its own plant_road.
+
+    With 2 roads sampled at once, a grid's basis serves three groups of its roads.
+
+    """
+    monkeypatch.setattr(batch_road, 'ROAD_POINTS', road_points)
     scenario = load_scenario(SEDAN)
     params = []
     for overrides in ({'iso8608.seed': 3}, {'iso8608.seed': 4}, {'iso8608.seed': 3},
+                      {'iso8608.seed': 5}, {'iso8608.seed': 6},
                       {'iso8608.seed': 4, 'speed': 12.5}, {'profile': 'pulse'}):
         point = _short(1.0, road_profile=overrides)
         params.append(run_setup(scenario, point).road_params)
@@ -212,3 +262,51 @@ def test_batch_roads_equal_plant_road():
             np.testing.assert_allclose(getattr(road, name), expected, rtol=0,
                                        atol=1e-13 * np.max(np.abs(expected)), err_msg=name)
         assert road.pieces.keys() == reference.pieces.keys()
+
+
+def test_quadratic_forms_by_their_covers_against_the_direct_sum():
+    """
+    The work's forms as one product over their covers, against ``z' Q z`` summed directly.
+
+    Random forms: one reading a single entry against all (as an actuator's work), one
+    reading a block of entries (as the roads'), one full (as the dissipation), one zero;
+    to 1e-14 of ``sum |Q_ij z_i z_j|`` (rounding of sums of 24 to 48 products).
+
+    """
+    from active_suspension.model.road_input import RoadHold
+    from active_suspension.sim.batch_columns import _cover_forms
+    rng = np.random.default_rng(7)
+    size = 12
+    forms = [np.zeros((size, size)) for _ in range(4)]
+    forms[0][3, :] = forms[0][:, 3] = rng.standard_normal(size)
+    forms[1][8:, :] = rng.standard_normal((4, size))
+    forms[1] += forms[1].T
+    forms[2] = rng.standard_normal((size, size))
+    hold = RoadHold.of(run_setup(load_scenario(SEDAN), _short()).plant)
+    products, covers, sums = _cover_forms(hold, forms)
+    assert products.shape == (size, 1 + 4 + size)     # the covers: 1, 4, 12 and no entry
+    z = rng.standard_normal((size, 50))
+    y = products.T @ z
+    for columns, entries in covers:
+        y[columns] *= z[entries]
+    got = sums.T @ y
+    for e, Q in enumerate(forms):
+        expected = np.einsum('it,ij,jt->t', z, Q, z)
+        scale = np.einsum('it,ij,jt->t', np.abs(z), np.abs(Q), np.abs(z))
+        np.testing.assert_array_less(np.abs(got[e] - expected), 1e-14 * scale + 1e-300)
+
+
+def test_runs_keep_their_columns_when_the_workspace_serves_the_next_call():
+    """The closed loop's buffers serve call after call; no run of one call shares them."""
+    scenario = load_scenario(SEDAN)
+    first = [_short(0.3, suspension_controller={'law': 'skyhook'},
+                    road_profile={'iso8608.seed': 1})]
+    runs = simulate_batch(scenario, first)
+    kept = {name: column.copy() for name, column in runs[0].columns.items()}
+    simulate_batch(scenario, [_short(0.3, suspension_controller={'law': 'lqr'},
+                                     road_profile={'iso8608.seed': 2})])
+    for name, column in kept.items():
+        np.testing.assert_array_equal(runs[0].columns[name], column, err_msg=name)
+    assert_same_run(runs[0], simulate(scenario, 'active', first[0]))
+    glibc = sys.platform.startswith('linux') and platform.libc_ver()[0] == 'glibc'
+    assert batch_module.keep_freed_memory() is glibc       # mallopt took both settings
