@@ -39,7 +39,7 @@ def add_cluster_arguments(parser):
                              'core, or this process for a study of a few seconds; 0: this '
                              'process)')
     parser.add_argument('--batch-size', type=int, metavar='N',
-                        help='points per batch (default: the batched engine\'s 256, at most half '
+                        help="points per batch (default: the batched engine's 256, at most half "
                              'of what is left per worker thread)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bar')
 
