@@ -109,6 +109,20 @@ def test_a_changed_model_or_setting_is_computed_afresh(cache):
     assert key != cache_key(estimators.steady_state_gain, (F, H, Q, R), (1e-11, 200000))
     assert key != cache_key(estimators._iterated_gain, (F.astype(np.float32), H, Q, R),
                             (1e-11, 200000))
+    # the in-process cache tells the settings apart too
+    assert estimators.steady_state_gain(F, H, Q, R, tolerance=1e-3) is coarse
+    assert estimators.steady_state_gain(F, H, Q, R) is not coarse
+
+
+def test_code_that_differs_only_in_a_name_it_calls_has_another_key():
+    def largest(values):
+        return np.max(values)
+
+    def smallest(values):
+        return np.min(values)
+
+    assert largest.__code__.co_code == smallest.__code__.co_code
+    assert cache_key(largest, (F,), ()) != cache_key(smallest, (F,), ())
 
 
 def test_off_keeps_nothing_and_an_unwritable_directory_keeps_nothing(tmp_path, monkeypatch):
@@ -130,3 +144,6 @@ def test_the_default_directory_is_the_users_cache():
     assert cache_directory({}) == Path(os.path.expanduser('~')) / '.cache' / \
         'active_suspension'
     assert cache_directory({CACHE_VARIABLE: '/y'}) == Path('/y')
+    assert cache_directory({CACHE_VARIABLE: 'OFF'}) is None
+    assert cache_directory({'XDG_CACHE_HOME': 'relative'}) == \
+        Path(os.path.expanduser('~')) / '.cache' / 'active_suspension'   # ignored

@@ -54,15 +54,14 @@ def steady_state_gain(F, H, Q, R, tolerance=1e-11, max_iterations=200000):
     in the process and on disk (:mod:`~active_suspension.control.gain_cache`).
 
     """
-    key = (F.tobytes(), H.tobytes(), Q.tobytes(), R.tobytes())
+    key = cache_key(_iterated_gain, (F, H, Q, R), (tolerance, max_iterations))
     if key in _GAINS:
         return _GAINS[key]
     directory = cache_directory()
-    disk_key = cache_key(_iterated_gain, (F, H, Q, R), (tolerance, max_iterations))
-    gain = load_gain(directory, disk_key, (F.shape[0], H.shape[0]))
+    gain = load_gain(directory, key, (F.shape[0], H.shape[0]))
     if gain is None:
         gain = _iterated_gain(F, H, Q, R, tolerance, max_iterations)
-        store_gain(directory, disk_key, gain)
+        store_gain(directory, key, gain)
     _GAINS[key] = gain
     return gain
 

@@ -8,7 +8,8 @@ takes 200,000 Riccati iterations, about 6 s of CPU here, at every estimator star
 process of a study and in every ``suspension simulate`` of the sedan. A gain computed once
 is kept in :func:`cache_directory` under a key of everything it is computed from: the
 matrices (shapes, types, bytes), the iteration's settings, the compiled code of the
-function that computed it and numpy's version. So a changed model, tolerance or algorithm
+function that computed it (its bytecode, constants and names), :data:`GAIN_VERSION` and
+numpy's version. So a changed model, tolerance or algorithm
 computes afresh, and a gain read back is the one computed by the same code from the same
 inputs (test_observer.py).
 
@@ -32,27 +33,33 @@ import numpy as np
 
 #: The environment variable that names the cache directory (``off``: none).
 CACHE_VARIABLE = 'ACTIVE_SUSPENSION_CACHE'
+#: Part of every key: raise it when what computes a gain changes in a way its own compiled
+#: code does not show (a function it calls, a library's behaviour).
+GAIN_VERSION = 1
 
 
 def cache_directory(environment=None):
     """Return the directory gains are kept in (a Path), or None when none is kept."""
     environment = os.environ if environment is None else environment
     chosen = environment.get(CACHE_VARIABLE, '').strip()
-    if chosen == 'off':
+    if chosen.lower() == 'off':
         return None
     if chosen:
         return Path(chosen)
-    base = environment.get('XDG_CACHE_HOME', '').strip() or \
-        os.path.join(os.path.expanduser('~'), '.cache')
+    base = environment.get('XDG_CACHE_HOME', '').strip()
+    if not os.path.isabs(base):     # unset or relative: ignored, as the XDG spec says
+        base = os.path.join(os.path.expanduser('~'), '.cache')
     return Path(base) / 'active_suspension'
 
 
 def cache_key(function, arrays, settings):
     """Return the key of a gain ``function`` computes from ``arrays`` with ``settings``."""
-    digest = hashlib.sha256()
+    digest = hashlib.sha256(f'gain {GAIN_VERSION}'.encode())
     code = function.__code__
-    digest.update(code.co_code)
-    digest.update(repr(code.co_consts).encode())
+    # the bytecode refers to names and constants by index: all three make the code
+    for part in (code.co_code, repr(code.co_consts).encode(), repr(code.co_names).encode(),
+                 repr(code.co_varnames).encode()):
+        digest.update(part)
     digest.update(np.__version__.encode())
     for array in arrays:
         array = np.ascontiguousarray(array)
