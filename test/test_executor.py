@@ -142,6 +142,37 @@ def test_a_wake_up_takes_what_waits_and_tells_the_node_once():
         rclpy.shutdown(context=context)
 
 
+def test_a_callback_that_destroys_its_subscription_ends_the_drain():
+    # The handle is held through the wake-up, so rclpy destroys the subscription after it:
+    # without the end of the drain, the callback would get every message still waiting.
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    node = Node('lean_once', context=context)
+    sender = Node('lean_once_sender', context=context)
+    publisher = sender.create_publisher(Int64, 'once', QOS)
+    received = []
+
+    def once(message):
+        received.append(message.data)
+        node.destroy_subscription(subscription)
+
+    subscription = node.create_subscription(Int64, 'once', once, QOS)
+    executor = LeanExecutor(context=context)
+    executor.add_node(node)
+    try:
+        assert wait_for(lambda: publisher.get_subscription_count() == 1, 10.0)
+        executor.spin_once(timeout_sec=0.0)     # the first call is rclpy's own path
+        for number in range(10):
+            publisher.publish(Int64(data=number))
+        time.sleep(0.5)
+        for _ in range(5):
+            executor.spin_once(timeout_sec=0.2)
+        assert received == [0]
+    finally:
+        executor.shutdown()
+        rclpy.shutdown(context=context)
+
+
 def test_a_node_refuses_an_unknown_executor_in_one_line(tmp_path):
     environment = ros_environment(private_domain_id(), tmp_path / 'ros_log')
     environment[EXECUTOR_VARIABLE] = 'fast'

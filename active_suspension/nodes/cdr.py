@@ -210,8 +210,10 @@ def write_joint_state(names, stamp, position, velocity, effort, frame_id=''):
     """
     Return the serialized ``sensor_msgs/JointState`` of ``names`` at ``stamp`` [ns >= 0].
 
-    The bytes rclpy's ``serialize_message`` gives for the message of these fields
-    (test_cdr.py), so a publisher sends them as they are (rclpy's ``publish`` of bytes).
+    What rclpy's ``deserialize_message`` reads as the message of these fields, as long as
+    rclpy's serialization of it for one name or more (test_cdr.py; zeros where rclpy
+    leaves its padding as it was in memory), so a publisher sends them as they are
+    (rclpy's ``publish`` of bytes).
     ``names``: a tuple of str; ``position``, ``velocity``, ``effort``: as many floats as
     names each.
 
@@ -221,7 +223,7 @@ def write_joint_state(names, stamp, position, velocity, effort, frame_id=''):
         raise ValueError(f'write_joint_state: {count} names but arrays of lengths '
                          f'{len(position)}, {len(velocity)}, {len(effort)}')
     pack, fixed = _joint_state_layout(frame_id, names, count)
-    sec, nanosec = divmod(stamp, 1_000_000_000)
+    sec, nanosec = divmod(int(stamp), 1_000_000_000)
     return pack(_ENCAPSULATION, sec, nanosec, fixed, count, *position, count, *velocity,
                 count, *effort)
 
@@ -231,5 +233,5 @@ _CLOCK_WRITE = struct.Struct('<4siI').pack
 
 def write_clock(stamp):
     """Return the serialized ``rosgraph_msgs/Clock`` at ``stamp`` [ns >= 0]."""
-    sec, nanosec = divmod(stamp, 1_000_000_000)
+    sec, nanosec = divmod(int(stamp), 1_000_000_000)
     return _CLOCK_WRITE(_ENCAPSULATION, sec, nanosec)

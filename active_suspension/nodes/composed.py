@@ -146,6 +146,11 @@ class ComposedExecutor(LeanExecutor):
                     subscription.callback(*message)
                 if self._changed:           # an entity created or destroyed: rebuild
                     return
+            # the nodes taken from send their newest answers now, so that the next node
+            # of the loop takes them in this chain (a pass takes one message a topic)
+            for after_messages in told:
+                after_messages()
+            told.clear()
             if not taken or time.monotonic() > deadline:
                 return
 

@@ -63,6 +63,12 @@ class LeanExecutor(SingleThreadedExecutor):
         self._services = self._clients = self._handles = ()
         self._hooks = ()
         self._last_full = 0.0
+        self._woken = False     # rclpy woke the executor (an entity made or destroyed)
+
+    def wake(self):
+        """Note that rclpy woke the executor (a node made or destroyed an entity), then wake."""
+        self._woken = True
+        super().wake()
 
     def _current_wait_set(self):
         # One wait set for as long as the nodes' entities stay the same.
@@ -158,6 +164,9 @@ class LeanExecutor(SingleThreadedExecutor):
                     self._subscriptions:
                 if handle.pointer not in ready:
                     continue
+                # a callback that destroys an entity (its own subscription: the handle is
+                # held, so rclpy destroys it after the wake-up) ends the drain
+                self._woken = False
                 for _ in range(DRAIN):
                     taken = handle.take_message(message_type, raw)
                     if taken is None:
@@ -166,6 +175,8 @@ class LeanExecutor(SingleThreadedExecutor):
                         subscription.callback(taken[0])
                     else:
                         subscription.callback(*taken)
+                    if self._woken:
+                        break
                 if owner is not None and owner not in told:
                     told.append(owner)
             for after_messages in told:
