@@ -20,7 +20,7 @@ from active_suspension.sim.offline import simulate
 from active_suspension.sim.sweep import delay_sweep, POINTS
 from active_suspension.study.figures import pareto_front
 from active_suspension.study.results import summary_row
-from active_suspension.study.runner import Batcher
+from active_suspension.study.runner import BATCH_POINT_STEPS, Batcher
 from active_suspension.study.spec import Point
 import numpy as np
 import pyarrow.parquet as pq
@@ -138,16 +138,17 @@ def test_sweep_is_a_study_of_the_loop_delay(tmp_path, capsys):
     assert 'largest loop delay with every peak |z| 10x smaller' in capsys.readouterr().out
 
 
-@pytest.mark.parametrize('count, parallel, first', [
-    (10000, 2, 256),        # a large study: the engine's batch
-    (1000, 2, 250),         # ceil(1000 / 4): every worker thread two batches at least
-    (3, 4, 1),              # fewer points than threads: one point each
-], ids=['large', 'medium', 'small'])
+@pytest.mark.parametrize('count, parallel, first, steps', [
+    (10000, 2, 256, 1001),      # a large study: the engine's batch
+    (1000, 2, 250, 1001),       # ceil(1000 / 4): every worker thread two batches at least
+    (3, 4, 1, 1001),            # fewer points than threads: one point each
+    (1000, 2, 21, 120001),      # points of 120 s: BATCH_POINT_STEPS // 120001
+], ids=['large', 'medium', 'small', 'long'])
 def test_batches_are_the_engines_size_or_what_keeps_every_worker_busy(count, parallel,
-                                                                      first):
+                                                                      first, steps):
     """Points per batch: min(BATCH_POINTS, ceil(remaining / (2 threads)), the group's left)."""
     groups = (('active', 'lqr', 'observer'), ('active', 'skyhook', 'observer'))
-    points = [Point(k, {}, {}, 'active', f'key{k}', 1001, groups[k % 2])
+    points = [Point(k, {}, {}, 'active', f'key{k}', steps, groups[k % 2])
               for k in range(count)]
     left = {group: sum(point.group == group for point in points) for group in groups}
     batcher = Batcher(points)
@@ -158,9 +159,11 @@ def test_batches_are_the_engines_size_or_what_keeps_every_worker_busy(count, par
             break
         group = batch[0].group
         assert all(point.group == group for point in batch)
-        assert len(batch) == min(BATCH_POINTS, -(-remaining // (2 * parallel)), left[group])
+        assert len(batch) == min(BATCH_POINTS, -(-remaining // (2 * parallel)), left[group],
+                                 BATCH_POINT_STEPS // steps)
         remaining -= len(batch)
         left[group] -= len(batch)
         sizes.append(len(batch))
-    assert remaining == 0 and sizes[0] == first and sizes[-1] < 2 * parallel
+    assert remaining == 0 and sizes[0] == first
+    assert sizes[-1] < 2 * parallel or sizes[-1] == BATCH_POINT_STEPS // steps
     assert len(Batcher(points, size=7).next_batch(parallel)) == min(7, (count + 1) // 2)

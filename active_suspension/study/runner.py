@@ -81,7 +81,9 @@ class Batcher:
     at once and its cost per point falls with the batch up to there (numpy calls on rows of
     every point: their overhead shared), so a batch is that many points, and at most
     ``ceil(remaining / (2 parallel))``, half of what is left per worker thread, so every
-    worker has work to the end (the last batches small).
+    worker has work to the end (the last batches small), and at most
+    :data:`BATCH_POINT_STEPS` point-steps (long points make smaller batches: the engine's
+    memory grows with them).
 
     Parameters
     ----------
@@ -110,13 +112,25 @@ class Batcher:
         else:
             return None
         size = self.size or batch_points(self.remaining, parallel)
-        batch = [queue.popleft() for _ in range(min(size, len(queue)))]
+        batch, steps = [], 0
+        while queue and len(batch) < size:
+            # the engine's memory grows with the point-steps of a batch: long points make
+            # smaller batches (not a size given)
+            if batch and self.size is None and steps + queue[0].steps > BATCH_POINT_STEPS:
+                break
+            steps += queue[0].steps
+            batch.append(queue.popleft())
         self.remaining -= len(batch)
         return batch
 
     def guess_seconds(self, points):
         """Return the compute the points are guessed to need, by the first guesses [s]."""
         return sum(FIRST_GUESS[point.mode] * point.steps for point in points)
+
+
+#: Most point-steps in a batch the runner sizes: BATCH_POINTS points of 10 s at 1 kHz (about
+#: 0.8 GB of the engine's workspace and 1.2 GB of runs here); points of 120 s go 21 a batch.
+BATCH_POINT_STEPS = 256 * 10_001
 
 
 def batch_points(remaining, parallel):
