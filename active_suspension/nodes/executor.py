@@ -74,13 +74,13 @@ class LeanExecutor(SingleThreadedExecutor):
         # One wait set for as long as the nodes' entities stay the same.
         nodes = self.get_nodes()
         subscriptions = [s for node in nodes for s in node.subscriptions]
-        hooks = {node: getattr(node, 'after_messages', None) for node in nodes}
-        owners = [hooks[node] for node in nodes for _ in node.subscriptions]
         timers = [t for node in nodes for t in node.timers]
         services = [s for node in nodes for s in node.services]
         clients = [c for node in nodes for c in node.clients]
         key = tuple(map(id, subscriptions + timers + services + clients))
         if key != self._key:
+            hooks = {node: getattr(node, 'after_messages', None) for node in nodes}
+            owners = [hooks[node] for node in nodes for _ in node.subscriptions]
             with self._context.handle:
                 self._wait_set = _rclpy.WaitSet(
                     len(subscriptions), 0, len(timers), len(clients), len(services), 0,

@@ -30,8 +30,8 @@ from active_suspension.nodes.common import (
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, input_qos, leased_publisher, QosProblems)
 from active_suspension.nodes.messages import (
-    command_values, joint_values, queue_depth, sensor_payloads, stamp_ns, truth_road_force,
-    VALUE_LIMIT)
+    command_bytes, command_values, joint_values, queue_depth, sensor_payloads, stamp_ns,
+    truth_road_force, VALUE_LIMIT)
 from active_suspension.params import ParameterError
 from active_suspension.protocol.inputs import header_stamp
 from active_suspension.protocol.plant import (
@@ -61,10 +61,6 @@ DIAGNOSTICS_PERIOD = 1.0
 #: How long the plant waits at the end for its last messages to be acknowledged [s]: a
 #: lockstep plant may run ahead of a slow subscriber (a recorder), which gets the rest then.
 FINAL_ACK_TIMEOUT = 10.0
-
-
-_AXLES = tuple(AXLES)
-_ZEROS = (0.0,) * len(AXLES)
 
 
 def _without_processing(table):
@@ -118,8 +114,8 @@ class PlantMessages:
         self.publishers['suspension/state'].publish(write_joint_state(
             self.names, stamp, displacement.tolist(), velocity.tolist(),
             [float(force) for force in point_force]))
-        self.publishers['actuator/state'].publish(write_joint_state(
-            _AXLES, stamp, _ZEROS, _ZEROS, [float(force) for force in applied]))
+        # actuator/state: the applied force per axle, in the command's layout
+        self.publishers['actuator/state'].publish(command_bytes(stamp, applied))
         np.maximum(self.peak_displacement, np.abs(displacement), out=self.peak_displacement)
 
     def peaks(self):

@@ -386,7 +386,7 @@ class StepNode(LifecycleNode):
         """
         protocol = getattr(self, 'protocol', None)
         if protocol is not None:
-            protocol.newest_only = not self.lockstep
+            protocol.newest_only = True     # the protocol holds lockstep to every step
             protocol.flush()
 
     def retry_steps(self):
