@@ -27,6 +27,7 @@ The rclpy glue every node of the package shares.
 
 import array
 import ctypes
+import gc
 import math
 from pathlib import Path
 import re
@@ -311,6 +312,25 @@ def changed_values(node: Node, table: ParamTable, parameters):
         except ParameterError as error:
             raise ParameterError(f'{parameter.name}: {error}') from None
     return candidate
+
+
+def clock_reader(node: Node):
+    """
+    Return a function giving ``node``'s clock's time in integer nanoseconds.
+
+    The same time as ``node.get_clock().now().nanoseconds`` (the ROS clock: simulated time
+    under ``use_sim_time``, which rclpy sets on this clock's handle), read from the clock's
+    handle without building an rclpy ``Time``: 2.0 us a call here against 5.5, and the
+    nodes read the clock several times a step.
+
+    """
+    handle = node.get_clock().handle
+
+    def now_ns():
+        with handle:
+            return handle.get_now().nanoseconds
+
+    return now_ns
 
 
 def lean_publisher(node: Node, message_type, topic: str, depth: int):
@@ -741,6 +761,22 @@ def _job(node_class):
     return ' '.join(text.split('\n\n')[0].split()).rstrip('.') if text else ''
 
 
+def settle_memory():
+    """
+    Keep what start-up made out of the garbage collector's passes, once a process's nodes exist.
+
+    Python's cyclic collector goes through every object of the generations it collects; after
+    start-up (rclpy, numpy, the model, the nodes) a collection of the whole heap took 45 ms
+    of the composed process here (45 steps at 1 kHz), and one comes whenever the objects that
+    outlived younger collections grew by a quarter. ``gc.freeze()`` moves every object alive
+    now to a generation no collection visits (what start-up made lives as long as the
+    process); the objects made while running are collected as before (six young collections
+    in 5 s of the realtime composed graph here).
+
+    """
+    gc.freeze()
+
+
 def run_node(node_class, args=None, node_name=None):
     """
     Run one node until Ctrl-C or shutdown: the body of every node's ``main``.
@@ -796,6 +832,7 @@ def run_node(node_class, args=None, node_name=None):
         node = node_class()
         finished = getattr(node, 'finished', None)
         executor.add_node(node)
+        settle_memory()
         stop.spinning = True
         while not stop.requested and executor.context.ok() and \
                 not (finished is not None and finished.done()):

@@ -19,7 +19,10 @@ is taken from until it is empty (at most :data:`DRAIN` messages a wake-up), so t
 that fell behind catches up in few wake-ups and reads the newest messages, not the oldest
 of a full history; then each node that has an ``after_messages()`` method and had messages
 taken is told so (the realtime estimator and controller send the newest of the steps they
-computed meanwhile, :class:`~active_suspension.protocol.step.StepProtocol`). Everything else
+computed meanwhile, :class:`~active_suspension.protocol.step.StepProtocol`). A node that is
+busy (messages or timers within the last :data:`BUSY_HOLD`) waits without its services and
+answers their requests every :data:`SERVICE_POLL` instead (a request waits at most that
+long); an idle node waits on them too, so it sleeps until one comes. Everything else
 goes through rclpy's own path, unchanged: clients as soon as one is ready (parameter
 requests' answers), and guard conditions and QoS event
 handlers at least every :data:`POLL` seconds, which also bounds how long a wait lasts (how
@@ -47,6 +50,14 @@ POLL = 0.1
 #: step protocol holds incomplete, ``MAX_PENDING``: a node that drains one input far ahead of
 #: the others would push out the steps it is completing).
 DRAIN = 32
+#: While a node is busy (a subscription or timer was ready within :data:`BUSY_HOLD` [s]), its
+#: wake-ups wait on the subscriptions, timers and clients only, and its services are
+#: looked at every :data:`SERVICE_POLL` [s] instead: rcl's wait attaches to and detaches
+#: from every entity it waits on, and the services (parameters, lifecycle, type
+#: description: six to twelve a node, some sixty in a composed process) doubled the cost
+#: of a wake-up (35 services: 87 us against 44 here), which a 1 kHz node pays every step.
+BUSY_HOLD = 0.05
+SERVICE_POLL = 0.02
 #: The environment variable that chooses the executor, and its values.
 EXECUTOR_VARIABLE = 'ACTIVE_SUSPENSION_EXECUTOR'
 EXECUTORS = ('lean', 'rclpy')
@@ -63,6 +74,8 @@ class LeanExecutor(SingleThreadedExecutor):
         self._services = self._clients = self._handles = ()
         self._hooks = ()
         self._last_full = 0.0
+        self._busy_wait_set = None
+        self._busy_until = self._next_service_poll = 0.0
         self._woken = False     # rclpy woke the executor (an entity made or destroyed)
 
     def wake(self):
@@ -84,6 +97,9 @@ class LeanExecutor(SingleThreadedExecutor):
             with self._context.handle:
                 self._wait_set = _rclpy.WaitSet(
                     len(subscriptions), 0, len(timers), len(clients), len(services), 0,
+                    self._context.handle)
+                self._busy_wait_set = _rclpy.WaitSet(
+                    len(subscriptions), 0, len(timers), len(clients), 0, 0,
                     self._context.handle)
             self._subscriptions = [
                 (s, s.handle, s.msg_type, s.raw,
@@ -143,13 +159,18 @@ class LeanExecutor(SingleThreadedExecutor):
             handle.__exit__(None, None, None)
 
     def _wait_and_take(self, wait_set, timeout, wait_condition):
+        busy = self._services and time.monotonic() < self._busy_until
+        if busy:    # services not waited on, but looked at by SERVICE_POLL
+            wait_set = self._busy_wait_set
+            timeout = min(timeout, max(0.0, self._next_service_poll - time.monotonic()))
         wait_set.clear_entities()
         for entry in self._subscriptions:
             wait_set.add_subscription(entry[1])
         for entry in self._timers:
             wait_set.add_timer(entry[1])
-        for _, handle in self._services:
-            wait_set.add_service(handle)
+        if not busy:
+            for _, handle in self._services:
+                wait_set.add_service(handle)
         for handle in self._clients:
             wait_set.add_client(handle)
         wait_set.wait(int(timeout * 1e9))
@@ -159,6 +180,7 @@ class LeanExecutor(SingleThreadedExecutor):
             raise ExternalShutdownException()
         ready = wait_set.get_ready_entities('subscription')
         if ready:
+            self._busy_until = time.monotonic() + BUSY_HOLD
             told = []
             for subscription, handle, message_type, raw, message_only, owner in \
                     self._subscriptions:
@@ -183,26 +205,40 @@ class LeanExecutor(SingleThreadedExecutor):
                 after_messages()
         ready = wait_set.get_ready_entities('timer')
         if ready:
+            self._busy_until = time.monotonic() + BUSY_HOLD
             for timer, handle in self._timers:
                 # is_timer_ready: a timer cancelled since the wait (by a callback above) is
                 # reported ready by rcl but must not be called (rclpy's path checks too)
                 if handle.pointer in ready and handle.is_timer_ready():
                     handle.call_timer()
                     timer.callback()
-        ready = wait_set.get_ready_entities('service')
-        if ready:
-            # served here: rclpy's own path takes one ready entity per call, subscriptions
-            # first, so a node whose subscriptions are always ready (a realtime plant
-            # behind its deadlines) never answered a get_parameters there (seen: a
-            # restarted controller asked the plant for 35 s)
+        # services served here: rclpy's own path takes one ready entity per call,
+        # subscriptions first, so a node whose subscriptions are always ready (a realtime
+        # plant behind its deadlines) never answered a get_parameters there (seen: a
+        # restarted controller asked the plant for 35 s)
+        if not busy:
+            self._next_service_poll = time.monotonic() + SERVICE_POLL
+            ready = wait_set.get_ready_entities('service')
+            if ready:
+                for service, handle in self._services:
+                    if handle.pointer in ready:
+                        self._serve(service, handle)
+        elif time.monotonic() >= self._next_service_poll:
+            self._next_service_poll = time.monotonic() + SERVICE_POLL
             for service, handle in self._services:
-                if handle.pointer in ready:
-                    request, header = handle.service_take_request(service.srv_type.Request)
-                    if header is not None:
-                        service.send_response(
-                            service.callback(request, service.srv_type.Response()), header)
+                while self._serve(service, handle):
+                    pass
         if wait_set.get_ready_entities('client'):
             self._full_pass(wait_condition)
+
+    @staticmethod
+    def _serve(service, handle):
+        # Answer one request waiting for ``service``; return whether there was one.
+        request, header = handle.service_take_request(service.srv_type.Request)
+        if header is None:
+            return False
+        service.send_response(service.callback(request, service.srv_type.Response()), header)
+        return True
 
 
 def make_executor(environment=None, context=None):

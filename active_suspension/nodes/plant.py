@@ -25,7 +25,7 @@ from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.road_input import configured_road, ROAD_BLOCK, road_problem
 from active_suspension.nodes.cdr import write_clock, write_joint_state
 from active_suspension.nodes.common import (
-    answered_parameters, declare_parameters, diagnostic_array, lean_publisher,
+    answered_parameters, clock_reader, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, input_qos, leased_publisher, QosProblems)
@@ -153,6 +153,7 @@ class PlantNode(Node):
 
     def __init__(self):
         super().__init__('suspension_plant')
+        self._now_ns = clock_reader(self)
         self.params = p = declare_parameters(self, PLANT_PARAMS)
         try:
             plant = VehiclePlant(PlantConfig.from_params(p))
@@ -317,7 +318,7 @@ class PlantNode(Node):
         self.protocol.recorder_progress(stamp_ns(message.clock), time.monotonic())
 
     def _clock_ns(self):
-        return None if self.protocol.lockstep else self.get_clock().now().nanoseconds
+        return None if self.protocol.lockstep else self._now_ns()
 
     def on_watchdog(self):
         """Lockstep: start, resend and time out (the protocol's tick)."""
@@ -350,7 +351,7 @@ class PlantNode(Node):
             now = time.monotonic()
             if protocol.deadline() - now > early:
                 return
-            protocol.realtime_step(now, self.get_clock().now().nanoseconds)
+            protocol.realtime_step(now, self._now_ns())
 
     # The end ------------------------------------------------------------------------
 

@@ -30,7 +30,8 @@ import time
 
 from active_suspension.nodes.cloud import preview_cloud
 from active_suspension.nodes.common import (
-    changed_values, declare_parameters, diagnostic_array, NodeLog, parameter_values, run_node)
+    changed_values, clock_reader, declare_parameters, diagnostic_array, NodeLog,
+    parameter_values, run_node)
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, leased_publisher, plant_is_up, QosProblems)
 from active_suspension.nodes.messages import joint_state, queue_depth, stamp_ns
@@ -111,6 +112,7 @@ class RoadProfileNode(Node):
 
     def __init__(self):
         super().__init__('road_profile')
+        self._now_ns = clock_reader(self)
         self.params = declare_parameters(self, ROAD_PROFILE_PARAMS)
         self.sampler = AxleSampler(profile_from_params(self.params), self.params['wheelbase'])
         self._pending_profile = self.sampler.profile
@@ -200,7 +202,7 @@ class RoadProfileNode(Node):
 
     def on_timer(self):
         """Sample the road at the wall clock's time (without use_sim_time)."""
-        self.publish_sample(self.get_clock().now().nanoseconds)
+        self.publish_sample(self._now_ns())
 
     def on_clock(self, message):
         """Sample the road when simulated time reaches the next sample time (and ahead)."""

@@ -37,7 +37,7 @@ from typing import Callable, Mapping, Optional
 
 from active_suspension.contract import NODES, qos_reliable
 from active_suspension.nodes.common import (
-    declare_parameters, diagnostic_array, lean_publisher, NodeLog, WaitStopped)
+    clock_reader, declare_parameters, diagnostic_array, lean_publisher, NodeLog, WaitStopped)
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, input_qos, plant_is_up, QosProblems)
 from active_suspension.nodes.messages import queue_depth
@@ -308,7 +308,7 @@ class StepNode(LifecycleNode):
         self.protocol = StepProtocol(self.step_input, logic.compute, logic, logic.restart,
                                      params['input_timeout'], setup.what, self.log,
                                      setup.may_compute)
-        self._clock_ns = lambda: self.get_clock().now().nanoseconds
+        self._clock_ns = clock_reader(self)
         self._window = (time.monotonic(), 0)
         self.qos_problems = QosProblems(self, self.log)
         self.guard = PublisherGuard({topic: setup.publisher for topic in setup.inputs},
