@@ -17,6 +17,8 @@ import threading
 import time
 
 from active_suspension.nodes import common
+from active_suspension.nodes.composed import (
+    ComposedExecutor, intra_process_choice, INTRA_PROCESS_VARIABLE)
 from active_suspension.nodes.executor import (
     DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor)
 import numpy as np
@@ -25,6 +27,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from ros_process import find_executable, private_domain_id, ros_environment, wait_for
 from std_msgs.msg import Int64
 from std_srvs.srv import Trigger
@@ -184,3 +187,130 @@ def test_a_node_refuses_an_unknown_executor_in_one_line(tmp_path):
     assert 'Traceback' not in output, output
     lines = [line for line in output.splitlines() if 'invalid environment' in line]
     assert len(lines) == 1 and f"{EXECUTOR_VARIABLE}='fast'" in lines[0], output
+
+
+class Reader(Node):
+    """A node taking ``topic`` as bytes (as the package's per-step inputs are), told after."""
+
+    def __init__(self, name, context, topic='numbers', qos=QOS):
+        super().__init__(name, context=context)
+        self.received, self.told = [], 0
+        self.subscription = self.create_subscription(
+            Int64, topic, lambda data: self.received.append(deserialize_message(data, Int64)
+                                                            .data), qos, raw=True)
+
+    def after_messages(self):
+        self.told += 1
+
+
+def spin_until(executor, condition, timeout=10.0):
+    """Spin ``executor`` until ``condition()``; return it."""
+    end = time.monotonic() + timeout
+    while not condition() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    return condition()
+
+
+def test_composed_executor_hands_messages_to_the_process_s_own_nodes():
+    # The composed process's nodes get each other's messages without DDS (IntraProcess):
+    # every message, once, in order, as bytes or as messages published; DDS carries them
+    # only for a reader the process does not link (here a node outside the executor).
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    reader = Reader('intra_reader', context)
+    sender = Node('intra_sender', context=context)
+    publisher = sender.create_publisher(Int64, 'numbers', QOS)
+    outsider = Node('intra_outsider', context=context)
+    executor = ComposedExecutor(context=context)
+    executor.add_node(reader)
+    executor.add_node(sender)
+    try:
+        assert wait_for(lambda: publisher.get_subscription_count() == 1, 10.0)
+        executor.spin_once(timeout_sec=0.0)             # builds the wait set, links
+        assert 'publish' in vars(publisher)
+        for number in range(100):
+            publisher.publish(Int64(data=number) if number % 2 else
+                              serialize_message(Int64(data=number)))
+        assert spin_until(executor, lambda: len(reader.received) >= 100)
+        assert reader.received == list(range(100)) and reader.told > 0
+        time.sleep(0.2)
+        assert reader.subscription.handle.take_message(Int64, True) is None     # not via DDS
+        # a reader outside the executor: DDS as well; the process's reader still gets one
+        # copy of each (the one DDS brings back is dropped)
+        seen = []
+        outsider.create_subscription(Int64, 'numbers', lambda m: seen.append(m.data), QOS)
+        assert wait_for(lambda: publisher.get_subscription_count() == 2, 10.0)
+        for number in range(100, 150):
+            publisher.publish(Int64(data=number))
+        assert spin_until(executor, lambda: len(reader.received) >= 150)
+        outside = SingleThreadedExecutor(context=context)
+        outside.add_node(outsider)
+        end = time.monotonic() + 10.0
+        while len(seen) < 50 and time.monotonic() < end:
+            outside.spin_once(timeout_sec=0.05)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.01)        # the copies DDS brought back
+        assert seen == list(range(100, 150))
+        assert reader.received == list(range(150)), reader.received[100:]
+        assert not any(link.recent for link in executor.intra._links)
+    finally:
+        executor.shutdown()
+        assert 'publish' not in vars(publisher)         # rclpy's own path again
+        rclpy.shutdown(context=context)
+
+
+def test_the_process_links_only_what_dds_would_match():
+    # A best-effort publisher does not reach a reliable subscription (DDS would not match
+    # them); a subscription taking messages as objects gets them through DDS; with
+    # ACTIVE_SUSPENSION_INTRA_PROCESS=off nothing is linked.
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+    reliable = Reader('intra_reliable', context, topic='loose')
+    objects = []
+    sender = Node('intra_loose_sender', context=context)
+    sender.create_subscription(Int64, 'loose', lambda m: objects.append(m.data), best_effort)
+    publisher = sender.create_publisher(Int64, 'loose', best_effort)
+    executor = ComposedExecutor(context=context)
+    executor.add_node(reliable)
+    executor.add_node(sender)
+    try:
+        assert wait_for(lambda: publisher.get_subscription_count() == 1, 10.0)
+        executor.spin_once(timeout_sec=0.0)
+        assert 'publish' not in vars(publisher) and not executor.intra._links
+        for number in range(5):
+            publisher.publish(Int64(data=number))
+        assert spin_until(executor, lambda: len(objects) == 5)
+        assert objects == list(range(5)) and reliable.received == []
+    finally:
+        executor.shutdown()
+        rclpy.shutdown(context=context)
+    assert intra_process_choice({}) and intra_process_choice({INTRA_PROCESS_VARIABLE: 'ON'})
+    assert not intra_process_choice({INTRA_PROCESS_VARIABLE: 'off'})
+    with pytest.raises(ValueError, match=f'{INTRA_PROCESS_VARIABLE}=.no.: not one of on, off'):
+        intra_process_choice({INTRA_PROCESS_VARIABLE: 'no'})
+
+
+def test_messages_queued_for_a_destroyed_subscription_are_dropped_the_others_kept():
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    first, second = Reader('intra_first', context), Reader('intra_second', context)
+    sender = Node('intra_sender_2', context=context)
+    publisher = sender.create_publisher(Int64, 'numbers', QOS)
+    executor = ComposedExecutor(context=context)
+    for node in (first, second, sender):
+        executor.add_node(node)
+    try:
+        assert wait_for(lambda: publisher.get_subscription_count() == 2, 10.0)
+        executor.spin_once(timeout_sec=0.0)
+        for number in range(3):
+            publisher.publish(Int64(data=number))
+        first.destroy_subscription(first.subscription)  # queued for it: dropped
+        assert spin_until(executor, lambda: len(second.received) == 3)
+        assert first.received == [] and second.received == [0, 1, 2]
+        assert 'publish' in vars(publisher)             # linked again, to the second only
+        publisher.publish(Int64(data=3))
+        assert spin_until(executor, lambda: len(second.received) == 4)
+    finally:
+        executor.shutdown()
+        rclpy.shutdown(context=context)

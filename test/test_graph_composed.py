@@ -4,9 +4,12 @@
 The composed graph: the four nodes in one process (``composed``, ``bringup --composed``).
 
 * ``suspension bringup --composed --record`` runs the paper's scenario (2 s) in one process
-  beside a recorder process: the bag (read by rosbags) has every topic of the graph, and its
+  beside a recorder process: the bag (read by rosbags) has every topic it records, and its
   ``suspension/state`` equals ``suspension simulate`` as the separate processes' does
-  (test_graph_lockstep.py, with the same check);
+  (test_graph_lockstep.py, with the same check). The recorder leaves out the estimates and
+  the commands, so those go from node to node within the process only, the topics it
+  records through DDS as well (nodes/intra.py: each reaches its subscriber in the process
+  once);
 * on the wall clock (realtime, 5 s at 1 kHz) it takes every step and closes the loop on
   most of them (what this machine achieves printed);
 * a node of the composed process that raises in a callback is named in the log with its
@@ -40,6 +43,8 @@ RUN_TIMEOUT = 120.0  # [s] wall time of a run
 GRAPH_TOPICS = ('road/profile', 'suspension/state', 'sensors/imu', 'sensors/suspension',
                 'sensors/road_force', 'actuator/state', 'estimate/road_force',
                 'estimate/state', 'actuator/command', '/clock', '/diagnostics')
+#: Topics the recorder leaves out: only the composed process reads them.
+WITHIN = ('estimate/road_force', 'estimate/state', 'actuator/command')
 
 #: A controller that raises in its input callback once someone outside the process listens
 #: to its /diagnostics (the test's probe) and it has taken 50 inputs.
@@ -79,10 +84,11 @@ def test_composed_commands_give_each_node_its_parameters():
 
 
 def test_composed_lockstep_graph_equals_offline_simulator(tmp_path, domain_id):
+    recorded = [name for name in GRAPH_TOPICS if name not in WITHIN]
     scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
                              {'suspension_plant': {'duration': 2.0,
                                                    'command_timeout': 10.0},
-                              'recorder': {'topics': ', '.join(GRAPH_TOPICS)}})
+                              'recorder': {'topics': ', '.join(recorded)}})
     bag = tmp_path / 'bag'
     result = subprocess.run(
         [SUSPENSION, 'bringup', str(scenario), '--composed', '--mode', 'active', '--record',
@@ -93,13 +99,13 @@ def test_composed_lockstep_graph_equals_offline_simulator(tmp_path, domain_id):
     assert processes_on_domain(domain_id) == []
     store = get_typestore(Stores.ROS2_JAZZY)
     with Reader(bag) as reader:
-        # the recorder sees the graph of separate processes: every topic it publishes
-        # (those it has in this scenario: no perception, no ros2_control effort command)
+        # the recorder sees the graph of separate processes: every topic it records (of
+        # those the graph has in this scenario: no perception, no ros2_control effort)
         topics = {c.topic for c in reader.connections}
         state = [c for c in reader.connections if c.topic == '/suspension/state']
         messages = [store.deserialize_cdr(data, 'sensor_msgs/msg/JointState')
                     for _, _, data in reader.messages(connections=state)]
-    assert topics == {'/' + name.lstrip('/') for name in GRAPH_TOPICS}
+    assert topics == {'/' + name.lstrip('/') for name in recorded}
     error, offline = assert_equals_offline(messages, scenario, 'active')
     print(f'composed: max |z graph - z offline| = {error:.3g} m over {len(messages)} steps')
     assert error == 0.0

@@ -11,7 +11,10 @@ per node name, as rcl applies them; ``-p suspension_plant:duration:=3.0`` sets o
 parameter, a plain ``-p duration:=3.0`` would be given to every node and refused by those
 that have no such parameter), its topics, services and ``/diagnostics``, so ``ros2 topic
 echo`` and a recorder see the same graph as of separate processes. Messages between them
-still go through DDS (the participant is shared: no network, no other process to wake).
+are handed over in the process (:mod:`~active_suspension.nodes.intra`, as rclcpp's
+intra-process communication), and go through DDS as well only for a reader the process
+does not link (a recorder, ``ros2 topic echo``, a node of another process);
+``ACTIVE_SUSPENSION_INTRA_PROCESS=off`` sends them all through DDS.
 
 Start-up. The estimator and controller are managed nodes that configure themselves while
 they are created (``autostart``), reading the plant's (and the estimator's) parameters
@@ -37,6 +40,7 @@ is stopped and the process exits with :data:`EXIT_NODE_FAILED`.
 
 """
 
+import os
 import sys
 import threading
 import time
@@ -45,8 +49,9 @@ import traceback
 from active_suspension.contract import NODES
 from active_suspension.nodes.common import (
     _interrupt_after, _StopRequest, diagnostic_array, EXIT_PARAMETER_ERROR, help_requested,
-    init, rcl_reason, SPIN_PERIOD, TEARDOWN_TIMEOUT, WaitStopped)
+    init, rcl_reason, settle_memory, SPIN_PERIOD, TEARDOWN_TIMEOUT, WaitStopped)
 from active_suspension.nodes.executor import LeanExecutor, make_executor
+from active_suspension.nodes.intra import IntraProcess
 from active_suspension.params import ParameterError
 from active_suspension.protocol.status import ERROR
 import rclpy
@@ -75,6 +80,8 @@ REPORT_TIMEOUT = 1.0
 BUILD_POLL = 0.01
 #: The logger of the process itself (a node's problems are logged with its own name).
 LOGGER = 'composed'
+#: The environment variable that turns intra-process delivery off (``off``; ``on`` default).
+INTRA_PROCESS_VARIABLE = 'ACTIVE_SUSPENSION_INTRA_PROCESS'
 #: Longest run of messages taken between two wake-ups of the executor [s] (see
 #: :meth:`ComposedExecutor._take_chain`).
 CHAIN_LIMIT = 0.002
@@ -92,9 +99,10 @@ class ComposedExecutor(LeanExecutor):
 
     """
 
-    def __init__(self, *, context=None):
+    def __init__(self, *, context=None, intra_process=True):
         super().__init__(context=context)
         self._changed = True
+        self.intra = IntraProcess() if intra_process else None
 
     def wake(self):
         """Note that an entity was created or destroyed (rclpy calls this), then wake."""
@@ -111,12 +119,50 @@ class ComposedExecutor(LeanExecutor):
         self._changed = True
         super().remove_node(node)
 
+    def shutdown(self, timeout_sec=None):
+        """Shut down; the publishers and subscriptions get rclpy's own path back."""
+        if self.intra is not None:
+            self.intra.unlink()
+        return super().shutdown(timeout_sec)
+
     def _wait_and_take(self, wait_set, timeout, wait_condition):
+        if self.intra is not None and self.intra.queue:
+            timeout = 0.0       # messages of the process wait: take what DDS has, then them
         super()._wait_and_take(wait_set, timeout, wait_condition)
         told = []
-        self._take_chain(wait_condition, told)
+        if self.intra is None:
+            self._take_chain(wait_condition, told)
+        else:
+            self._deliver(wait_condition, told)
         for after_messages in told:     # as after a wake-up (LeanExecutor)
             after_messages()
+
+    def _deliver(self, wait_condition, told):
+        # The messages the process's nodes published to each other (IntraProcess), in the
+        # order published, pass after pass: after each pass the nodes given messages send
+        # their newest answers, which the next pass delivers. Bounded by CHAIN_LIMIT, as
+        # the take chain. DDS is taken from only when a linked publisher also wrote to it
+        # (its copies to this process's readers are dropped by the links).
+        intra = self.intra
+        queue = intra.queue
+        deadline = time.monotonic() + CHAIN_LIMIT
+        while queue and not (self._is_shutdown or self._changed or wait_condition()):
+            for _ in range(len(queue)):
+                link, data = queue.popleft()
+                owner = link.owner
+                if owner is not None and owner not in told:
+                    told.append(owner)
+                link.callback(data)
+                if self._changed or not queue:
+                    break
+            for after_messages in told:
+                after_messages()
+            told.clear()
+            if time.monotonic() > deadline:
+                break
+        if intra.sent_to_dds and not self._changed:
+            intra.sent_to_dds = False
+            self._take_chain(wait_condition, told)
 
     def _take_chain(self, wait_condition, told):
         # What the callbacks just published to the process's own nodes is in their readers
@@ -160,8 +206,30 @@ class ComposedExecutor(LeanExecutor):
             # leaves the flag set for the next wake-up
             self._changed = False
             self._key = None
-            return super()._current_wait_set()
+            wait_set = super()._current_wait_set()
+            if self.intra is not None:
+                self.intra.link(self.get_nodes())
+            return wait_set
         return self._wait_set
+
+
+def intra_process_choice(environment=None):
+    """
+    Return whether intra-process delivery is on (:data:`INTRA_PROCESS_VARIABLE`).
+
+    ``on`` (the default, also when unset or empty) or ``off``, in any case.
+
+    Raises
+    ------
+    ValueError
+        Another value.
+
+    """
+    environment = os.environ if environment is None else environment
+    choice = environment.get(INTRA_PROCESS_VARIABLE, 'on').strip().lower() or 'on'
+    if choice not in ('on', 'off'):
+        raise ValueError(f'{INTRA_PROCESS_VARIABLE}={choice!r}: not one of on, off')
+    return choice == 'on'
 
 
 def node_class(executable):
@@ -312,11 +380,19 @@ def run_nodes(classes, args=None):
         logger.error(f'invalid environment, not starting: {error}')
         rclpy.try_shutdown()
         return EXIT_PARAMETER_ERROR
-    executor = ComposedExecutor() if kind is LeanExecutor else kind()
+    try:
+        intra_process = intra_process_choice()
+    except ValueError as error:
+        logger.error(f'invalid environment, not starting: {error}')
+        rclpy.try_shutdown()
+        return EXIT_PARAMETER_ERROR
+    executor = ComposedExecutor(intra_process=intra_process) if kind is LeanExecutor \
+        else kind()
     context = executor.context
     builder = _Builder(classes, executor)
     plant = None
     code = 0
+    settled = False
     stop.spinning = True    # from now on a signal is a request, also for the builder
     builder.start()
     try:
@@ -340,6 +416,9 @@ def run_nodes(classes, args=None):
                     break
                 time.sleep(BUILD_POLL)     # nothing to wait on yet
                 continue
+            if not settled and not builder.is_alive():
+                settle_memory()             # every node built
+                settled = True
             try:
                 executor.spin_once(timeout_sec=SPIN_PERIOD)
             except (KeyboardInterrupt, ExternalShutdownException):
