@@ -75,6 +75,9 @@ EFFORT_TOPIC = 'effort_controller/commands'
 #: The estimate topics of one step: the per-axle values, and the full state (read by the
 #: laws of :data:`~active_suspension.control.laws.STATE_LAWS` only).
 ESTIMATE_TOPICS = ('estimate/road_force', 'estimate/state')
+#: Most missing steps of a realtime gap between two estimates computed on the one before
+#: (:meth:`ControllerStep.compute`; a longer silence is a stale input anyway).
+MAX_FILL = 1000
 
 
 def estimate_topics(law):
@@ -193,13 +196,35 @@ class ControllerStep:
         self.passive = passive      # inactive (lifecycle): zero force
         self.lockstep = lockstep
         self.zero = np.zeros(2)
+        self._dt_ns = round(plant.dt * 1e9)
+        self._last = None       # (stamp, estimate) of the step computed last
+        self.filled = 0         # steps computed on the estimate before (see compute)
 
     def compute(self, stamp, values):
-        """Return the command of one step's checked estimates [N] (inactive: zero)."""
+        """
+        Return the command of one step's checked estimates [N] (inactive: zero).
+
+        Realtime: an estimator that fell behind answers only the newest of the steps it
+        computed in one wake-up, so steps between two estimates can be missing. The law
+        and the processing delay line step once per step of time, not per estimate (else
+        the delay would stretch, and a law with memory run slow): each missing step
+        (at most :data:`MAX_FILL` of a gap) is computed on the estimate before it, as a
+        controller at its own rate holds its newest input, and counted (``filled``).
+        In lockstep every step comes.
+
+        """
         if self.passive:
             return self.zero
-        return self.core.step(estimate_from_values(
-            values['estimate/road_force'], values.get('estimate/state', self.no_state)), stamp)
+        estimate = estimate_from_values(
+            values['estimate/road_force'], values.get('estimate/state', self.no_state))
+        last = self._last
+        if last is not None and not self.lockstep:
+            gap = (stamp - last[0]) // self._dt_ns
+            for j in range(max(gap - 1 - MAX_FILL, 0) + 1, gap):
+                self.core.step(last[1], last[0] + j * self._dt_ns)
+                self.filled += 1
+        self._last = (stamp, estimate)
+        return self.core.step(estimate, stamp)
 
     def take_preview(self, message, now_ns=None):
         """
@@ -249,6 +274,7 @@ class ControllerStep:
         core = ControllerCore(self.plant, self.core.loop, self.speed, self.preview)
         core.set_active(self.core.active)
         self.core = core
+        self._last = None
 
     #: What the controller does while inactive (lifecycle), for /diagnostics.
     inactive = 'zero force (passive)'
@@ -283,6 +309,7 @@ class ControllerStep:
             'law': self.core.loop.law, 'active': active,
             'fallbacks to passive': protocol.stale_periods,
             'zero commands in fallback': protocol.stale_ticks,
+            'steps on the estimate before (a newer one came)': self.filled,
             **self.preview_values(protocol)}
 
     def preview_values(self, protocol):
