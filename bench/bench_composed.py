@@ -12,7 +12,9 @@ The paper's scenario in lockstep at 1 kHz (shortened to ``--duration``), three w
   first on ``PYTHONPATH``);
 * ``separate``: the four node processes of this tree (``suspension bringup``'s commands);
 * ``composed``: the four nodes of this tree in one process (``composed``, ``bringup
-  --composed``).
+  --composed``), messages between them handed over in the process;
+* with ``--dds-composed`` also ``composed-dds``: the same process with every message through
+  DDS (``ACTIVE_SUSPENSION_INTRA_PROCESS=off``), what intra-process delivery saves.
 
 CPU: the user + system time of every process of the graph (``/proc/<pid>/stat``) from the
 plant's "graph connected" line to its "scenario finished" line (start-up, imports and
@@ -26,7 +28,7 @@ steps without a fresh command, the largest lag behind the wall clock. ``--busy``
 keeps one core busy (``while True: pass``) during every run.
 
 ``python bench/bench_composed.py [--duration S] [--repeat N] [--baseline REV] [--realtime]
-[--busy]`` prints the table.
+[--busy] [--dds-composed]`` prints the table.
 
 """
 
@@ -41,6 +43,7 @@ import tempfile
 import time
 
 from active_suspension.cli.bringup import find_executable, Graph, node_commands
+from active_suspension.nodes.composed import INTRA_PROCESS_VARIABLE
 from bench_graph import cpu_seconds, environment_with, lockstep_factor, median_range, scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -104,12 +107,16 @@ def main(argv=None):
     parser.add_argument('--realtime', action='store_true', help='on the wall clock')
     parser.add_argument('--busy', action='store_true',
                         help='another process keeps one core busy during the runs')
+    parser.add_argument('--dds-composed', action='store_true',
+                        help='also the composed process with every message through DDS')
     args = parser.parse_args(argv)
     assert find_executable('plant') and find_executable('composed'), \
         'install the package first (make venv)'
     mode = 'realtime' if args.realtime else 'lockstep'
     plant = ('command_timeout: 0.2', 'realtime_max_lag: 30.0') if args.realtime else ()
-    results = {kind: [] for kind in ('baseline', 'separate', 'composed')}
+    names = ('baseline', 'separate', 'composed') + (('composed-dds',) if args.dds_composed
+                                                    else ())
+    results = {kind: [] for kind in names}
     busy = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if args.busy else None
     with tempfile.TemporaryDirectory() as directory:
         directory = Path(directory)
@@ -120,12 +127,16 @@ def main(argv=None):
             file = scenario(directory, args.duration, mode, plant)
             lockstep = not args.realtime
             separate = node_commands(file, lockstep)
+            composed = node_commands(file, lockstep, composed=True)
             kinds = {'baseline': (baseline_commands(separate, tree), tree),
                      'separate': (separate, None),
-                     'composed': (node_commands(file, lockstep, composed=True), None)}
+                     'composed': (composed, None), 'composed-dds': (composed, None)}
             for repeat in range(args.repeat):
-                for kind, (commands, path) in kinds.items():
+                for kind in names:
+                    commands, path = kinds[kind]
                     environment = environment_with('lean')
+                    environment[INTRA_PROCESS_VARIABLE] = 'off' if kind == 'composed-dds' \
+                        else 'on'
                     if path is not None:
                         environment['PYTHONPATH'] = os.pathsep.join(
                             [str(path)] + [p for p in [environment.get('PYTHONPATH')] if p])
