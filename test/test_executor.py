@@ -277,7 +277,7 @@ def test_the_process_links_only_what_dds_would_match():
     try:
         assert wait_for(lambda: publisher.get_subscription_count() == 1, 10.0)
         executor.spin_once(timeout_sec=0.0)
-        assert 'publish' not in vars(publisher) and not executor.intra._links
+        assert not executor.intra._links        # DDS for both (noted, taken at once)
         for number in range(5):
             publisher.publish(Int64(data=number))
         assert spin_until(executor, lambda: len(objects) == 5)

@@ -141,8 +141,9 @@ class ComposedExecutor(LeanExecutor):
         # The messages the process's nodes published to each other (IntraProcess), in the
         # order published, pass after pass: after each pass the nodes given messages send
         # their newest answers, which the next pass delivers. Bounded by CHAIN_LIMIT, as
-        # the take chain. DDS is taken from only when a linked publisher also wrote to it
-        # (its copies to this process's readers are dropped by the links).
+        # the take chain. Then the process's readers of the topics its publishers also
+        # wrote to DDS (IntraProcess.dds_topics) are taken from, as in the take chain (the
+        # copies DDS brings back to linked readers are dropped by the links).
         intra = self.intra
         queue = intra.queue
         deadline = time.monotonic() + CHAIN_LIMIT
@@ -160,11 +161,14 @@ class ComposedExecutor(LeanExecutor):
             told.clear()
             if time.monotonic() > deadline:
                 break
-        if intra.sent_to_dds and not self._changed:
-            intra.sent_to_dds = False
-            self._take_chain(wait_condition, told)
+        if intra.dds_topics and not self._changed:
+            readers = {id(subscription) for topic in intra.dds_topics
+                       for subscription in intra.readers.get(topic, ())}
+            intra.dds_topics.clear()
+            self._take_chain(wait_condition, told, [
+                entry for entry in self._subscriptions if id(entry[0]) in readers])
 
-    def _take_chain(self, wait_condition, told):
+    def _take_chain(self, wait_condition, told, subscriptions=None):
         # What the callbacks just published to the process's own nodes is in their readers
         # already (DDS delivers within a process as the publisher writes it): take it now,
         # pass after pass while a pass takes something, instead of a wake-up for each (an
@@ -172,7 +176,7 @@ class ComposedExecutor(LeanExecutor):
         # that timers and services, which only a wake-up serves, get their turn. The nodes
         # whose messages it took are added to told.
         deadline = time.monotonic() + CHAIN_LIMIT
-        subscriptions = self._subscriptions
+        subscriptions = self._subscriptions if subscriptions is None else subscriptions
         while not (self._is_shutdown or self._changed or wait_condition()):
             taken = False
             for subscription, handle, message_type, raw, message_only, owner in subscriptions:

@@ -52,12 +52,13 @@ POLL = 0.1
 DRAIN = 32
 #: While a node is busy (a subscription or timer was ready within :data:`BUSY_HOLD` [s]), its
 #: wake-ups wait on the subscriptions, timers and clients only, and its services are
-#: looked at every :data:`SERVICE_POLL` [s] instead: rcl's wait attaches to and detaches
-#: from every entity it waits on, and the services (parameters, lifecycle, type
-#: description: six to twelve a node, some sixty in a composed process) doubled the cost
-#: of a wake-up (35 services: 87 us against 44 here), which a 1 kHz node pays every step.
+#: looked at every :data:`SERVICE_POLL` [s] instead (an empty take of each costs 2-3 us):
+#: rcl's wait attaches to and detaches from every entity it waits on, and the services
+#: (parameters, lifecycle, type description: six to twelve a node, some sixty in a composed
+#: process) doubled the cost of a wake-up (35 services: 87 us against 44 here), which a
+#: 1 kHz node pays every step.
 BUSY_HOLD = 0.05
-SERVICE_POLL = 0.02
+SERVICE_POLL = 0.05
 #: The environment variable that chooses the executor, and its values.
 EXECUTOR_VARIABLE = 'ACTIVE_SUSPENSION_EXECUTOR'
 EXECUTORS = ('lean', 'rclpy')

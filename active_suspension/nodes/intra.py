@@ -20,9 +20,10 @@ rclpy would for DDS) for each linked subscription, and the executor calls their 
 from the queue, in the order published, after the callback that published returns (never
 inside it). Only when the publisher has more matched subscriptions than linked ones (a
 recorder, ``ros2 topic echo``, a node of another process or outside the executor, a
-subscription that takes messages as objects) does the message also go to DDS; the copy
-that DDS then delivers to a linked subscription is recognised by its bytes and dropped
-(:meth:`Link.on_dds`), so each subscription gets each message once.
+subscription that takes messages as objects) does the message also go to DDS, and its topic
+is noted (``dds_topics``) so that the executor takes from the process's readers of it in the
+same wake-up; the copy that DDS delivers to a linked subscription is recognised by its bytes
+and dropped (:meth:`Link.on_dds`), so each subscription gets each message once.
 
 Everything else is as without it: the publishers and subscriptions are DDS entities (the
 graph, ``ros2 topic info`` and the QoS checks see them), messages of other processes come
@@ -79,7 +80,8 @@ class IntraProcess:
 
     def __init__(self):
         self.queue = collections.deque()    # (Link, bytes), in the order published
-        self.sent_to_dds = False    # a linked publisher also published to DDS since cleared
+        self.dds_topics = set()     # topics published to DDS that a node of the process reads
+        self.readers = {}           # topic -> the subscriptions of the process's nodes
         self._publishers = []
         self._links = []
 
@@ -98,18 +100,24 @@ class IntraProcess:
             owner = getattr(node, 'after_messages', None)
             for subscription in node.subscriptions:
                 alive.add(id(subscription))
-                if subscription.raw and subscription._callback_type is \
-                        Subscription.CallbackType.MessageOnly:
-                    by_topic[subscription.topic_name].append((subscription, owner))
+                by_topic[subscription.topic_name].append((subscription, owner))
+        self.readers = {topic: [entry[0] for entry in entries]
+                        for topic, entries in by_topic.items()}
         links = {}
         for node in nodes:
             for publisher in node.publishers:
-                targets = [
-                    links.setdefault(id(subscription), Link(subscription, owner))
-                    for subscription, owner in by_topic.get(publisher.topic_name, ())
-                    if subscription.msg_type is publisher.msg_type
-                    and qos_matches(publisher.qos_profile, subscription.qos_profile)]
-                if targets:
+                targets, others = [], 0
+                for subscription, owner in by_topic.get(publisher.topic_name, ()):
+                    if not (subscription.msg_type is publisher.msg_type and qos_matches(
+                            publisher.qos_profile, subscription.qos_profile)):
+                        continue        # DDS would not match them either
+                    if subscription.raw and subscription._callback_type is \
+                            Subscription.CallbackType.MessageOnly:
+                        targets.append(links.setdefault(
+                            id(subscription), Link(subscription, owner)))
+                    else:
+                        others += 1     # a reader in the process that DDS serves
+                if targets or others:
                     publisher.publish = self._publish_function(publisher, tuple(targets))
                     self._publishers.append(publisher)
         for link in links.values():
@@ -128,19 +136,28 @@ class IntraProcess:
         self._publishers, self._links = [], []
 
     def _publish_function(self, publisher, targets):
+        # publish() for a publisher that a reader of the process reads: those it links get
+        # the bytes queued; DDS gets the message when another reader matched, and its topic
+        # is noted, so that the executor takes from this process's readers of it
         queue = self.queue
         to_dds = type(publisher).publish.__get__(publisher)
         count = publisher.get_subscription_count
         linked = len(targets)
+        topic = publisher.topic_name
+        dds_topics = self.dds_topics
 
         def publish(message):
+            if not targets:
+                dds_topics.add(topic)
+                to_dds(message)
+                return
             data = message if isinstance(message, bytes) else serialize_message(message)
             for link in targets:
                 queue.append((link, data))
             if count() > linked:        # a reader that is not linked: DDS too
                 for link in targets:
                     link.recent.append(data)
-                self.sent_to_dds = True
+                dds_topics.add(topic)
                 to_dds(data)
 
         return publish

@@ -551,7 +551,9 @@ class PlantProtocol:
                                    [(0.0, self.dt, coefficients, np.zeros(2))])
         heights, _ = road
         expected = table.height[k]
-        if np.max(np.abs(np.asarray(heights) - expected)) > ROAD_CHECK_TOLERANCE:
+        # plain floats: numpy's overhead on the two axles' values cost more than the check
+        if any(abs(float(height) - float(configured)) > ROAD_CHECK_TOLERANCE
+               for height, configured in zip(heights, expected)):
             if not self.road_mismatches:
                 self.log.warning(
                     f'road/profile gives {np.asarray(heights)[0]:.9g} m under the front axle '
