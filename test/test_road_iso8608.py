@@ -14,6 +14,7 @@ side of the class's geometric mean).
 
 from active_suspension.road import (
     class_bounds, class_psd, Iso8608Road, profile_from_params, ROAD_PROFILE_PARAMS)
+from active_suspension.road import iso8608
 from active_suspension.road.iso8608 import CLASS_MEAN_PSD, REFERENCE_FREQUENCY
 import numpy as np
 import pytest
@@ -136,3 +137,20 @@ def test_the_hold_nodes_equal_the_direct_sum():
     # beyond MAX_ANGLE the sinusoids are summed directly: the same answer
     far = road.sample_offsets(np.array([1e5]), offsets)
     np.testing.assert_array_equal(far[0], road.sample(1e5 + offsets)[0][None])
+
+
+def test_anchor_phases_equal_the_sines_and_cosines_of_the_angles():
+    """The blocks' angle addition against cos and sin of each anchor's angle."""
+    road = Iso8608Road('C', seed=6)
+    w, phases = road._wavenumbers, road.phases
+    spacing, first, count = 2.0 ** -2, -3, 2 * iso8608.BLOCK_ANCHORS + 5
+    got = iso8608.anchor_phases(w, phases, first, count, spacing)
+    angle = np.multiply.outer((first + np.arange(count) * iso8608.FINE_ANCHORS) * spacing, w)
+    angle += phases
+    assert got.shape == (count, 2 * w.size)
+    # both round the angle, about 1e-16 of it (here up to 500 rad)
+    np.testing.assert_allclose(got, np.hstack([np.cos(angle), np.sin(angle)]), rtol=0,
+                               atol=4e-16 * np.max(np.abs(angle)))
+    stacked = iso8608.anchor_phases(np.stack([w, w]), np.stack([phases, phases]), first,
+                                    count, spacing)
+    np.testing.assert_array_equal(stacked[1], got)

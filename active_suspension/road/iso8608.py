@@ -42,6 +42,10 @@ ANCHOR_PHASE = 8.0
 #: Fine anchors per coarse anchor (:func:`_anchor_coefficients`).
 FINE_ANCHORS = 6
 
+#: Coarse anchors per block of :func:`anchor_phases`: the angles of a block's first anchor
+#: and of the turns to its others are evaluated, the rest by angle addition.
+BLOCK_ANCHORS = 12
+
 #: Largest angle [rad] of the fastest sinusoid up to which :meth:`Iso8608Road.sample_offsets`
 #: expands about anchors. The direct evaluation rounds ``2 pi n x + phi`` to about
 #: ``1e-16 |angle|``, so two correct evaluations differ by that much per sinusoid, growing
@@ -264,15 +268,13 @@ def _anchor_coefficients(profile, first, count, spacing, order):
     ``m = 0 .. order - 1``, with ``A_bi = 2 pi n_i b D + phi_i``; at least ``count`` rows.
     Anchor ``c F + f`` is coarse anchor ``c`` turned by ``f D``: the turn and the quarter
     turns go into one matrix, so every coefficient is one matrix product of the coarse
-    anchors' ``[cos A, sin A]`` with it.
+    anchors' ``[cos A, sin A]`` (:func:`anchor_phases`) with it.
 
     """
-    w, phases = profile._wavenumbers, profile.phases
+    w = profile._wavenumbers
     fine = FINE_ANCHORS
-    coarse = first + np.arange(-(-count // fine)) * fine
-    angle = np.multiply.outer(coarse * spacing, w)
-    angle += phases
-    coarse_phases = np.hstack([np.cos(angle), np.sin(angle)])
+    coarse_count = -(-count // fine)
+    coarse_phases = anchor_phases(w, profile.phases, first, coarse_count, spacing)
     m = np.arange(order)
     factorial = np.cumprod(np.concatenate([[1.0], np.arange(1, order)]))
     taylor = profile.amplitudes[:, None] * (w * spacing)[:, None] ** m / factorial   # (N, M)
@@ -285,4 +287,39 @@ def _anchor_coefficients(profile, first, count, spacing, order):
     on_cos = taylor * (cos_t * quarter_cos - sin_t * quarter_sin)
     on_sin = -taylor * (sin_t * quarter_cos + cos_t * quarter_sin)
     matrix = np.concatenate([on_cos, on_sin]).reshape(2 * len(w), fine * order)
-    return (coarse_phases @ matrix).reshape(len(coarse) * fine, order)
+    return (coarse_phases @ matrix).reshape(coarse_count * fine, order)
+
+
+def anchor_phases(wavenumbers, phases, first, count, spacing):
+    """
+    Return ``[cos A, sin A]`` of the coarse anchors ``c = first + k F``, ``k < count``.
+
+    ``A_ci = w_i c D + phi_i`` (``F`` :data:`FINE_ANCHORS`, ``D`` ``spacing``), shape
+    ``wavenumbers.shape[:-1] + (count, 2 N)`` for ``wavenumbers`` and ``phases`` of shape
+    ``(..., N)``. The anchors go in blocks of :data:`BLOCK_ANCHORS`: the angle of a block's
+    first anchor ``h`` is evaluated as ``w_i h D + phi_i``, those of the turns
+    ``T_il = w_i l F D`` (``l < BLOCK_ANCHORS``), and the others by angle addition,
+    ``cos(A_h + T) = cos A_h cos T - sin A_h sin T`` and ``sin(A_h + T) = sin A_h cos T
+    + cos A_h sin T``, so the sines and cosines evaluated are ``N (count / BLOCK_ANCHORS
+    + BLOCK_ANCHORS)``, not ``N count``. Its error against ``cos`` and ``sin`` of the
+    angle evaluated directly: a few units of the last place of each (both round the angle
+    to about ``1e-16 |A|``, the block's first anchor being about as far as the anchor).
+
+    """
+    w = np.asarray(wavenumbers, dtype=float)
+    lead, size = w.shape[:-1], w.shape[-1]
+    blocks = -(-count // BLOCK_ANCHORS)
+    heads = (first + np.arange(blocks) * (BLOCK_ANCHORS * FINE_ANCHORS)) * spacing
+    angle = w[..., None, :] * heads[:, None]
+    angle += np.asarray(phases, dtype=float)[..., None, :]
+    cos_h, sin_h = np.cos(angle)[..., :, None, :], np.sin(angle)[..., :, None, :]
+    turn = w[..., None, :] * (np.arange(BLOCK_ANCHORS) * (FINE_ANCHORS * spacing))[:, None]
+    cos_t, sin_t = np.cos(turn)[..., None, :, :], np.sin(turn)[..., None, :, :]
+    result = np.empty(lead + (blocks, BLOCK_ANCHORS, 2, size))
+    cos_a, sin_a = result[..., 0, :], result[..., 1, :]
+    other = np.empty(lead + (blocks, BLOCK_ANCHORS, size))
+    np.multiply(cos_h, cos_t, out=cos_a)
+    cos_a -= np.multiply(sin_h, sin_t, out=other)
+    np.multiply(sin_h, cos_t, out=sin_a)
+    sin_a += np.multiply(cos_h, sin_t, out=other)
+    return result.reshape(lead + (blocks * BLOCK_ANCHORS, 2 * size))[..., :count, :]

@@ -18,7 +18,8 @@ import math
 
 from active_suspension.model.road_input import HOLD_NODES, road_input
 from active_suspension.road import profile_from_params
-from active_suspension.road.iso8608 import ANCHOR_PHASE, FINE_ANCHORS, Iso8608Road, MAX_ANGLE
+from active_suspension.road.iso8608 import (ANCHOR_PHASE, anchor_phases, FINE_ANCHORS,
+                                            Iso8608Road, MAX_ANGLE)
 from active_suspension.road.profiles import _on_interval
 import numpy as np
 
@@ -213,7 +214,7 @@ class IsoGrid:
         values, derivatives = _chebyshev((x - self._mid).ravel() / self._half, self._order)
         pair_anchor = np.repeat(coarse_index, shift.size)
         self._basis, self._where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
-        self._anchors = coarse * spacing
+        self._coarse = (first, len(coarse), spacing)
 
     def sample(self, profiles):
         """Return heights and slopes of ``profiles`` (:func:`sample_iso_roads`)."""
@@ -223,7 +224,7 @@ class IsoGrid:
         rows = self._rows
         if rows.size:
             coefficients = np.concatenate([
-                _coefficients(profiles[k:k + _PROFILE_BLOCK], self._anchors, self._mid,
+                _coefficients(profiles[k:k + _PROFILE_BLOCK], self._coarse, self._mid,
                               self._half, self._order)
                 for k in range(0, count, _PROFILE_BLOCK)], axis=-1)      # (C, M, P)
             series = np.matmul(self._basis, coefficients)                # (C, 2 slots, P)
@@ -284,12 +285,12 @@ def _by_anchor(pair_anchor, anchors, values, derivatives):
     return basis, (pair_anchor, slot)
 
 
-def _coefficients(profiles, anchors, mid, half, order):
-    """Return the Chebyshev coefficients (C, M, P) of roads about each anchor [m]."""
+def _coefficients(profiles, coarse, mid, half, order):
+    """Return the Chebyshev coefficients (C, M, P) of roads about the coarse anchors."""
     w = np.array([p._wavenumbers for p in profiles])                # (P, N)
-    angle = anchors[None, :, None] * w[:, None, :]
-    angle += np.array([p.phases for p in profiles])[:, None, :]
-    phases = np.concatenate([np.cos(angle), np.sin(angle)], axis=2)   # (P, C, 2N)
+    first, count, spacing = coarse
+    phases = anchor_phases(w, np.array([p.phases for p in profiles]), first, count,
+                           spacing)                                 # (P, C, 2N)
     m = np.arange(order)
     weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
