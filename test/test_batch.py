@@ -309,4 +309,28 @@ def test_runs_keep_their_columns_when_the_workspace_serves_the_next_call():
         np.testing.assert_array_equal(runs[0].columns[name], column, err_msg=name)
     assert_same_run(runs[0], simulate(scenario, 'active', first[0]))
     glibc = sys.platform.startswith('linux') and platform.libc_ver()[0] == 'glibc'
-    assert batch_module.keep_freed_memory() is glibc       # mallopt took both settings
+    with batch_module.freed_memory_kept() as made:
+        assert made is glibc                                # mallopt took both settings
+
+
+def test_malloc_settings_hold_only_inside_a_call(monkeypatch):
+    """The batch's malloc settings are made for the call, then the process's come back."""
+    made = []
+    monkeypatch.setattr(batch_module, '_mallopt', lambda settings: made.append(settings) or True)
+    monkeypatch.setenv('MALLOC_TRIM_THRESHOLD_', '65536')        # as Dask's nanny sets it
+    with batch_module.freed_memory_kept():
+        with batch_module.freed_memory_kept():                  # another thread's call
+            assert made == [batch_module.MALLOC_SETTINGS]
+        assert len(made) == 1
+    assert made[1] == {'M_TRIM_THRESHOLD': 65536, 'M_MMAP_THRESHOLD': 128 << 10}
+
+
+def test_a_workspace_above_its_bound_is_freed_after_the_call(monkeypatch):
+    """The thread's workspace is kept for the next call only below WORKSPACE_BYTES."""
+    scenario = load_scenario(SEDAN)
+    point = [_short(0.3, suspension_controller={'law': 'skyhook'})]
+    simulate_batch(scenario, point)
+    assert batch_module._workspace()
+    monkeypatch.setattr(batch_module, 'WORKSPACE_BYTES', 1000)
+    simulate_batch(scenario, point)
+    assert not batch_module._workspace()

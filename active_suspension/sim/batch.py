@@ -8,9 +8,11 @@ Many runs of one scenario at once: the points of a study.
 
 """
 
+import contextlib
 import ctypes
 import dataclasses
 from dataclasses import dataclass
+import os
 import sys
 import threading
 from typing import Any, Dict
@@ -39,17 +41,28 @@ BATCH_POINTS = 256
 #: Steps of sensor noise drawn at once per point.
 NOISE_BLOCK = 1000
 
-#: glibc's malloc settings :func:`keep_freed_memory` makes [bytes]: blocks up to the
-#: largest threshold glibc takes (32 MB) from its heap, not new mappings, and up to 2 GB
-#: of freed heap kept for the next blocks rather than given back to the system (mallopt
-#: takes an int).
+#: glibc's malloc settings :func:`freed_memory_kept` makes for a call [bytes]: blocks up
+#: to the largest threshold glibc takes (32 MB) from its heap, not new mappings, and up to
+#: 2 GB of freed heap kept for the next blocks rather than given back to the system
+#: (mallopt takes an int).
 MALLOC_SETTINGS = {'M_MMAP_THRESHOLD': 32 << 20, 'M_TRIM_THRESHOLD': (1 << 31) - 1}
 
-#: The mallopt numbers of those settings (glibc's malloc.h).
+#: The mallopt numbers of those settings (glibc's malloc.h), glibc's defaults and the
+#: environment variables that set them for a process (Dask's nanny sets
+#: ``MALLOC_TRIM_THRESHOLD_`` in its workers).
 _MALLOPT = {'M_TRIM_THRESHOLD': -1, 'M_MMAP_THRESHOLD': -3}
+_MALLOC_DEFAULTS = {'M_TRIM_THRESHOLD': 128 << 10, 'M_MMAP_THRESHOLD': 128 << 10}
+_MALLOC_ENVIRONMENT = {'M_TRIM_THRESHOLD': 'MALLOC_TRIM_THRESHOLD_',
+                       'M_MMAP_THRESHOLD': 'MALLOC_MMAP_THRESHOLD_'}
+
+#: Bytes of a thread's workspace (the closed loop's histories) kept from one call to the
+#: next: a call that needs more frees it when it ends. 256 sedan points of 10 s at 1 kHz,
+#: the study runner's largest batch (``BATCH_POINT_STEPS``), take 673 MB.
+WORKSPACE_BYTES = 1 << 30
 
 _state = threading.local()      # each thread's workspace (buffers reused from call to call)
-_memory = {}
+_memory = {'depth': 0}
+_memory_lock = threading.Lock()
 
 
 @dataclass
@@ -127,40 +140,78 @@ def simulate_batch(scenario, overrides, mode='active'):
             runs[index] = _passive_run(point)
         else:
             groups.setdefault(point.structure(), []).append(point)
-    keep_freed_memory()
+    if not groups:
+        return runs
     workspace = _workspace()
-    for points in groups.values():
-        points.sort(key=lambda point: _road_key(point))
-        for first in range(0, len(points), BATCH_POINTS):
-            # the points of a law together: each law's group of the batch a slice
-            chunk = sorted(points[first:first + BATCH_POINTS],
-                           key=lambda point: law_order(point.controller_params['law']))
-            for point, run in zip(chunk, _active_runs(chunk, workspace)):
-                runs[point.index] = run
+    with freed_memory_kept():
+        try:
+            for points in groups.values():
+                points.sort(key=lambda point: _road_key(point))
+                for first in range(0, len(points), BATCH_POINTS):
+                    # the points of a law together: each law's group of the batch a slice
+                    chunk = sorted(points[first:first + BATCH_POINTS],
+                                   key=lambda point: law_order(point.controller_params['law']))
+                    for point, run in zip(chunk, _active_runs(chunk, workspace)):
+                        runs[point.index] = run
+        finally:
+            if sum(array.nbytes for array in workspace.values()) > WORKSPACE_BYTES:
+                workspace.clear()
     return runs
 
 
-def keep_freed_memory():
+@contextlib.contextmanager
+def freed_memory_kept():
     """
-    Have glibc's malloc keep the memory a batch frees for the next arrays (once a process).
+    Have glibc's malloc keep the memory freed inside the block for the next arrays.
 
     A batch's arrays of a few MB to 32 MB (roads, columns, sensor blocks) are otherwise
     new mappings or a trimmed heap each time, every page of them a fault the kernel zeroes:
     a fifth of the batch's CPU time here (3 s of system time for 256 sedan points, 0.01 s
-    with these settings, :data:`MALLOC_SETTINGS`). The process keeps what it used at its
-    peak until it ends. Returns whether they are set (False off glibc).
+    with these settings, :data:`MALLOC_SETTINGS`). The settings are the process's (mallopt
+    has no other scope): they are made when the first thread enters and put back when the
+    last leaves, to the process's own (its ``MALLOC_TRIM_THRESHOLD_`` and
+    ``MALLOC_MMAP_THRESHOLD_``, as Dask's nanny sets them, else glibc's defaults), so the
+    freed heap above the trim threshold goes back to the system at the next ``free``
+    after the call. One thing cannot be put back: a set mmap threshold ends glibc's
+    sliding one for the process (glibc's default 128 KiB is restored, fixed). Yields
+    whether the settings are made (False off glibc).
 
     """
-    if 'set' not in _memory:
-        _memory['set'] = False
-        if sys.platform.startswith('linux'):
-            try:
-                mallopt = ctypes.CDLL(None).mallopt
-            except (OSError, AttributeError):
-                return False
-            _memory['set'] = all(mallopt(_MALLOPT[name], value) == 1
-                                 for name, value in MALLOC_SETTINGS.items())
-    return _memory['set']
+    with _memory_lock:
+        _memory['depth'] += 1
+        if _memory['depth'] == 1:
+            _memory['set'] = _mallopt(MALLOC_SETTINGS)
+        made = _memory['set']
+    try:
+        yield made
+    finally:
+        with _memory_lock:
+            _memory['depth'] -= 1
+            if _memory['depth'] == 0 and made:
+                _mallopt(_process_malloc_settings())
+
+
+def _process_malloc_settings():
+    """Return the process's own settings: its environment's, else glibc's defaults."""
+    settings = {}
+    for name, default in _MALLOC_DEFAULTS.items():
+        try:
+            settings[name] = int(os.environ.get(_MALLOC_ENVIRONMENT[name], default))
+        except ValueError:
+            settings[name] = default
+    return settings
+
+
+def _mallopt(settings):
+    """Make ``settings`` (name -> bytes) with glibc's mallopt; return whether it took all."""
+    if not sys.platform.startswith('linux'):
+        return False
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    return all(mallopt(_MALLOPT[name], min(value, (1 << 31) - 1)) == 1
+               for name, value in settings.items())
 
 
 def _workspace():

@@ -24,7 +24,7 @@ from active_suspension.road.profiles import _on_interval
 import numpy as np
 
 #: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s; the
-#: 16 roads' arrays below 32 MB, from malloc's heap: ``batch.keep_freed_memory``).
+#: 16 roads' arrays below 32 MB, from malloc's heap: ``batch.freed_memory_kept``).
 ROAD_POINTS = 16
 
 #: Roads whose coefficients are computed at once (memory: 8 (C 2N) bytes each, 2 MB for
