@@ -6,6 +6,7 @@ import math
 
 from active_suspension.metrics import frequency_weighting
 from active_suspension.metrics import weight_signal
+from active_suspension.metrics import weighting
 from active_suspension.metrics import weighting_laplace
 from active_suspension.metrics import weighting_sos
 from active_suspension.metrics import WEIGHTINGS
@@ -134,3 +135,20 @@ def test_weighted_signal_keeps_length_and_rejects_bad_input():
         weight_signal('Wk', [0.0, math.nan], 100.0)
     with pytest.raises(ValueError, match='oversample must be a positive integer'):
         weight_signal('Wk', np.ones(10), 100.0, oversample=0)
+
+
+@pytest.mark.parametrize('factor', [2, 8, 16])
+@pytest.mark.parametrize('length', [1, 5, 37, 10001])
+def test_polyphase_resampling_equals_resample_poly(factor, length):
+    """Interpolate and decimate: resample_poly's sums in another order, equal to rounding."""
+    fir = weighting._interpolation_fir(factor)
+    x = np.random.default_rng(length).standard_normal(length)
+    expected = signal.resample_poly(x, factor, 1, window=fir)
+    got = weighting.interpolate(x, factor, fir)
+    assert got.shape == expected.shape
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14 * np.max(np.abs(expected)))
+    fast = np.random.default_rng(length + 1).standard_normal(factor * length + factor // 2)
+    expected = signal.resample_poly(fast, 1, factor, window=fir)
+    got = weighting.decimate(fast, factor, fir)
+    assert got.shape == expected.shape
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14 * np.max(np.abs(expected)))

@@ -316,6 +316,91 @@ def weight_signal(name, signal_in, fs, oversample=DEFAULT_OVERSAMPLE):
     if oversample == 1:
         return signal.sosfilt(weighting_sos(name, fs), samples)
     fir = _interpolation_fir(oversample)
-    fast = signal.resample_poly(samples, oversample, 1, window=fir)
+    fast = interpolate(samples, oversample, fir)
     fast = signal.sosfilt(weighting_sos(name, fs * oversample), fast)
-    return signal.resample_poly(fast, 1, oversample, window=fir)
+    return decimate(fast, oversample, fir)
+
+
+def interpolate(samples, factor, fir):
+    """
+    Return ``scipy.signal.resample_poly(samples, factor, 1, window=fir)``, by polyphase.
+
+    The same sums of the same products (``fir`` of odd length ``2 H + 1``, centred, the
+    signal zero outside its samples): output ``factor k + r`` is
+    ``factor sum_d fir[factor d + r + H] x[k - d]``, one matrix product of the windows of
+    ``x`` with the filter's phases (``resample_poly`` runs a loop over the outputs), equal
+    to it to the rounding of the sums (test_metrics_weighting.py).
+
+    """
+    x = np.asarray(samples, dtype=float)
+    low, high, phases = _interpolation_phases(factor, fir)
+    padded = np.concatenate([np.zeros(high), x, np.zeros(-low)])
+    windows = np.lib.stride_tricks.sliding_window_view(padded, high - low + 1)[:len(x)]
+    return (np.ascontiguousarray(windows) @ phases).ravel()
+
+
+def decimate(samples, factor, fir):
+    """
+    Return ``scipy.signal.resample_poly(samples, 1, factor, window=fir)``, by polyphase.
+
+    Output ``k`` is ``sum_j fir[j] s[factor k + H - j]`` (``fir`` of odd length ``2 H + 1``,
+    ``s`` zero outside its samples): the samples in blocks of ``factor``, one matrix
+    product of the blocks with the filter's phases, ``T[b, c] = sum_r s[factor b + r]
+    fir[H - factor c - r]``, and output ``k`` the sum of ``T[k + c, c]`` over ``c``, equal
+    to ``resample_poly`` to the rounding of the sums (test_metrics_weighting.py).
+
+    """
+    s = np.asarray(samples, dtype=float)
+    count = -(-len(s) // factor)
+    low, high, phases = _decimation_phases(factor, fir)
+    width = high - low + 1
+    blocks = np.zeros((count + width, factor))
+    blocks.ravel()[-low * factor:-low * factor + len(s)] = s
+    products = blocks @ phases                                    # (count + width, width)
+    step = products.strides
+    band = np.lib.stride_tricks.as_strided(products, (count, width),
+                                           (step[0], step[0] + step[1]), writeable=False)
+    return band.sum(axis=1)
+
+
+def _cached_phases(build):
+    """Cache ``build(factor, fir)`` by the factor and the filter's taps (read-only)."""
+    cache = {}
+
+    @functools.wraps(build)
+    def cached(factor, fir):
+        key = (factor, np.asarray(fir, dtype=float).tobytes())
+        if key not in cache:
+            if len(cache) >= 16:
+                cache.clear()
+            low, high, phases = build(factor, np.asarray(fir, dtype=float))
+            phases.flags.writeable = False
+            cache[key] = low, high, phases
+        return cache[key]
+    return cached
+
+
+@_cached_phases
+def _interpolation_phases(factor, fir):
+    """Return :func:`interpolate`'s ``d`` range and phases (rows ``d = high .. low``)."""
+    half = (len(fir) - 1) // 2
+    low, high = -((half + factor - 1) // factor), half // factor
+    phases = np.zeros((high - low + 1, factor))
+    for row, d in enumerate(range(high, low - 1, -1)):
+        taps = factor * d + np.arange(factor) + half
+        inside = (taps >= 0) & (taps < len(fir))
+        phases[row, inside] = factor * fir[taps[inside]]
+    return low, high, phases
+
+
+@_cached_phases
+def _decimation_phases(factor, fir):
+    """Return :func:`decimate`'s ``c`` range and phases (columns ``c = low .. high``)."""
+    half = (len(fir) - 1) // 2
+    low, high = -((half + factor - 1) // factor), half // factor
+    phases = np.zeros((factor, high - low + 1))
+    for column, c in enumerate(range(low, high + 1)):
+        taps = half - factor * c - np.arange(factor)
+        inside = (taps >= 0) & (taps < len(fir))
+        phases[inside, column] = fir[taps[inside]]
+    return low, high, phases
