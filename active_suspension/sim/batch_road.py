@@ -311,12 +311,17 @@ def bessel_j(count, x):
     Return the Bessel functions ``J_m(x)``, ``m = 0 .. count - 1``, shape (count, len(x)).
 
     Miller's backward recurrence ``J_(k-1) = (2 k / x) J_k - J_(k+1)`` from an order well
-    above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``.
+    above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``. The
+    values are rescaled to about 1 by powers of two (exactly) where they pass 1e100,
+    checked every few orders: as many as the fastest growth, ``2 k / x`` an order, keeps
+    below 1e250.
 
     """
     x = np.asarray(x, dtype=float)
     start = count + int(math.sqrt(160.0 * count)) + int(np.max(x)) + 2
     start += start % 2
+    growth = 2.0 * start / float(np.min(x)) + 2.0
+    every = max(1, int(150.0 / math.log10(growth)))
     result = np.zeros((count, x.size))
     above = np.zeros(x.size)
     current = np.full(x.size, 1e-30)
@@ -331,9 +336,10 @@ def bessel_j(count, x):
             total += current
         elif (k - 1) % 2 == 0:
             total += 2.0 * current
-        big = np.abs(current) > 1e100
-        if big.any():
-            scale = np.where(big, 1e-100, 1.0)
-            current, above, total = current * scale, above * scale, total * scale
-            result[filled:] *= scale
+        if k % every == 0 or k == 1:
+            big = np.abs(current) > 1e100
+            if big.any():
+                scale = np.where(big, np.ldexp(1.0, -np.frexp(current)[1]), 1.0)
+                current, above, total = current * scale, above * scale, total * scale
+                result[filled:] *= scale
     return result / total
