@@ -7,7 +7,10 @@ Benchmark of the batched engine (issue 14): closed-loop points of the sedan on I
 and lagged, limited actuators; the points cycle through ``--laws`` with a new road seed and
 sensor seed each. The same run times
 
-* ``simulate_batch`` over ``--points`` points (one call; it batches them itself);
+* ``simulate_batch`` over ``--points`` points in one call (it batches them itself), the
+  runs keeping their summaries (the study's table) and only the looped points their
+  columns (``keep_columns``, for the check below), as a study without time series; with
+  ``--keep-runs``, every run its columns (4.5 MB a point in memory);
 * a loop of ``simulate()`` over the first ``--loop-points`` of those points, scaled to
   ``--points`` (said so in the table);
 
@@ -22,7 +25,7 @@ a temporary study directory), its wall time from the cluster's start to the last
 written.
 
 Run: ``.venv/bin/python bench/bench_study.py [--points 1000] [--loop-points 20]
-[--dask-points 10000]``.
+[--keep-runs] [--dask-points 10000]``.
 
 """
 
@@ -112,6 +115,8 @@ def main(argv=None):
     parser.add_argument('--loop-points', type=int, default=20)
     parser.add_argument('--duration', type=float, default=10.0)
     parser.add_argument('--laws', default=','.join(LAWS))
+    parser.add_argument('--keep-runs', action='store_true',
+                        help='every batched run keeps its columns')
     parser.add_argument('--dask-points', type=int, default=0)
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--dask-batch', type=int, default=0,
@@ -122,8 +127,11 @@ def main(argv=None):
     steps = int(round(args.duration * 1000.0)) + 1
     print(machine_description())
     simulate(scenario, 'active', study[0])          # warm-up: imports, filter gain cache
-    batched, batch_wall, batch_cpu = timed(lambda: simulate_batch(scenario, study))
     looped = min(args.loop_points, args.points)
+    keep = True if args.keep_runs else range(looped)
+    batched, batch_wall, batch_cpu = timed(
+        lambda: simulate_batch(scenario, study, keep_columns=keep))
+    how = 'every run its columns' if args.keep_runs else 'summaries, the looped columns'
     references, loop_wall, loop_cpu = timed(
         lambda: [simulate(scenario, 'active', point) for point in study[:looped]])
     scale = args.points / looped
@@ -132,7 +140,8 @@ def main(argv=None):
     rows = [
         (f'loop of simulate() ({looped} points, scaled to {args.points})',
          loop_wall * scale, loop_cpu * scale, args.points),
-        (f'simulate_batch ({args.points} points)', batch_wall, batch_cpu, args.points),
+        (f'simulate_batch ({args.points} points, {how})', batch_wall, batch_cpu,
+         args.points),
     ]
     if args.dask_points:
         seconds, batches = dask_study(scenario, args.dask_points, tuple(args.laws.split(',')),

@@ -334,3 +334,19 @@ def test_a_workspace_above_its_bound_is_freed_after_the_call(monkeypatch):
     monkeypatch.setattr(batch_module, 'WORKSPACE_BYTES', 1000)
     simulate_batch(scenario, point)
     assert not batch_module._workspace()
+
+
+def test_runs_without_their_columns_keep_their_summaries():
+    """keep_columns: the summaries of every run, the columns of the points asked for."""
+    scenario = load_scenario(SEDAN)
+    points = [_short(0.3, suspension_controller={'law': law}, road_profile={'iso8608.seed': k})
+              for k, law in enumerate(('skyhook', 'lqr', 'passive'))]
+    full = simulate_batch(scenario, points)
+    for keep, kept in ((False, ()), ([1], (1,))):
+        runs = simulate_batch(scenario, points, keep_columns=keep)
+        for p, (run, reference) in enumerate(zip(runs, full)):
+            assert run.summary == reference.summary
+            if p in kept:
+                assert_same_run(run, reference)
+            else:
+                assert run.columns == {}

@@ -90,7 +90,7 @@ class Point:
                 self.plant.config.road_input)
 
 
-def simulate_batch(scenario, overrides, mode='active'):
+def simulate_batch(scenario, overrides, mode='active', keep_columns=True):
     """
     Run one scenario for each of ``overrides``.
 
@@ -116,12 +116,17 @@ def simulate_batch(scenario, overrides, mode='active'):
         Per point, node name -> {parameter: value} over the file (as for ``simulate``).
     mode : {'passive', 'active'}
         As for ``simulate``, the same for every point.
+    keep_columns : bool or collection of int
+        Whose runs keep their columns: every point's (True), none (False: each run's
+        ``columns`` an empty dict once its summary is made, so a batch's columns are
+        freed for the next batch's, as a study without time series needs), or the points
+        of these indices into ``overrides``.
 
     Returns
     -------
     list of Run
         In the order of ``overrides``; each equal to its own ``simulate`` run to rounding
-        (1e-12 of each column's scale, test_batch.py).
+        (1e-12 of each column's scale, test_batch.py), its summary from all its columns.
 
     """
     if not isinstance(scenario, Scenario):
@@ -141,7 +146,7 @@ def simulate_batch(scenario, overrides, mode='active'):
         else:
             groups.setdefault(point.structure(), []).append(point)
     if not groups:
-        return runs
+        return _dropped(runs, keep_columns)
     workspace = _workspace()
     with freed_memory_kept():
         try:
@@ -152,10 +157,21 @@ def simulate_batch(scenario, overrides, mode='active'):
                     chunk = sorted(points[first:first + BATCH_POINTS],
                                    key=lambda point: law_order(point.controller_params['law']))
                     for point, run in zip(chunk, _active_runs(chunk, workspace)):
-                        runs[point.index] = run
+                        runs[point.index] = _dropped([run], keep_columns, point.index)[0]
         finally:
             if sum(array.nbytes for array in workspace.values()) > WORKSPACE_BYTES:
                 workspace.clear()
+    return _dropped(runs, keep_columns)
+
+
+def _dropped(runs, keep_columns, first=0):
+    """Return ``runs`` (from index ``first``), the columns of those not kept emptied."""
+    if keep_columns is True:
+        return runs
+    kept = set() if keep_columns is False else {int(index) for index in keep_columns}
+    for index, run in enumerate(runs, first):
+        if run is not None and index not in kept and run.columns:
+            run.columns = {}
     return runs
 
 

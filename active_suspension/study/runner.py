@@ -65,7 +65,8 @@ def compute_batch(scenario, points, keep_timeseries=False):
     """
     from active_suspension.sim.batch import simulate_batch
     start = time.perf_counter()
-    runs = simulate_batch(scenario, [point.overrides for point in points], points[0].mode)
+    runs = simulate_batch(scenario, [point.overrides for point in points], points[0].mode,
+                          keep_columns=keep_timeseries)
     seconds = time.perf_counter() - start
     return BatchResult([point.key for point in points],
                        [summary_row(run.summary) for run in runs],
