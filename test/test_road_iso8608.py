@@ -144,13 +144,15 @@ def test_anchor_phases_equal_the_sines_and_cosines_of_the_angles():
     road = Iso8608Road('C', seed=6)
     w, phases = road._wavenumbers, road.phases
     spacing, first, count = 2.0 ** -2, -3, 2 * iso8608.BLOCK_ANCHORS + 5
-    got = iso8608.anchor_phases(w, phases, first, count, spacing)
+    cos_a, sin_a = iso8608.anchor_phases(w, phases, first, count, spacing)
     angle = np.multiply.outer((first + np.arange(count) * iso8608.FINE_ANCHORS) * spacing, w)
     angle += phases
-    assert got.shape == (count, 2 * w.size)
-    # both round the angle, about 1e-16 of it (here up to 500 rad)
-    np.testing.assert_allclose(got, np.hstack([np.cos(angle), np.sin(angle)]), rtol=0,
-                               atol=4e-16 * np.max(np.abs(angle)))
+    assert cos_a.shape == sin_a.shape == (count, w.size)
+    # both round the angle, about 1e-16 of it (here up to 1800 rad); the turns' products
+    # add under 1e-14
+    for got, expected in ((cos_a, np.cos(angle)), (sin_a, np.sin(angle))):
+        assert np.all(np.abs(got - expected) <= 1e-14 + 4e-16 * np.abs(angle))
     stacked = iso8608.anchor_phases(np.stack([w, w]), np.stack([phases, phases]), first,
                                     count, spacing)
-    np.testing.assert_array_equal(stacked[1], got)
+    np.testing.assert_array_equal(stacked[0][1], cos_a)
+    np.testing.assert_array_equal(stacked[1][1], sin_a)

@@ -42,9 +42,9 @@ ANCHOR_PHASE = 8.0
 #: Fine anchors per coarse anchor (:func:`_anchor_coefficients`).
 FINE_ANCHORS = 6
 
-#: Coarse anchors per block of :func:`anchor_phases`: the angles of a block's first anchor
-#: and of the turns to its others are evaluated, the rest by angle addition.
-BLOCK_ANCHORS = 12
+#: Coarse anchors per block of :func:`anchor_phases`: the angle of a block's first anchor is
+#: evaluated, the others by angle addition.
+BLOCK_ANCHORS = 32
 
 #: Largest angle [rad] of the fastest sinusoid up to which :meth:`Iso8608Road.sample_offsets`
 #: expands about anchors. The direct evaluation rounds ``2 pi n x + phi`` to about
@@ -268,13 +268,13 @@ def _anchor_coefficients(profile, first, count, spacing, order):
     ``m = 0 .. order - 1``, with ``A_bi = 2 pi n_i b D + phi_i``; at least ``count`` rows.
     Anchor ``c F + f`` is coarse anchor ``c`` turned by ``f D``: the turn and the quarter
     turns go into one matrix, so every coefficient is one matrix product of the coarse
-    anchors' ``[cos A, sin A]`` (:func:`anchor_phases`) with it.
+    anchors' ``cos A`` and ``sin A`` (:func:`anchor_phases`) with it.
 
     """
     w = profile._wavenumbers
     fine = FINE_ANCHORS
     coarse_count = -(-count // fine)
-    coarse_phases = anchor_phases(w, profile.phases, first, coarse_count, spacing)
+    coarse_cos, coarse_sin = anchor_phases(w, profile.phases, first, coarse_count, spacing)
     m = np.arange(order)
     factorial = np.cumprod(np.concatenate([[1.0], np.arange(1, order)]))
     taylor = profile.amplitudes[:, None] * (w * spacing)[:, None] ** m / factorial   # (N, M)
@@ -286,24 +286,26 @@ def _anchor_coefficients(profile, first, count, spacing, order):
     taylor = taylor[:, None, :]
     on_cos = taylor * (cos_t * quarter_cos - sin_t * quarter_sin)
     on_sin = -taylor * (sin_t * quarter_cos + cos_t * quarter_sin)
-    matrix = np.concatenate([on_cos, on_sin]).reshape(2 * len(w), fine * order)
-    return (coarse_phases @ matrix).reshape(coarse_count * fine, order)
+    coefficients = coarse_cos @ on_cos.reshape(len(w), fine * order)
+    coefficients += coarse_sin @ on_sin.reshape(len(w), fine * order)
+    return coefficients.reshape(coarse_count * fine, order)
 
 
 def anchor_phases(wavenumbers, phases, first, count, spacing):
     """
-    Return ``[cos A, sin A]`` of the coarse anchors ``c = first + k F``, ``k < count``.
+    Return ``cos A`` and ``sin A`` of the coarse anchors ``c = first + k F``, ``k < count``.
 
-    ``A_ci = w_i c D + phi_i`` (``F`` :data:`FINE_ANCHORS`, ``D`` ``spacing``), shape
-    ``wavenumbers.shape[:-1] + (count, 2 N)`` for ``wavenumbers`` and ``phases`` of shape
-    ``(..., N)``. The anchors go in blocks of :data:`BLOCK_ANCHORS`: the angle of a block's
-    first anchor ``h`` is evaluated as ``w_i h D + phi_i``, those of the turns
-    ``T_il = w_i l F D`` (``l < BLOCK_ANCHORS``), and the others by angle addition,
+    ``A_ci = w_i c D + phi_i`` (``F`` :data:`FINE_ANCHORS`, ``D`` ``spacing``), each of
+    shape ``wavenumbers.shape[:-1] + (count, N)`` for ``wavenumbers`` and ``phases`` of
+    shape ``(..., N)``. The anchors go in blocks of :data:`BLOCK_ANCHORS`: the angle of a
+    block's first anchor ``h`` is evaluated as ``w_i h D + phi_i``, the turns
+    ``e^(i l theta_i)``, ``theta_i = w_i F D``, ``l < BLOCK_ANCHORS``, by multiplying by
+    ``e^(i theta_i)`` ``l`` times, and the others by angle addition,
     ``cos(A_h + T) = cos A_h cos T - sin A_h sin T`` and ``sin(A_h + T) = sin A_h cos T
-    + cos A_h sin T``, so the sines and cosines evaluated are ``N (count / BLOCK_ANCHORS
-    + BLOCK_ANCHORS)``, not ``N count``. Its error against ``cos`` and ``sin`` of the
-    angle evaluated directly: a few units of the last place of each (both round the angle
-    to about ``1e-16 |A|``, the block's first anchor being about as far as the anchor).
+    + cos A_h sin T``: ``2 N (count / BLOCK_ANCHORS + 1)`` sines and cosines evaluated, not
+    ``2 N count``. Its error against ``cos`` and ``sin`` of the angle evaluated directly:
+    a few units of the last place per turn (under 1e-14), below the rounding of the angle
+    itself (about ``1e-16 |A|``, both ways; test_road_iso8608.py).
 
     """
     w = np.asarray(wavenumbers, dtype=float)
@@ -313,13 +315,20 @@ def anchor_phases(wavenumbers, phases, first, count, spacing):
     angle = w[..., None, :] * heads[:, None]
     angle += np.asarray(phases, dtype=float)[..., None, :]
     cos_h, sin_h = np.cos(angle)[..., :, None, :], np.sin(angle)[..., :, None, :]
-    turn = w[..., None, :] * (np.arange(BLOCK_ANCHORS) * (FINE_ANCHORS * spacing))[:, None]
-    cos_t, sin_t = np.cos(turn)[..., None, :, :], np.sin(turn)[..., None, :, :]
-    result = np.empty(lead + (blocks, BLOCK_ANCHORS, 2, size))
-    cos_a, sin_a = result[..., 0, :], result[..., 1, :]
-    other = np.empty(lead + (blocks, BLOCK_ANCHORS, size))
+    step = w * (FINE_ANCHORS * spacing)
+    cos_step, sin_step = np.cos(step), np.sin(step)
+    cos_t, sin_t = np.empty(lead + (BLOCK_ANCHORS, size)), np.empty(lead + (BLOCK_ANCHORS, size))
+    cos_t[..., 0, :], sin_t[..., 0, :] = 1.0, 0.0
+    for turn in range(1, BLOCK_ANCHORS):
+        before_cos, before_sin = cos_t[..., turn - 1, :], sin_t[..., turn - 1, :]
+        cos_t[..., turn, :] = before_cos * cos_step - before_sin * sin_step
+        sin_t[..., turn, :] = before_sin * cos_step + before_cos * sin_step
+    cos_t, sin_t = cos_t[..., None, :, :], sin_t[..., None, :, :]
+    shape = lead + (blocks, BLOCK_ANCHORS, size)
+    cos_a, sin_a, other = np.empty(shape), np.empty(shape), np.empty(shape)
     np.multiply(cos_h, cos_t, out=cos_a)
     cos_a -= np.multiply(sin_h, sin_t, out=other)
     np.multiply(sin_h, cos_t, out=sin_a)
     sin_a += np.multiply(cos_h, sin_t, out=other)
-    return result.reshape(lead + (blocks * BLOCK_ANCHORS, 2 * size))[..., :count, :]
+    shape = lead + (blocks * BLOCK_ANCHORS, size)
+    return cos_a.reshape(shape)[..., :count, :], sin_a.reshape(shape)[..., :count, :]

@@ -289,8 +289,8 @@ def _coefficients(profiles, coarse, mid, half, order):
     """Return the Chebyshev coefficients (C, M, P) of roads about the coarse anchors."""
     w = np.array([p._wavenumbers for p in profiles])                # (P, N)
     first, count, spacing = coarse
-    phases = anchor_phases(w, np.array([p.phases for p in profiles]), first, count,
-                           spacing)                                 # (P, C, 2N)
+    cos_a, sin_a = anchor_phases(w, np.array([p.phases for p in profiles]), first, count,
+                                 spacing)                           # (P, C, N) each
     m = np.arange(order)
     weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
@@ -302,8 +302,9 @@ def _coefficients(profiles, coarse, mid, half, order):
     # cos(A + t + m pi/2) = cos A cos(t + m pi/2) - sin A sin(t + m pi/2)
     on_cos = weight * (cos_t * quarter_cos - sin_t * quarter_sin)
     on_sin = -weight * (sin_t * quarter_cos + cos_t * quarter_sin)
-    matrix = np.concatenate([on_cos, on_sin], axis=2).transpose(0, 2, 1)   # (P, 2N, M)
-    return np.matmul(phases, matrix).transpose(1, 2, 0)
+    coefficients = np.matmul(cos_a, on_cos.transpose(0, 2, 1))        # (P, C, M)
+    coefficients += np.matmul(sin_a, on_sin.transpose(0, 2, 1))
+    return coefficients.transpose(1, 2, 0)
 
 
 def bessel_j(count, x):
