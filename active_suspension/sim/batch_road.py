@@ -152,10 +152,10 @@ def sample_iso_roads(profiles, distance, offsets):
 
     (``eps_0 = 1``, else 2), truncated where :data:`TRUNCATION` says (its terms are
     bounded by the amplitudes, with no cancellation of large terms as in a Taylor series).
-    The coefficients of every anchor of a road are one matrix product of the anchors'
-    ``[cos A, sin A]``; the ``T_m`` and ``T_m'`` at the samples are the same for every
-    road of the grid, so the series of all roads at the samples of an anchor are one
-    matrix product.
+    The coefficients of every anchor of a road are matrix products of the anchors'
+    ``cos A`` and ``sin A`` (``sample_offsets``' own, :func:`anchor_phases`); the ``T_m``
+    and ``T_m'`` at the samples are the same for every road of the grid, so the series of
+    all roads at the samples of an anchor are one matrix product.
 
     """
     grid = IsoGrid.of(profiles, distance, offsets)
