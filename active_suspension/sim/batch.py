@@ -24,7 +24,7 @@ from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
-from active_suspension.sim.batch_columns import batch_state_columns
+from active_suspension.sim.batch_columns import iter_state_columns
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               law_order, StackedMatrix)
 from active_suspension.sim.batch_road import batch_roads
@@ -156,8 +156,9 @@ def simulate_batch(scenario, overrides, mode='active', keep_columns=True):
                     # the points of a law together: each law's group of the batch a slice
                     chunk = sorted(points[first:first + BATCH_POINTS],
                                    key=lambda point: law_order(point.controller_params['law']))
-                    for point, run in zip(chunk, _active_runs(chunk, workspace)):
-                        runs[point.index] = _dropped([run], keep_columns, point.index)[0]
+                    for point, run in zip(chunk, _active_runs(chunk, workspace,
+                                                              keep_columns)):
+                        runs[point.index] = run
         finally:
             if sum(array.nbytes for array in workspace.values()) > WORKSPACE_BYTES:
                 workspace.clear()
@@ -284,31 +285,42 @@ def _passive_run(point):
     return _finish(point, response, {'steps': len(response.t), 'actuator': None}, 'passive')
 
 
-def _active_runs(points, workspace):
-    """Run points of one structure as one batch; return their Runs in order."""
+def _active_runs(points, workspace, keep_columns=True):
+    """
+    Run points of one structure as one batch; return their Runs in order.
+
+    Each run is made as soon as its columns are (a few points at a time,
+    :func:`~active_suspension.sim.batch_columns.iter_state_columns`), and the columns of
+    those not kept (:func:`simulate_batch`'s ``keep_columns``) are dropped then, so the
+    next points' columns reuse their memory.
+
+    """
     _roads(points)
     x, u, saturated, rate_limited = _closed_loop(points, workspace)
-    columns = [None] * len(points)
+    steps = x.shape[1]
+    # the actuator counts of every point, one pass over the histories (stored time first)
+    saturated_steps = np.moveaxis(saturated, 0, 1).sum(axis=0)        # (P, 2)
+    rate_limited_steps = np.moveaxis(rate_limited, 0, 1).sum(axis=0)
+    runs = [None] * len(points)
     by_plant = {}
     for p, point in enumerate(points):
         by_plant.setdefault(id(point.plant), []).append(p)
     for members in by_plant.values():
         plant = points[members[0]].plant
         chunk = slice(members[0], members[-1] + 1) if _contiguous(members) else members
-        for p, point_columns in zip(members, batch_state_columns(
+        for p, columns in zip(members, iter_state_columns(
                 plant, x[chunk], u[chunk], [points[p].road for p in members])):
-            columns[p] = point_columns
-    runs = []
-    steps = x.shape[1]
-    for p, point in enumerate(points):
-        response = _Flags(columns[p]['t'], saturated[p], rate_limited[p])
-        counts = {'steps': steps, 'actuator': {}}
-        for k, axle in enumerate(AXLES):
-            sat, rate = int(saturated[p, :, k].sum()), int(rate_limited[p, :, k].sum())
-            counts['actuator'][axle] = {
-                'saturated_steps': sat, 'saturated_fraction': sat / steps,
-                'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
-        runs.append(_finish(point, response, counts, 'active', columns[p]))
+            point = points[p]
+            response = _Flags(columns['t'], saturated[p], rate_limited[p])
+            counts = {'steps': steps, 'actuator': {}}
+            for k, axle in enumerate(AXLES):
+                sat, rate = int(saturated_steps[p, k]), int(rate_limited_steps[p, k])
+                counts['actuator'][axle] = {
+                    'saturated_steps': sat, 'saturated_fraction': sat / steps,
+                    'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
+            runs[p] = _dropped([_finish(point, response, counts, 'active', columns)],
+                               keep_columns, point.index)[0]
+            del columns
     return runs
 
 

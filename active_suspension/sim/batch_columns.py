@@ -22,6 +22,9 @@ import numpy as np
 #: from chunk to chunk rather than new pages.
 COLUMN_POINTS = 8
 
+#: Steps of the points' histories transposed at a time (the step work's entries first).
+TRANSPOSE_STEPS = 256
+
 
 def batch_state_columns(plant, x, u, roads):
     """
@@ -42,13 +45,23 @@ def batch_state_columns(plant, x, u, roads):
         Per point, the columns in ``state_columns``' order.
 
     """
+    return list(iter_state_columns(plant, x, u, roads))
+
+
+def iter_state_columns(plant, x, u, roads):
+    """
+    Yield the columns of each point in turn, :data:`COLUMN_POINTS` computed at a time.
+
+    :func:`batch_state_columns`, lazily: the columns of a few points are computed when
+    the first of them is asked for, so a caller that drops each point's columns once it
+    has used them (a summary) keeps only a few points' in memory.
+
+    """
     if plant.limits is not None:
         raise ValueError('batch_state_columns: a plant with physical limits')
-    columns = []
     for first in range(0, len(x), COLUMN_POINTS):
         chunk = slice(first, first + COLUMN_POINTS)
-        columns += _columns(plant, x[chunk], u[chunk], roads[chunk])
-    return columns
+        yield from _columns(plant, x[chunk], u[chunk], roads[chunk])
 
 
 def _columns(plant, x, u, roads):
@@ -212,10 +225,19 @@ def _batch_work(plant, x, u, roads):
     if simple:
         # entries first: each entry of z = [x; F_act; c] of every step a contiguous row
         c = np.stack([roads[p].coefficients[:steps - 1] for p in simple])
+        c = c.reshape(len(simple), steps - 1, -1)
+        # views, not copies, of the points' histories when every point is simple
+        chosen = slice(None) if len(simple) == count else simple
         z = np.empty((products.shape[0], len(simple), steps - 1))
-        z[:n] = x[simple, :-1].transpose(2, 0, 1)
-        z[n:n + 2] = u[simple, :-1][..., plant.actuator_columns].transpose(2, 0, 1)
-        z[n + 2:] = c.reshape(len(simple), steps - 1, -1).transpose(2, 0, 1)
+        actuators = plant.actuator_columns
+        for first in range(0, steps - 1, TRANSPOSE_STEPS):
+            # a block of steps at a time: the histories are stored time first (a step's
+            # points together), and a whole run's transpose would read a new cache line
+            # for every entry
+            block = slice(first, min(first + TRANSPOSE_STEPS, steps - 1))
+            z[:n, :, block] = x[chosen, block].transpose(2, 0, 1)
+            z[n:n + 2, :, block] = u[chosen, block][..., actuators].transpose(2, 0, 1)
+            z[n + 2:, :, block] = c[:, block].transpose(2, 0, 1)
         z = z.reshape(products.shape[0], -1)
         y = products.T @ z
         for columns, entries in covers:
