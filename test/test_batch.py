@@ -350,3 +350,16 @@ def test_runs_without_their_columns_keep_their_summaries():
                 assert_same_run(run, reference)
             else:
                 assert run.columns == {}
+
+
+def test_a_smaller_batch_reuses_the_workspace_of_a_larger_one():
+    """The closed loop's buffers of more points serve fewer: views of their first points."""
+    scenario = load_scenario(SEDAN)
+    points = [_short(0.3, suspension_controller={'law': law}, road_profile={'iso8608.seed': k})
+              for k, law in enumerate(('skyhook', 'lqr', 'passive'))]
+    simulate_batch(scenario, points)
+    stored = dict(batch_module._workspace())
+    runs = simulate_batch(scenario, points[1:])
+    assert all(batch_module._workspace()[name] is array for name, array in stored.items())
+    for run, point in zip(runs, points[1:]):
+        assert_same_run(run, simulate(scenario, 'active', point))

@@ -329,11 +329,19 @@ def _contiguous(members):
 
 
 def _buffer(workspace, name, shape, dtype=float):
-    """Return the workspace's array ``name`` of ``shape`` (new if it has none of them)."""
+    """
+    Return the workspace's array ``name`` of ``shape`` (steps, points, ...).
+
+    A stored array of the same steps and entries and at least as many points serves as
+    the view of its first points (a smaller batch after larger ones, the last of a call,
+    reuses its pages); otherwise a new one is stored.
+
+    """
     found = workspace.get(name)
-    if found is None or found.shape != shape or found.dtype != dtype:
+    if (found is None or found.dtype != dtype or found.shape[0] != shape[0]
+            or found.shape[2:] != shape[2:] or found.shape[1] < shape[1]):
         found = workspace[name] = np.empty(shape, dtype=dtype)
-    return found
+    return found[:, :shape[1]]
 
 
 class _Delays:
