@@ -8,9 +8,11 @@ Many runs of one scenario at once: the points of a study.
 
 """
 
+import contextlib
 import ctypes
 import dataclasses
 from dataclasses import dataclass
+import os
 import sys
 import threading
 from typing import Any, Dict
@@ -22,7 +24,7 @@ from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
-from active_suspension.sim.batch_columns import batch_state_columns
+from active_suspension.sim.batch_columns import iter_state_columns
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               law_order, StackedMatrix)
 from active_suspension.sim.batch_road import batch_roads
@@ -39,17 +41,28 @@ BATCH_POINTS = 256
 #: Steps of sensor noise drawn at once per point.
 NOISE_BLOCK = 1000
 
-#: glibc's malloc settings :func:`keep_freed_memory` makes [bytes]: blocks up to the
-#: largest threshold glibc takes (32 MB) from its heap, not new mappings, and up to 2 GB
-#: of freed heap kept for the next blocks rather than given back to the system (mallopt
-#: takes an int).
+#: glibc's malloc settings :func:`freed_memory_kept` makes for a call [bytes]: blocks up
+#: to the largest threshold glibc takes (32 MB) from its heap, not new mappings, and up to
+#: 2 GB of freed heap kept for the next blocks rather than given back to the system
+#: (mallopt takes an int).
 MALLOC_SETTINGS = {'M_MMAP_THRESHOLD': 32 << 20, 'M_TRIM_THRESHOLD': (1 << 31) - 1}
 
-#: The mallopt numbers of those settings (glibc's malloc.h).
+#: The mallopt numbers of those settings (glibc's malloc.h), glibc's defaults and the
+#: environment variables that set them for a process (Dask's nanny sets
+#: ``MALLOC_TRIM_THRESHOLD_`` in its workers).
 _MALLOPT = {'M_TRIM_THRESHOLD': -1, 'M_MMAP_THRESHOLD': -3}
+_MALLOC_DEFAULTS = {'M_TRIM_THRESHOLD': 128 << 10, 'M_MMAP_THRESHOLD': 128 << 10}
+_MALLOC_ENVIRONMENT = {'M_TRIM_THRESHOLD': 'MALLOC_TRIM_THRESHOLD_',
+                       'M_MMAP_THRESHOLD': 'MALLOC_MMAP_THRESHOLD_'}
+
+#: Bytes of a thread's workspace (the closed loop's histories) kept from one call to the
+#: next: a call that needs more frees it when it ends. 256 sedan points of 10 s at 1 kHz,
+#: the study runner's largest batch (``BATCH_POINT_STEPS``), take 673 MB.
+WORKSPACE_BYTES = 1 << 30
 
 _state = threading.local()      # each thread's workspace (buffers reused from call to call)
-_memory = {}
+_memory = {'depth': 0}
+_memory_lock = threading.Lock()
 
 
 @dataclass
@@ -77,7 +90,7 @@ class Point:
                 self.plant.config.road_input)
 
 
-def simulate_batch(scenario, overrides, mode='active'):
+def simulate_batch(scenario, overrides, mode='active', keep_columns=True):
     """
     Run one scenario for each of ``overrides``.
 
@@ -103,12 +116,17 @@ def simulate_batch(scenario, overrides, mode='active'):
         Per point, node name -> {parameter: value} over the file (as for ``simulate``).
     mode : {'passive', 'active'}
         As for ``simulate``, the same for every point.
+    keep_columns : bool or collection of int
+        Whose runs keep their columns: every point's (True), none (False: each run's
+        ``columns`` an empty dict once its summary is made, so a batch's columns are
+        freed for the next batch's, as a study without time series needs), or the points
+        of these indices into ``overrides``.
 
     Returns
     -------
     list of Run
         In the order of ``overrides``; each equal to its own ``simulate`` run to rounding
-        (1e-12 of each column's scale, test_batch.py).
+        (1e-12 of each column's scale, test_batch.py), its summary from all its columns.
 
     """
     if not isinstance(scenario, Scenario):
@@ -127,40 +145,90 @@ def simulate_batch(scenario, overrides, mode='active'):
             runs[index] = _passive_run(point)
         else:
             groups.setdefault(point.structure(), []).append(point)
-    keep_freed_memory()
+    if not groups:
+        return _dropped(runs, keep_columns)
     workspace = _workspace()
-    for points in groups.values():
-        points.sort(key=lambda point: _road_key(point))
-        for first in range(0, len(points), BATCH_POINTS):
-            # the points of a law together: each law's group of the batch a slice
-            chunk = sorted(points[first:first + BATCH_POINTS],
-                           key=lambda point: law_order(point.controller_params['law']))
-            for point, run in zip(chunk, _active_runs(chunk, workspace)):
-                runs[point.index] = run
+    with freed_memory_kept():
+        try:
+            for points in groups.values():
+                points.sort(key=lambda point: _road_key(point))
+                for first in range(0, len(points), BATCH_POINTS):
+                    # the points of a law together: each law's group of the batch a slice
+                    chunk = sorted(points[first:first + BATCH_POINTS],
+                                   key=lambda point: law_order(point.controller_params['law']))
+                    for point, run in zip(chunk, _active_runs(chunk, workspace,
+                                                              keep_columns)):
+                        runs[point.index] = run
+        finally:
+            if sum(array.nbytes for array in workspace.values()) > WORKSPACE_BYTES:
+                workspace.clear()
+    return _dropped(runs, keep_columns)
+
+
+def _dropped(runs, keep_columns, first=0):
+    """Return ``runs`` (from index ``first``), the columns of those not kept emptied."""
+    if keep_columns is True:
+        return runs
+    kept = set() if keep_columns is False else {int(index) for index in keep_columns}
+    for index, run in enumerate(runs, first):
+        if run is not None and index not in kept and run.columns:
+            run.columns = {}
     return runs
 
 
-def keep_freed_memory():
+@contextlib.contextmanager
+def freed_memory_kept():
     """
-    Have glibc's malloc keep the memory a batch frees for the next arrays (once a process).
+    Have glibc's malloc keep the memory freed inside the block for the next arrays.
 
     A batch's arrays of a few MB to 32 MB (roads, columns, sensor blocks) are otherwise
     new mappings or a trimmed heap each time, every page of them a fault the kernel zeroes:
     a fifth of the batch's CPU time here (3 s of system time for 256 sedan points, 0.01 s
-    with these settings, :data:`MALLOC_SETTINGS`). The process keeps what it used at its
-    peak until it ends. Returns whether they are set (False off glibc).
+    with these settings, :data:`MALLOC_SETTINGS`). The settings are the process's (mallopt
+    has no other scope): they are made when the first thread enters and put back when the
+    last leaves, to the process's own (its ``MALLOC_TRIM_THRESHOLD_`` and
+    ``MALLOC_MMAP_THRESHOLD_``, as Dask's nanny sets them, else glibc's defaults), so the
+    freed heap above the trim threshold goes back to the system at the next ``free``
+    after the call. One thing cannot be put back: a set mmap threshold ends glibc's
+    sliding one for the process (glibc's default 128 KiB is restored, fixed). Yields
+    whether the settings are made (False off glibc).
 
     """
-    if 'set' not in _memory:
-        _memory['set'] = False
-        if sys.platform.startswith('linux'):
-            try:
-                mallopt = ctypes.CDLL(None).mallopt
-            except (OSError, AttributeError):
-                return False
-            _memory['set'] = all(mallopt(_MALLOPT[name], value) == 1
-                                 for name, value in MALLOC_SETTINGS.items())
-    return _memory['set']
+    with _memory_lock:
+        _memory['depth'] += 1
+        if _memory['depth'] == 1:
+            _memory['set'] = _mallopt(MALLOC_SETTINGS)
+        made = _memory['set']
+    try:
+        yield made
+    finally:
+        with _memory_lock:
+            _memory['depth'] -= 1
+            if _memory['depth'] == 0 and made:
+                _mallopt(_process_malloc_settings())
+
+
+def _process_malloc_settings():
+    """Return the process's own settings: its environment's, else glibc's defaults."""
+    settings = {}
+    for name, default in _MALLOC_DEFAULTS.items():
+        try:
+            settings[name] = int(os.environ.get(_MALLOC_ENVIRONMENT[name], default))
+        except ValueError:
+            settings[name] = default
+    return settings
+
+
+def _mallopt(settings):
+    """Make ``settings`` (name -> bytes) with glibc's mallopt; return whether it took all."""
+    if not sys.platform.startswith('linux'):
+        return False
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    return all(mallopt(_MALLOPT[name], min(value, (1 << 31) - 1)) == 1
+               for name, value in settings.items())
 
 
 def _workspace():
@@ -217,31 +285,42 @@ def _passive_run(point):
     return _finish(point, response, {'steps': len(response.t), 'actuator': None}, 'passive')
 
 
-def _active_runs(points, workspace):
-    """Run points of one structure as one batch; return their Runs in order."""
+def _active_runs(points, workspace, keep_columns=True):
+    """
+    Run points of one structure as one batch; return their Runs in order.
+
+    Each run is made as soon as its columns are (a few points at a time,
+    :func:`~active_suspension.sim.batch_columns.iter_state_columns`), and the columns of
+    those not kept (:func:`simulate_batch`'s ``keep_columns``) are dropped then, so the
+    next points' columns reuse their memory.
+
+    """
     _roads(points)
     x, u, saturated, rate_limited = _closed_loop(points, workspace)
-    columns = [None] * len(points)
+    steps = x.shape[1]
+    # the actuator counts of every point, one pass over the histories (stored time first)
+    saturated_steps = np.moveaxis(saturated, 0, 1).sum(axis=0)        # (P, 2)
+    rate_limited_steps = np.moveaxis(rate_limited, 0, 1).sum(axis=0)
+    runs = [None] * len(points)
     by_plant = {}
     for p, point in enumerate(points):
         by_plant.setdefault(id(point.plant), []).append(p)
     for members in by_plant.values():
         plant = points[members[0]].plant
         chunk = slice(members[0], members[-1] + 1) if _contiguous(members) else members
-        for p, point_columns in zip(members, batch_state_columns(
+        for p, columns in zip(members, iter_state_columns(
                 plant, x[chunk], u[chunk], [points[p].road for p in members])):
-            columns[p] = point_columns
-    runs = []
-    steps = x.shape[1]
-    for p, point in enumerate(points):
-        response = _Flags(columns[p]['t'], saturated[p], rate_limited[p])
-        counts = {'steps': steps, 'actuator': {}}
-        for k, axle in enumerate(AXLES):
-            sat, rate = int(saturated[p, :, k].sum()), int(rate_limited[p, :, k].sum())
-            counts['actuator'][axle] = {
-                'saturated_steps': sat, 'saturated_fraction': sat / steps,
-                'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
-        runs.append(_finish(point, response, counts, 'active', columns[p]))
+            point = points[p]
+            response = _Flags(columns['t'], saturated[p], rate_limited[p])
+            counts = {'steps': steps, 'actuator': {}}
+            for k, axle in enumerate(AXLES):
+                sat, rate = int(saturated_steps[p, k]), int(rate_limited_steps[p, k])
+                counts['actuator'][axle] = {
+                    'saturated_steps': sat, 'saturated_fraction': sat / steps,
+                    'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
+            runs[p] = _dropped([_finish(point, response, counts, 'active', columns)],
+                               keep_columns, point.index)[0]
+            del columns
     return runs
 
 
@@ -250,11 +329,19 @@ def _contiguous(members):
 
 
 def _buffer(workspace, name, shape, dtype=float):
-    """Return the workspace's array ``name`` of ``shape`` (new if it has none of them)."""
+    """
+    Return the workspace's array ``name`` of ``shape`` (steps, points, ...).
+
+    A stored array of the same steps and entries and at least as many points serves as
+    the view of its first points (a smaller batch after larger ones, the last of a call,
+    reuses its pages); otherwise a new one is stored.
+
+    """
     found = workspace.get(name)
-    if found is None or found.shape != shape or found.dtype != dtype:
+    if (found is None or found.dtype != dtype or found.shape[0] != shape[0]
+            or found.shape[2:] != shape[2:] or found.shape[1] < shape[1]):
         found = workspace[name] = np.empty(shape, dtype=dtype)
-    return found
+    return found[:, :shape[1]]
 
 
 class _Delays:

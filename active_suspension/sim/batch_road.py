@@ -18,12 +18,13 @@ import math
 
 from active_suspension.model.road_input import HOLD_NODES, road_input
 from active_suspension.road import profile_from_params
-from active_suspension.road.iso8608 import ANCHOR_PHASE, FINE_ANCHORS, Iso8608Road, MAX_ANGLE
+from active_suspension.road.iso8608 import (ANCHOR_PHASE, anchor_phases, FINE_ANCHORS,
+                                            Iso8608Road, MAX_ANGLE)
 from active_suspension.road.profiles import _on_interval
 import numpy as np
 
 #: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s; the
-#: 16 roads' arrays below 32 MB, from malloc's heap: ``batch.keep_freed_memory``).
+#: 16 roads' arrays below 32 MB, from malloc's heap: ``batch.freed_memory_kept``).
 ROAD_POINTS = 16
 
 #: Roads whose coefficients are computed at once (memory: 8 (C 2N) bytes each, 2 MB for
@@ -151,10 +152,10 @@ def sample_iso_roads(profiles, distance, offsets):
 
     (``eps_0 = 1``, else 2), truncated where :data:`TRUNCATION` says (its terms are
     bounded by the amplitudes, with no cancellation of large terms as in a Taylor series).
-    The coefficients of every anchor of a road are one matrix product of the anchors'
-    ``[cos A, sin A]``; the ``T_m`` and ``T_m'`` at the samples are the same for every
-    road of the grid, so the series of all roads at the samples of an anchor are one
-    matrix product.
+    The coefficients of every anchor of a road are matrix products of the anchors'
+    ``cos A`` and ``sin A`` (``sample_offsets``' own, :func:`anchor_phases`); the ``T_m``
+    and ``T_m'`` at the samples are the same for every road of the grid, so the series of
+    all roads at the samples of an anchor are one matrix product.
 
     """
     grid = IsoGrid.of(profiles, distance, offsets)
@@ -213,7 +214,7 @@ class IsoGrid:
         values, derivatives = _chebyshev((x - self._mid).ravel() / self._half, self._order)
         pair_anchor = np.repeat(coarse_index, shift.size)
         self._basis, self._where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
-        self._anchors = coarse * spacing
+        self._coarse = (first, len(coarse), spacing)
 
     def sample(self, profiles):
         """Return heights and slopes of ``profiles`` (:func:`sample_iso_roads`)."""
@@ -223,7 +224,7 @@ class IsoGrid:
         rows = self._rows
         if rows.size:
             coefficients = np.concatenate([
-                _coefficients(profiles[k:k + _PROFILE_BLOCK], self._anchors, self._mid,
+                _coefficients(profiles[k:k + _PROFILE_BLOCK], self._coarse, self._mid,
                               self._half, self._order)
                 for k in range(0, count, _PROFILE_BLOCK)], axis=-1)      # (C, M, P)
             series = np.matmul(self._basis, coefficients)                # (C, 2 slots, P)
@@ -284,12 +285,12 @@ def _by_anchor(pair_anchor, anchors, values, derivatives):
     return basis, (pair_anchor, slot)
 
 
-def _coefficients(profiles, anchors, mid, half, order):
-    """Return the Chebyshev coefficients (C, M, P) of roads about each anchor [m]."""
+def _coefficients(profiles, coarse, mid, half, order):
+    """Return the Chebyshev coefficients (C, M, P) of roads about the coarse anchors."""
     w = np.array([p._wavenumbers for p in profiles])                # (P, N)
-    angle = anchors[None, :, None] * w[:, None, :]
-    angle += np.array([p.phases for p in profiles])[:, None, :]
-    phases = np.concatenate([np.cos(angle), np.sin(angle)], axis=2)   # (P, C, 2N)
+    first, count, spacing = coarse
+    cos_a, sin_a = anchor_phases(w, np.array([p.phases for p in profiles]), first, count,
+                                 spacing)                           # (P, C, N) each
     m = np.arange(order)
     weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
@@ -301,8 +302,9 @@ def _coefficients(profiles, anchors, mid, half, order):
     # cos(A + t + m pi/2) = cos A cos(t + m pi/2) - sin A sin(t + m pi/2)
     on_cos = weight * (cos_t * quarter_cos - sin_t * quarter_sin)
     on_sin = -weight * (sin_t * quarter_cos + cos_t * quarter_sin)
-    matrix = np.concatenate([on_cos, on_sin], axis=2).transpose(0, 2, 1)   # (P, 2N, M)
-    return np.matmul(phases, matrix).transpose(1, 2, 0)
+    coefficients = np.matmul(cos_a, on_cos.transpose(0, 2, 1))        # (P, C, M)
+    coefficients += np.matmul(sin_a, on_sin.transpose(0, 2, 1))
+    return coefficients.transpose(1, 2, 0)
 
 
 def bessel_j(count, x):
@@ -310,12 +312,17 @@ def bessel_j(count, x):
     Return the Bessel functions ``J_m(x)``, ``m = 0 .. count - 1``, shape (count, len(x)).
 
     Miller's backward recurrence ``J_(k-1) = (2 k / x) J_k - J_(k+1)`` from an order well
-    above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``.
+    above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``. The
+    values are rescaled to about 1 by powers of two (exactly) where they pass 1e100,
+    checked every few orders: as many as the fastest growth, ``2 k / x`` an order, keeps
+    below 1e250.
 
     """
     x = np.asarray(x, dtype=float)
     start = count + int(math.sqrt(160.0 * count)) + int(np.max(x)) + 2
     start += start % 2
+    growth = 2.0 * start / float(np.min(x)) + 2.0
+    every = max(1, int(150.0 / math.log10(growth)))
     result = np.zeros((count, x.size))
     above = np.zeros(x.size)
     current = np.full(x.size, 1e-30)
@@ -330,9 +337,10 @@ def bessel_j(count, x):
             total += current
         elif (k - 1) % 2 == 0:
             total += 2.0 * current
-        big = np.abs(current) > 1e100
-        if big.any():
-            scale = np.where(big, 1e-100, 1.0)
-            current, above, total = current * scale, above * scale, total * scale
-            result[filled:] *= scale
+        if k % every == 0 or k == 1:
+            big = np.abs(current) > 1e100
+            if big.any():
+                scale = np.where(big, np.ldexp(1.0, -np.frexp(current)[1]), 1.0)
+                current, above, total = current * scale, above * scale, total * scale
+                result[filled:] *= scale
     return result / total
