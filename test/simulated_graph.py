@@ -24,7 +24,7 @@ import random
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
-from active_suspension.nodes.cdr import read_clock, read_joint_state
+from active_suspension.nodes.cdr import read_clock, read_imu, read_joint_state
 from active_suspension.nodes.controller import ControllerStep, estimate_topics
 from active_suspension.nodes.estimator import EstimatorStep, SENSOR_INPUTS
 from active_suspension.nodes.messages import clock_message, estimate_parsers, SENSOR_PARSERS
@@ -224,12 +224,13 @@ class Bus:
 
 def _copy(message, topic):
     # What the subscribers get: a copy the publisher's next fill does not change. Bytes
-    # (what the nodes' outboxes serialize: /clock, the JointStates) are read as the nodes'
+    # (what the nodes' outboxes serialize: /clock, the JointStates, the Imu) are read as the nodes'
     # fast subscriptions read them (nodes/cdr.py). The
     # package's JointState builders assign new arrays and a new stamp at every fill (the
     # names stay), so a copy of the message and its header serves; anything else in full.
     if isinstance(message, bytes):
-        return read_clock(message) if topic == '/clock' else read_joint_state(message)
+        return read_clock(message) if topic == '/clock' else \
+            read_imu(message) if topic == 'sensors/imu' else read_joint_state(message)
     kind = type(message).__name__
     if kind == 'JointState':
         duplicate = copy.copy(message)

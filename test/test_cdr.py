@@ -23,7 +23,8 @@ import struct
 from active_suspension.control.estimators import Estimate
 from active_suspension.model.sensors import MEASUREMENTS
 from active_suspension.nodes.cdr import (CdrError, fast_reader, read_clock, read_imu,
-                                         read_joint_state, write_clock, write_joint_state)
+                                         read_joint_state, write_clock, write_imu,
+                                         write_joint_state)
 from active_suspension.nodes.messages import (
     command_bytes, command_message, estimate_road_force_bytes, estimate_road_force_message,
     estimate_state_bytes, estimate_state_message, sensor_messages, sensor_payloads)
@@ -151,6 +152,25 @@ def test_a_joint_state_with_arrays_not_as_long_as_its_names_is_refused():
         write_joint_state(('front', 'rear'), 0, [0.0, 0.0], [0.0], [0.0, 0.0])
 
 
+@settings(max_examples=200, deadline=None)
+@given(stamp=ns_stamps, frame=names, values=st.lists(doubles, min_size=37, max_size=37))
+def test_an_imu_written_is_what_rclpy_reads(stamp, frame, values):
+    written = write_imu(stamp, values, frame)
+    message = deserialize_message(written, Imu)
+    assert (message.header.stamp.sec, message.header.stamp.nanosec) == \
+        divmod(stamp, 1_000_000_000)
+    assert message.header.frame_id == frame
+    got = [message.orientation.x, message.orientation.y, message.orientation.z,
+           message.orientation.w, *message.orientation_covariance,
+           message.angular_velocity.x, message.angular_velocity.y, message.angular_velocity.z,
+           *message.angular_velocity_covariance, message.linear_acceleration.x,
+           message.linear_acceleration.y, message.linear_acceleration.z,
+           *message.linear_acceleration_covariance]
+    assert bits(got) == bits(values)
+    assert len(written) == len(serialize_message(message))
+    assert bits(read_imu(written).linear_acceleration_covariance) == bits(values[28:37])
+
+
 @given(stamp=ns_stamps)
 def test_a_clock_written_is_what_rclpy_reads(stamp):
     clock = deserialize_message(write_clock(stamp), Clock).clock
@@ -172,7 +192,8 @@ def test_the_outboxes_write_what_their_message_builders_make(stamp, seed, wheels
     noise = rng.uniform(size=len(MEASUREMENTS))
     imu, suspension, road_force = sensor_messages(stamp, sample, noise)
     written = sensor_payloads(stamp, sample, noise)
-    assert written[0] == imu
+    assert deserialize_message(written[0], Imu) == imu
+    assert read_imu(written[0]) == read_imu(serialize_message(imu))
     same_joint_state(deserialize_message(written[1], JointState), suspension)
     same_joint_state(deserialize_message(written[2], JointState), road_force)
     force = rng.normal(size=2) * 1e3

@@ -228,6 +228,32 @@ def write_joint_state(names, stamp, position, velocity, effort, frame_id=''):
                 count, *effort)
 
 
+_IMU_LAYOUTS = {}
+
+
+def write_imu(stamp, values, frame_id):
+    """
+    Return the serialized ``sensor_msgs/Imu`` at ``stamp`` [ns >= 0] in ``frame_id``.
+
+    ``values``: the message's 37 floats in order (orientation x, y, z, w; its covariance;
+    angular velocity x, y, z; its covariance; linear acceleration x, y, z; its covariance),
+    what :func:`read_imu` reads back and rclpy's ``deserialize_message`` reads as the message
+    of these fields (test_cdr.py).
+
+    """
+    pack = _IMU_LAYOUTS.get(frame_id)
+    if pack is None:
+        # the header's stamp and frame, then the doubles aligned to 8 from offset 4
+        part = bytearray()
+        _cdr_string(part, frame_id)
+        end = 12 + len(part)
+        layout = struct.Struct(f'<4siI{len(part)}s{-(end - 4) % 8}x37d')
+        fixed = bytes(part)
+        pack = _IMU_LAYOUTS[frame_id] = (layout.pack, fixed)
+    sec, nanosec = divmod(int(stamp), 1_000_000_000)
+    return pack[0](_ENCAPSULATION, sec, nanosec, pack[1], *values)
+
+
 _CLOCK_WRITE = struct.Struct('<4siI').pack
 
 

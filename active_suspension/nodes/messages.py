@@ -19,7 +19,7 @@ import sys
 from active_suspension.contract import GRAPH_DEPTH, IMU_FRAME, SUSPENSION_JOINTS
 from active_suspension.control.estimators import Estimate
 from active_suspension.model.sensors import MEASUREMENTS, pitch_quaternion, quaternion_pitch
-from active_suspension.nodes.cdr import write_joint_state
+from active_suspension.nodes.cdr import write_imu, write_joint_state
 from active_suspension.protocol.stamps import InputError
 from active_suspension.vehicle import AXLES
 from builtin_interfaces.msg import Time
@@ -284,19 +284,30 @@ def sensor_messages(stamp, sample, noise, into=None):
             joint_state(AXLES, stamp, *road_force, into=into[2]))
 
 
-def sensor_payloads(stamp, sample, noise, imu_into=None):
+def sensor_payloads(stamp, sample, noise):
     """
-    Return :func:`sensor_messages` as the plant sends them: the JointStates serialized.
+    Return :func:`sensor_messages` as the plant sends them: serialized.
 
-    ``(Imu, bytes, bytes)``: the JointStates as :func:`~active_suspension.nodes.cdr.
-    write_joint_state` writes them (rclpy's ``publish`` sends bytes as they are, without
-    converting a message); ``imu_into`` as ``into[0]`` there.
+    ``(bytes, bytes, bytes)``: the Imu as :func:`imu_bytes` writes it, the JointStates as
+    :func:`~active_suspension.nodes.cdr.write_joint_state` does (rclpy's ``publish`` sends
+    bytes as they are, without converting a message).
 
     """
     imu, suspension, road_force = _sensor_fields(sample, noise)
-    return (imu_message(stamp, *imu, into=imu_into),
+    return (imu_bytes(stamp, *imu),
             write_joint_state(_SUSPENSION_TUPLE, stamp, *suspension),
             write_joint_state(_AXLES_TUPLE, stamp, *road_force))
+
+
+def imu_bytes(stamp, pitch, pitch_rate, accel_z, variances=(0.0, 0.0, 0.0)):
+    """Return :func:`imu_message` of these arguments serialized (``cdr.write_imu``)."""
+    y, w = pitch_quaternion(pitch)
+    pitch_variance, rate_variance, accel_variance = (float(v) for v in variances)
+    return write_imu(stamp, (
+        0.0, y, 0.0, w, 0.0, 0.0, 0.0, 0.0, pitch_variance, 0.0, 0.0, 0.0, 0.0,
+        0.0, float(pitch_rate), 0.0, 0.0, 0.0, 0.0, 0.0, rate_variance, 0.0, 0.0, 0.0, 0.0,
+        0.0, 0.0, float(accel_z), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, accel_variance),
+        IMU_FRAME)
 
 
 _SUSPENSION_TUPLE = tuple(SUSPENSION_NAMES)

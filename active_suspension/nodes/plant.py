@@ -76,9 +76,8 @@ class PlantMessages:
     ``publishers``: topic -> an object with ``publish(message)`` (``/clock``,
     ``sensors/imu``, ``sensors/suspension``, ``sensors/road_force``, ``suspension/state``,
     ``actuator/state``); ``finished``: called once the scenario ended. The JointStates and
-    the clock go out serialized (:mod:`~active_suspension.nodes.cdr`: rclpy sends bytes as
-    they are, without converting a message), the Imu as a message filled again at every
-    step (a publisher sends a copy; a resent sensor set gets its own).
+    the clock and the Imu go out serialized (:mod:`~active_suspension.nodes.cdr`: rclpy
+    sends bytes as they are, without converting a message).
 
     """
 
@@ -89,7 +88,6 @@ class PlantMessages:
         self.sensor_publishers = [publishers[topic] for topic in SENSOR_TOPICS]
         self.finished_run = finished
         self.peak_displacement = np.zeros(len(self.points.names))
-        self.sensor_out = None      # the Imu, filled again at every step
         self.names = tuple(self.points.names)
 
     def clock(self, stamp):
@@ -98,10 +96,7 @@ class PlantMessages:
 
     def sensors(self, stamp, sample, resend=False):
         """Send a sensor set."""
-        messages = sensor_payloads(stamp, sample, self.noise,
-                                   imu_into=None if resend else self.sensor_out)
-        if not resend:
-            self.sensor_out = messages[0]
+        messages = sensor_payloads(stamp, sample, self.noise)
         for publisher, message in zip(self.sensor_publishers, messages):
             publisher.publish(message)
 
