@@ -28,13 +28,14 @@ Run: ``ros2 run active_suspension road_profile --ros-args --params-file config/X
 import sys
 import time
 
+from active_suspension.nodes.cdr import write_joint_state
 from active_suspension.nodes.cloud import preview_cloud
 from active_suspension.nodes.common import (
     changed_values, clock_reader, declare_parameters, diagnostic_array, NodeLog,
     parameter_values, run_node)
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, leased_publisher, plant_is_up, QosProblems)
-from active_suspension.nodes.messages import joint_state, queue_depth, stamp_ns
+from active_suspension.nodes.messages import queue_depth, stamp_ns
 from active_suspension.params import ParameterError
 from active_suspension.protocol.publishers import ClockWatch, PublisherGuard
 from active_suspension.protocol.road import RoadClock
@@ -57,20 +58,27 @@ DIAGNOSTICS_PERIOD = 1.0
 
 def road_message(sampler, integrator, t, nanoseconds, standing=False, keep_from=None):
     """
-    Return ``road/profile`` at ``t`` [s] of the drive, stamped ``nanoseconds``.
+    Return ``road/profile`` at ``t`` [s] of the drive, stamped ``nanoseconds``, serialized.
 
     The distance and speed come from ``integrator`` (a car ``standing`` has speed zero),
     the heights and rates under both axles from ``sampler``; the integrator forgets what
     lies before ``t`` (before ``keep_from`` [s] if that is earlier: the next road
-    preview's capture time). Returns ``(message, distance, speed)``.
+    preview's capture time). Returns ``(message, distance, speed)``, the message the
+    JointState of :func:`~active_suspension.nodes.messages.joint_state` (effort zero) as
+    :func:`~active_suspension.nodes.cdr.write_joint_state` writes it (rclpy's ``publish``
+    sends bytes as they are: 17-18 us a JointState as a message here, 6-8 written).
 
     """
     distance = integrator.distance(t)
     speed = 0.0 if standing else integrator.speed(t)
     heights, rates = sampler.sample(distance, speed)
     integrator.forget_before(t if keep_from is None else min(t, keep_from))
-    return (joint_state(AxleSampler.AXLES, nanoseconds, heights.tolist(), rates.tolist()),
-            distance, speed)
+    return (write_joint_state(_AXLES, nanoseconds, heights.tolist(), rates.tolist(),
+                              _NO_EFFORT), distance, speed)
+
+
+_AXLES = tuple(AxleSampler.AXLES)
+_NO_EFFORT = (0.0,) * len(_AXLES)
 
 
 class PreviewPublisher:
