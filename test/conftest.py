@@ -25,7 +25,10 @@ the end.
 """
 
 import os
+from pathlib import Path
 import shutil
+import subprocess
+import sys
 import tempfile
 
 from active_suspension.control.gain_cache import CACHE_VARIABLE
@@ -72,6 +75,24 @@ SELECTION = os.environ.get('SUSPENSION_TESTS', '')
 #: The gain cache directory this run made (the first process of the run makes it, its
 #: workers and node processes inherit the variable): a run reads no gain an earlier one kept.
 _MADE_CACHE = []
+#: The scenarios whose observer gains many tests and node processes need (the sedans' take
+#: seconds of CPU each): computed into the run's cache at the start, at the lowest CPU
+#: priority, by :data:`WARM_UP`. A test that needs one before it is there computes it
+#: itself, as without the warm-up; the gain read back is the one the same code computes
+#: from the same model (the cache's key), so no test sees another number.
+WARMED = ('sedan_iso_c', 'sedan_bump', 'sedan_lift_off', 'paper_bump')
+#: The warm-up: each scenario's estimator built as the simulator and the nodes build it.
+WARM_UP = """
+import sys
+from active_suspension.scenario import load_scenario
+from active_suspension.sim.closed_loop import EstimatorCore
+from active_suspension.sim.offline import run_setup
+for path in sys.argv[1:]:
+    for method in ('observer', 'direct'):
+        setup = run_setup(load_scenario(path), {'bump_estimator': {'method': method}})
+        EstimatorCore(setup.plant, setup.loop)
+"""
+_WARMING = []
 
 
 def pytest_configure(config):
@@ -79,10 +100,21 @@ def pytest_configure(config):
     if CACHE_VARIABLE not in os.environ:
         os.environ[CACHE_VARIABLE] = tempfile.mkdtemp(prefix='active_suspension_gains_')
         _MADE_CACHE.append(os.environ[CACHE_VARIABLE])
+        # not beside the realtime tests, whose results depend on the CPU they get
+        if SELECTION != 'realtime':
+            configs = Path(__file__).resolve().parents[1] / 'config'
+            _WARMING.append(subprocess.Popen(
+                [sys.executable, '-c', WARM_UP,
+                 *(str(configs / f'{name}.yaml') for name in WARMED)],
+                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL, preexec_fn=lambda: os.nice(19)))
 
 
 def pytest_unconfigure(config):
-    """Remove the run's gain cache."""
+    """Stop the gain warm-up if it still runs; remove the run's gain cache."""
+    for process in _WARMING:
+        process.kill()
+        process.wait()
     for directory in _MADE_CACHE:
         shutil.rmtree(directory, ignore_errors=True)
 
