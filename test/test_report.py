@@ -194,13 +194,28 @@ def test_offline_report_compares_passive_and_active(offline_runs, offline_report
         offline_report.metrics['active']['peak_abs']
 
 
+@pytest.fixture(scope='module')
+def sqlite_bags(offline_runs, tmp_path_factory):
+    """Return a function giving the sqlite3 bag of a mode's offline run, written once."""
+    _, runs = offline_runs
+    directory = tmp_path_factory.mktemp('sqlite_bags')
+    written = {}
+
+    def bag(mode):
+        if mode not in written:
+            written[mode] = write_bag_with_rosbags(directory / f'{mode}_bag', runs[mode].columns)
+        return written[mode]
+    return bag
+
+
 @pytest.mark.parametrize('prefer_rclpy', [True, False], ids=['rclpy', 'rosbags'])
 @pytest.mark.parametrize('mode', ['passive', 'active'])
-def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, tmp_path, mode,
-                                                           prefer_rclpy):
+def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, sqlite_bags, tmp_path,
+                                                           mode, prefer_rclpy):
+    # one bag per mode, read by each decoder (the reading is what the two cases differ in)
     _, runs = offline_runs
     columns = runs[mode].columns
-    bag = write_bag_with_rosbags(tmp_path / f'{mode}_bag', columns)
+    bag = sqlite_bags(mode)
     with Reader(bag) as reader:                    # an sqlite3 bag of 4 x 10001 messages
         assert reader.message_count == 4 * 10001
         assert {c.topic for c in reader.connections} >= {'/suspension/state'}
