@@ -76,7 +76,10 @@ class LeanExecutor(SingleThreadedExecutor):
         self._hooks = ()
         self._last_full = 0.0
         self._busy_wait_set = None
+        self._busy_handles = ()
         self._busy_until = self._next_service_poll = 0.0
+        self._busy = False          # this wake-up waits without the services
+        self._serving = True        # this wake-up may serve the services (their handles held)
         self._woken = False     # rclpy woke the executor (an entity made or destroyed)
 
     def wake(self):
@@ -112,6 +115,8 @@ class LeanExecutor(SingleThreadedExecutor):
             self._handles = [self._context.handle] + [
                 entry[1] for entry in self._subscriptions + self._timers + self._services] \
                 + self._clients
+            self._busy_handles = [self._context.handle] + [
+                entry[1] for entry in self._subscriptions + self._timers] + self._clients
             self._hooks = [hook for hook in hooks.values() if hook is not None]
             self._key = key
         return self._wait_set
@@ -137,12 +142,16 @@ class LeanExecutor(SingleThreadedExecutor):
         timeout = getattr(timeout_sec, 'timeout', timeout_sec)
         timeout = POLL if timeout is None or timeout < 0 else min(timeout, POLL)
         wait_set = self._current_wait_set()
+        # Busy: the services are not waited on, and their handles are held only when this
+        # wake-up may reach the time to look at them (SERVICE_POLL)
+        self._busy = busy = bool(self._services) and now < self._busy_until
+        self._serving = not busy or now + timeout >= self._next_service_poll
         # Every handle is held while it is waited on and taken from, as rclpy's own path
         # holds them: another thread destroying a node or shutting the context down then
         # waits for this wake-up to end instead of freeing what the wait set points to.
         held = []
         try:
-            for handle in self._handles:
+            for handle in self._handles if self._serving else self._busy_handles:
                 handle.__enter__()
                 held.append(handle)
         except InvalidHandle:       # destroyed meanwhile: rebuild on the next wake-up
@@ -160,7 +169,7 @@ class LeanExecutor(SingleThreadedExecutor):
             handle.__exit__(None, None, None)
 
     def _wait_and_take(self, wait_set, timeout, wait_condition):
-        busy = self._services and time.monotonic() < self._busy_until
+        busy = self._busy
         if busy:    # services not waited on, but looked at by SERVICE_POLL
             wait_set = self._busy_wait_set
             timeout = min(timeout, max(0.0, self._next_service_poll - time.monotonic()))
@@ -224,7 +233,7 @@ class LeanExecutor(SingleThreadedExecutor):
                 for service, handle in self._services:
                     if handle.pointer in ready:
                         self._serve(service, handle)
-        elif time.monotonic() >= self._next_service_poll:
+        elif self._serving and time.monotonic() >= self._next_service_poll:
             self._next_service_poll = time.monotonic() + SERVICE_POLL
             for service, handle in self._services:
                 while self._serve(service, handle):
