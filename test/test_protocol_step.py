@@ -18,7 +18,7 @@ from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PA
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
 from active_suspension.model.sensors import MEASUREMENTS
-from active_suspension.nodes.controller import ControllerStep
+from active_suspension.nodes.controller import ControllerStep, MAX_FILL
 from active_suspension.nodes.messages import sensor_messages, SENSOR_PARSERS
 from active_suspension.protocol.inputs import StepInput
 from active_suspension.protocol.step import StepProtocol
@@ -190,7 +190,11 @@ def test_a_realtime_controller_steps_its_law_and_delay_once_per_step_not_per_est
     assert max(np.max(np.abs(got[k] - expected[k])) for k in present) == 0.0
     assert realtime.filled == 200 - len(present) and every.filled == 0
     assert np.max(np.abs(np.array(list(got.values())))) > 1.0     # the law commands force
-    # a gap after a restart (stale estimates) starts afresh: nothing filled in
+    # a gap longer than MAX_FILL is a silence of the estimator, not answers it skipped:
+    # nothing filled in (the law goes on); nor after a restart (stale estimates)
+    realtime.compute((199 + MAX_FILL + 1) * DT_NS, {'estimate/road_force': values[0][0],
+                                                    'estimate/state': values[0][1]})
+    assert realtime.filled == 200 - len(present)
     realtime.restart()
     realtime.compute(500 * DT_NS, {'estimate/road_force': values[0][0],
                                    'estimate/state': values[0][1]})

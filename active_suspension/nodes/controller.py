@@ -75,9 +75,12 @@ EFFORT_TOPIC = 'effort_controller/commands'
 #: The estimate topics of one step: the per-axle values, and the full state (read by the
 #: laws of :data:`~active_suspension.control.laws.STATE_LAWS` only).
 ESTIMATE_TOPICS = ('estimate/road_force', 'estimate/state')
-#: Most missing steps of a realtime gap between two estimates computed on the one before
-#: (:meth:`ControllerStep.compute`; a longer silence is a stale input anyway).
-MAX_FILL = 1000
+#: Longest realtime gap between two estimates whose missing steps are computed on the one
+#: before (:meth:`ControllerStep.compute`) [steps]: the steps an estimator computes in one
+#: wake-up and answers the newest of are fewer than the synchronizer's pending steps (64).
+#: A longer gap is a silence of the estimates, not answers skipped: the law goes on from
+#: where it was, and a silence of ``input_timeout`` is a stale input.
+MAX_FILL = 64
 
 
 def estimate_topics(law):
@@ -207,8 +210,8 @@ class ControllerStep:
         Realtime: an estimator that fell behind answers only the newest of the steps it
         computed in one wake-up, so steps between two estimates can be missing. The law
         and the processing delay line step once per step of time, not per estimate (else
-        the delay would stretch, and a law with memory run slow): each missing step
-        (at most :data:`MAX_FILL` of a gap) is computed on the estimate before it, as a
+        the delay would stretch, and a law with memory run slow): each missing step of a
+        gap of at most :data:`MAX_FILL` steps is computed on the estimate before it, as a
         controller at its own rate holds its newest input, and counted (``filled``).
         In lockstep every step comes.
 
@@ -220,9 +223,10 @@ class ControllerStep:
         last = self._last
         if last is not None and not self.lockstep:
             gap = (stamp - last[0]) // self._dt_ns
-            for j in range(max(gap - 1 - MAX_FILL, 0) + 1, gap):
-                self.core.step(last[1], last[0] + j * self._dt_ns)
-                self.filled += 1
+            if gap <= MAX_FILL:
+                for j in range(1, gap):
+                    self.core.step(last[1], last[0] + j * self._dt_ns)
+                    self.filled += 1
         self._last = (stamp, estimate)
         return self.core.step(estimate, stamp)
 
