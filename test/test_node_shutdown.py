@@ -109,3 +109,28 @@ def test_a_node_waiting_for_its_peer_stops_at_once_on_sigint(launcher, probe):
         time.sleep(0.5)     # in fetch_parameters by now
         code, took = stopped_within(controller, 15.0)
         assert code == 0 and took < STOP_WITHIN, (start, took, controller.describe())
+
+
+def test_a_signal_handled_late_does_not_replace_the_end_of_a_wait_for_a_peer():
+    # A SIGTERM delivered to a DDS thread runs the Python handler on the main thread later,
+    # after rclpy shut the context down and the wait for the peer ended: a KeyboardInterrupt
+    # raised then replaced the WaitStopped that names the peer, and the node ended silently
+    # with exit code 0 (CI, under load). In such a wait the handler only sets the flag.
+    from active_suspension.nodes import common
+    previous = {number: signal.getsignal(number) for number in (signal.SIGINT, signal.SIGTERM)}
+    before = common._STOP
+    try:
+        stop = common._StopRequest()
+        stop.waiting = '/car/suspension_plant/get_parameters (the suspension_plant node)'
+        stop._handle(signal.SIGTERM, None)          # no KeyboardInterrupt: the wait ends
+        assert stop.requested and common._stopping()
+        assert stop.describe_wait() == ('stopped while waiting for /car/suspension_plant/'
+                                        'get_parameters (the suspension_plant node) by '
+                                        'SIGTERM: not started')
+        stop = common._StopRequest()                # a start-up in no such wait: interrupted
+        with pytest.raises(KeyboardInterrupt):
+            stop._handle(signal.SIGINT, None)
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        common._STOP = before

@@ -415,6 +415,10 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, t
     def check_stop():
         if not node.context.ok() or _stopping():
             raise ExternalShutdownException()
+    stopped = False
+    if _STOP is not None:
+        # this wait looks at the stop itself: a signal does not raise into it (see _StopRequest)
+        _STOP.waiting = waiting
     try:
         while True:
             while not client.wait_for_service(timeout_sec=left()):
@@ -435,9 +439,12 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, t
         # SIGINT or SIGTERM (or the context shut down under rclpy's wait: an RCLError)
         if isinstance(error, RuntimeError) and node.context.ok() and not _stopping():
             raise
+        stopped = True
         raise WaitStopped(f'stopped while waiting for {waiting}') from None
     finally:
         reader.close()
+        if _STOP is not None and not stopped:
+            _STOP.waiting = None
     return answered_parameters(future.result().values, table, peer)
 
 
@@ -645,7 +652,16 @@ class _StopRequest:
     handlers are the ones rclpy's signal handlers chain to, after they woke every rclpy wait.
     A signal sets :attr:`requested`, which the spin loop reads, and gives the signal back its
     default action, so a second Ctrl-C ends the process at once. Before :attr:`spinning` it
-    still raises ``KeyboardInterrupt``, which ends a node's ``__init__`` waiting for a peer.
+    still raises ``KeyboardInterrupt``, which ends a long start-up, unless the start-up is
+    in a wait that looks at the flag itself (:attr:`waiting`, what it waits for: a peer's
+    parameters). That wait ends with :class:`WaitStopped`, which names what it waited for.
+
+    A signal delivered to another thread than the main one (a DDS thread) runs the handler
+    on the main thread later, at any point of the Python code: once rclpy's own handler has
+    shut the context down and the wait has ended, possibly inside the ``except`` or
+    ``finally`` that report it. A ``KeyboardInterrupt`` raised there replaced the
+    :class:`WaitStopped`, and the node ended silently with exit code 0 (seen once in CI,
+    under load). So :attr:`waiting` stays set after a wait that was stopped.
 
     """
 
@@ -654,15 +670,21 @@ class _StopRequest:
         self.requested = False
         self.spinning = False
         self.signal = None
+        self.waiting = None
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, self._handle)
         _STOP = self
+
+    def describe_wait(self):
+        """One line: what a start-up stopped while waiting for, and by which signal."""
+        by = f' by {self.signal}' if self.signal else ''
+        return f'stopped while waiting for {self.waiting}{by}: not started'
 
     def _handle(self, number, frame):
         self.requested = True
         self.signal = signal.Signals(number).name
         signal.signal(number, signal.SIG_DFL)
-        if not self.spinning:
+        if not self.spinning and self.waiting is None:
             raise KeyboardInterrupt
 
 
@@ -828,6 +850,11 @@ def run_node(node_class, args=None, node_name=None):
         return EXIT_PARAMETER_ERROR
     node = None
     code = 0
+
+    def say_stopped_wait():
+        if stop.waiting is not None:
+            rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).info(
+                stop.describe_wait())
     try:
         node = node_class()
         finished = getattr(node, 'finished', None)
@@ -843,18 +870,17 @@ def run_node(node_class, args=None, node_name=None):
         logger = rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node'))
         logger.error(f'invalid parameters, not starting: {error}')
         code = EXIT_PARAMETER_ERROR
-    except WaitStopped as error:
-        by = f' by {stop.signal}' if stop.signal else ''
-        rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).info(
-            f'{error}{by}: not started')
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        # WaitStopped, or another exception a stop in a wait for a peer ended in (the
+        # lifecycle transition it waited in, refused)
+        say_stopped_wait()
     except RuntimeError:
         # rclpy taking a message while the context shuts down or Ctrl-C interrupts it
         # ("Unable to convert call argument"): a shutdown, not a failure; anything else is
         # re-raised
         if not stop.requested and (node is None or node.context.ok()):
             raise
+        say_stopped_wait()
     finally:
         disarm = _interrupt_after(TEARDOWN_TIMEOUT)
         if node is not None:

@@ -49,7 +49,7 @@ import traceback
 from active_suspension.contract import NODES
 from active_suspension.nodes.common import (
     _interrupt_after, _StopRequest, diagnostic_array, EXIT_PARAMETER_ERROR, help_requested,
-    init, rcl_reason, settle_memory, SPIN_PERIOD, TEARDOWN_TIMEOUT, WaitStopped)
+    init, rcl_reason, settle_memory, SPIN_PERIOD, TEARDOWN_TIMEOUT)
 from active_suspension.nodes.executor import LeanExecutor, make_executor
 from active_suspension.nodes.intra import IntraProcess
 from active_suspension.params import ParameterError
@@ -460,12 +460,11 @@ def _start_failure(executable, error, stop):
     if isinstance(error, ParameterError):
         logger.error(f'invalid parameters, not starting: {error}')
         return EXIT_PARAMETER_ERROR
-    if isinstance(error, WaitStopped):
-        by = f' by {stop.signal}' if stop.signal else ''
-        logger.info(f'{error}{by}: not started')
-        return 0
     if isinstance(error, (KeyboardInterrupt, ExternalShutdownException)) or \
             (isinstance(error, RuntimeError) and stop.requested):
+        # WaitStopped, or what a stop in a wait for a peer ended in (see _StopRequest)
+        if stop.waiting is not None:
+            logger.info(stop.describe_wait())
         return 0
     logger.error('could not be created: ' + ''.join(
         traceback.format_exception(type(error), error, error.__traceback__)))
