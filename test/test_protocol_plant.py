@@ -257,6 +257,35 @@ def test_realtime_steps_with_the_newest_inputs_and_goes_passive_on_stale_command
     assert plant.rejected_reasons['road/profile'] == {'stamp': 2}
 
 
+def test_realtime_steps_before_the_first_command_are_told_from_commands_timed_out():
+    # issue 16's "no step without a fresh command for longer than command_timeout": the
+    # steps of the start, before the first command and within command_timeout of the first
+    # step, are without a command but not timed out; a gap past the timeout is
+    plant, _, _ = make_plant(lockstep=False, command_timeout=0.05, steps=200)
+    assert plant.start_realtime(0.0)
+    clock = 10 ** 9
+    for k in range(3):                              # no command yet: the start
+        plant.realtime_step(k * 1e-3, clock + k * MS)
+    plant.command(clock, np.array([5.0, 5.0]), 3e-3, clock + 3 * MS)
+    for k in range(3, 60):                          # fresh until 53 ms, then timed out
+        plant.realtime_step(k * 1e-3, clock + k * MS)
+    assert plant.first_command_step == 3 and plant.stale_steps == 3 + 6
+    assert plant.timeout_steps == 6
+    values = plant.status(60e-3, 'realtime')[2]
+    assert values['steps without a command for longer than command_timeout'] == 6
+    assert plant.summary(60e-3).endswith(
+        'the first command at step 3, 6 steps without a command for longer than '
+        'command_timeout')
+    # with no command at all, the steps past command_timeout of the start are timed out
+    plant, _, _ = make_plant(lockstep=False, command_timeout=0.05, steps=200)
+    assert plant.start_realtime(0.0)
+    for k in range(60):
+        plant.realtime_step(k * 1e-3, clock + k * MS)
+    assert plant.stale_steps == 60 and plant.timeout_steps == 60 - 51
+    assert plant.first_command_step is None and 'the first command at step none' in \
+        plant.summary(60e-3)
+
+
 def test_a_realtime_run_with_more_late_steps_than_realtime_max_late_is_untrusted():
     plant, _, _ = make_plant(lockstep=False, steps=100)
     plant.max_late = PLANT_PARAMS.validate({})['realtime_max_late']      # the default, 1 %

@@ -168,6 +168,11 @@ class PlantProtocol:
         self.recorder_gave_up = False
         self.resends = self.fallbacks = self.late_commands = 0
         self.stale_steps = self.late_steps = 0
+        #: steps without a command received within command_timeout before them (in
+        #: realtime the steps of the start, before the first command came and within
+        #: command_timeout of the first step, are not among them: nothing was late yet)
+        self.timeout_steps = 0
+        self.first_command_step = None  # realtime: the first step a command was applied at
         self.rejected = {ROAD: 0, COMMAND: 0}
         self.rejected_reasons = {ROAD: {}, COMMAND: {}}
         self.other_steps = {ROAD: 0, COMMAND: 0}
@@ -435,6 +440,7 @@ class PlantProtocol:
                 return
             self.sensor_sets.pop(needed, None)
             stale = command is None
+            self.timeout_steps += stale
             self._finish_step(np.zeros(2) if stale else command, stale, now)
             self.sensed = False
             if self.phase is not Phase.FINISHED:
@@ -590,6 +596,11 @@ class PlantProtocol:
             self.fallback = True
             self.fallbacks += 1
             self._report_now()
+        if not stale and self.first_command_step is None:
+            self.first_command_step = self.step
+        if stale and (self.latest_command is not None
+                      or now - self.started_at > self.command_timeout):
+            self.timeout_steps += 1
         self._finish_step(command, stale, now)
         lag = now - self.deadline()
         self.lag = max(self.lag, lag)
@@ -626,11 +637,15 @@ class PlantProtocol:
         """Return the end-of-run log line: steps, wall time, real-time factor, counts."""
         end = self.finished_at if self.finished_at is not None else now
         elapsed = end - (self.started_at if self.started_at is not None else end)
+        first = 'none' if self.first_command_step is None else self.first_command_step
         return (f'scenario finished: {self.step} steps in {elapsed:.3f} s wall time '
                 f'(real-time factor {self.step * self.dt / max(elapsed, 1e-9):.3f}), '
                 f'{self.stale_steps} without a command, {self.late_steps} late, '
                 f'{self.resends} resends'
-                + ('' if self.lockstep else f', largest lag {self.lag * 1e3:.1f} ms'))
+                + ('' if self.lockstep else
+                   f', largest lag {self.lag * 1e3:.1f} ms, the first command at step '
+                   f'{first}, {self.timeout_steps} steps without a command for longer '
+                   'than command_timeout'))
 
     def status(self, now, clock_mode):
         """
@@ -685,6 +700,7 @@ class PlantProtocol:
             'real-time factor': rate / self.rate_hz,
             'deadline misses (late steps)': self.late_steps,
             'steps without a command': self.stale_steps,
+            'steps without a command for longer than command_timeout': self.timeout_steps,
             'fallbacks to zero force': self.fallbacks,
             'commands older than command_timeout': self.late_commands,
             'resends': self.resends,
