@@ -29,6 +29,10 @@ from active_suspension.road import ROAD_PROFILE_PARAMS
 from active_suspension.vehicle import AXLES
 
 PACKAGE = 'active_suspension'
+#: The environment variable that runs a node process with the realtime scheduling policy
+#: ``SCHED_FIFO`` at this priority (1-99; unset, empty or ``0``: the normal policy); what
+#: ``suspension bringup --realtime-priority`` sets for its nodes.
+REALTIME_PRIORITY_VARIABLE = 'ACTIVE_SUSPENSION_REALTIME_PRIORITY'
 
 #: The plant's last log line starts so, followed by ``name value`` pairs: the peak
 #: |displacement| [m] of every body point (``suspension bringup`` reads it).

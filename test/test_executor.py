@@ -12,6 +12,9 @@ it does not know stops a node at start-up with one line and exit code 1. The gra
 
 """
 
+import os
+from pathlib import Path
+import signal
 import subprocess
 import threading
 import time
@@ -20,7 +23,8 @@ from active_suspension.nodes import common
 from active_suspension.nodes.composed import (
     ComposedExecutor, intra_process_choice, INTRA_PROCESS_VARIABLE)
 from active_suspension.nodes.executor import (
-    DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor)
+    DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor, realtime_priority,
+    REALTIME_PRIORITY_VARIABLE)
 import numpy as np
 import pytest
 import rclpy
@@ -189,6 +193,74 @@ def test_a_node_refuses_an_unknown_executor_in_one_line(tmp_path):
     assert len(lines) == 1 and f"{EXECUTOR_VARIABLE}='fast'" in lines[0], output
 
 
+def test_the_environment_chooses_the_realtime_priority():
+    assert realtime_priority({}) is None and realtime_priority({REALTIME_PRIORITY_VARIABLE: ''})\
+        is None and realtime_priority({REALTIME_PRIORITY_VARIABLE: '0'}) is None
+    assert realtime_priority({REALTIME_PRIORITY_VARIABLE: ' 50 '}) == 50
+    for text in ('high', '100', '-1', '5.5'):
+        with pytest.raises(ValueError, match=f'{REALTIME_PRIORITY_VARIABLE}=.{text}.: a '
+                                             'SCHED_FIFO priority is an integer from 1 to 99'):
+            realtime_priority({REALTIME_PRIORITY_VARIABLE: text})
+
+
+def scheduling_of_threads(pid):
+    """Return {thread id: (policy, realtime priority)} of process ``pid`` (/proc)."""
+    result = {}
+    for task in os.listdir(f'/proc/{pid}/task'):
+        try:
+            with open(f'/proc/{pid}/task/{task}/stat') as stat:
+                fields = stat.read().rsplit(')', 1)[1].split()
+        except OSError:         # the thread ended
+            continue
+        result[int(task)] = (int(fields[38]), int(fields[37]))  # stat's fields 41 and 40
+    return result
+
+
+def test_a_node_asked_for_realtime_priority_runs_every_thread_with_it(tmp_path):
+    environment = ros_environment(private_domain_id(), tmp_path / 'ros_log')
+    environment[REALTIME_PRIORITY_VARIABLE] = '7'
+    process = subprocess.Popen([find_executable('road_profile')], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, env=environment,
+                               cwd=tmp_path, stdin=subprocess.DEVNULL)
+    try:
+        output = ''
+        while 'realtime scheduling' not in output:
+            line = process.stdout.readline()
+            assert line, output
+            output += line
+        # the node made (its DDS participant's threads), they inherited the policy
+        assert wait_for(lambda: len(scheduling_of_threads(process.pid)) > 8, 30.0), output
+        threads = scheduling_of_threads(process.pid)
+        assert set(threads.values()) == {(os.SCHED_FIFO, 7)}, threads
+        assert f'SCHED_FIFO priority 7 ({REALTIME_PRIORITY_VARIABLE})' in output
+    finally:
+        process.send_signal(signal.SIGINT)
+        rest, _ = process.communicate(timeout=30.0)
+    assert process.returncode == 0, output + rest
+    assert set(scheduling_of_threads(os.getpid()).values()) != {(os.SCHED_FIFO, 7)}
+
+
+def test_a_node_refuses_a_realtime_priority_it_may_not_have_in_one_line(tmp_path):
+    # without CAP_SYS_NICE (setpriv drops it, as an unprivileged user has none) and with no
+    # rtprio limit, SCHED_FIFO is not allowed: one line, the way to allow it, exit code 2
+    environment = ros_environment(private_domain_id(), tmp_path / 'ros_log')
+    environment[REALTIME_PRIORITY_VARIABLE] = '7'
+    command = [find_executable('road_profile')]
+    if os.geteuid() == 0:
+        command = ['setpriv', '--inh-caps=-sys_nice', '--bounding-set=-sys_nice'] + command
+    result = subprocess.run(command, capture_output=True, text=True, timeout=60.0,
+                            env=environment, cwd=tmp_path, stdin=subprocess.DEVNULL,
+                            preexec_fn=lambda: __import__('resource').setrlimit(
+                                __import__('resource').RLIMIT_RTPRIO, (0, 0)))
+    output = result.stdout + result.stderr
+    assert result.returncode == common.EXIT_PARAMETER_ERROR, output
+    assert 'Traceback' not in output, output
+    lines = [line for line in output.splitlines() if 'invalid environment' in line]
+    assert len(lines) == 1, output
+    assert f'{REALTIME_PRIORITY_VARIABLE}=7: SCHED_FIFO priority 7 not allowed' in lines[0]
+    assert 'CAP_SYS_NICE or an rtprio limit' in lines[0]
+
+
 class Reader(Node):
     """A node taking ``topic`` as bytes (as the package's per-step inputs are), told after."""
 
@@ -314,3 +386,17 @@ def test_messages_queued_for_a_destroyed_subscription_are_dropped_the_others_kep
     finally:
         executor.shutdown()
         rclpy.shutdown(context=context)
+
+
+def test_bringup_gives_its_nodes_the_realtime_priority_asked_for(monkeypatch):
+    from active_suspension.cli.bringup import graph_environment
+    monkeypatch.setenv(REALTIME_PRIORITY_VARIABLE, '60')   # bringup's own: not the nodes'
+    assert REALTIME_PRIORITY_VARIABLE not in graph_environment(150)
+    assert graph_environment(150, 30)[REALTIME_PRIORITY_VARIABLE] == '30'
+    paper = str(Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml')
+    result = subprocess.run([find_executable('suspension'), 'bringup', paper,
+                             '--realtime-priority', '100'], capture_output=True, text=True,
+                            timeout=60.0)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert result.stderr.strip() == ('suspension bringup: error: --realtime-priority: 100 is '
+                                     'not a SCHED_FIFO priority (1-99)')

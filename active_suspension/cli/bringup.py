@@ -53,7 +53,8 @@ from active_suspension.cli.processes import (  # noqa: F401 (find_executable: fo
     find_executable, node_environment, NodeProcess, require_executable, ros_command,
     stop_all)
 from active_suspension.contract import (
-    EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
+    EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, REALTIME_PRIORITY_VARIABLE,
+    UNTRUSTED_LOG)
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.params import ParameterError
 from active_suspension.protocol.publishers import FOREIGN_LOG, NO_CLOCK_LOG, UNKNOWN_NAME
@@ -115,6 +116,12 @@ def add_arguments(parser):
     parser.add_argument('--composed', action='store_true',
                         help='run the four nodes in one process, in one executor (the '
                              'composed executable): the same nodes and topics, less CPU')
+    parser.add_argument('--realtime-priority', type=int, default=None, metavar='N',
+                        help='run every node process with the realtime scheduling policy '
+                             'SCHED_FIFO at priority N (1-99), as ros2_control runs its '
+                             'loop: a step wakes before the normal processes that keep a '
+                             f'core busy (sets {REALTIME_PRIORITY_VARIABLE}; needs '
+                             'CAP_SYS_NICE or an rtprio limit)')
     parser.add_argument('--timeout', type=float, default=None, metavar='S',
                         help='wall time a run may take, start-up included, before bringup '
                              'stops it and names what the plant waits for (default: '
@@ -170,9 +177,12 @@ def node_commands(file, lockstep, mode=None, duration=None, record=None, compose
     return commands
 
 
-def graph_environment(domain_id=None):
+def graph_environment(domain_id=None, priority=None):
     """
     Return the nodes' environment: the domain, discovery on this machine only.
+
+    ``priority``: the nodes' ``SCHED_FIFO`` priority (:data:`REALTIME_PRIORITY_VARIABLE`);
+    None: the normal scheduling policy (also when this process's environment sets one).
 
     ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``: rmw_fastrtps (Jazzy) then listens to no
     multicast, announces to 127.0.0.1 only (initial peers) and uses shared memory for data
@@ -183,7 +193,11 @@ def graph_environment(domain_id=None):
     """
     if domain_id is None:
         domain_id = os.environ.get('ROS_DOMAIN_ID') or random.randint(101, 232)
-    return node_environment(domain_id)
+    environment = node_environment(domain_id)
+    environment.pop(REALTIME_PRIORITY_VARIABLE, None)
+    if priority is not None:
+        environment[REALTIME_PRIORITY_VARIABLE] = str(priority)
+    return environment
 
 
 #: Longest wait for the recorder to come up before the nodes start [s] (wall time).
@@ -419,7 +433,8 @@ def run_graph(file, lockstep, mode, args, log_dir):
         record = f'{record}_{mode}'
     graph = Graph(node_commands(file, lockstep, mode, args.duration, record,
                                 getattr(args, 'composed', False)),
-                  graph_environment(args.domain_id), log_dir)
+                  graph_environment(args.domain_id, getattr(args, 'realtime_priority', None)),
+                  log_dir)
     timeout = args.timeout
     started = time.monotonic()
     label = mode or 'scenario'
@@ -553,6 +568,10 @@ def run(args):
     elif not math.isfinite(args.timeout) or args.timeout < 0:
         print(f'suspension bringup: error: --timeout: {args.timeout:g} is not a number of '
               'seconds >= 0', file=sys.stderr)
+        return 2
+    if args.realtime_priority is not None and not 1 <= args.realtime_priority <= 99:
+        print(f'suspension bringup: error: --realtime-priority: {args.realtime_priority} '
+              'is not a SCHED_FIFO priority (1-99)', file=sys.stderr)
         return 2
     if (args.domain_id is not None or os.environ.get('ROS_DOMAIN_ID')) and \
             not args.shared_domain:

@@ -36,7 +36,8 @@ import sys
 import time
 
 from active_suspension.contract import NODES, PACKAGE
-from active_suspension.nodes.executor import make_executor
+from active_suspension.nodes.executor import (
+    make_executor, realtime_priority, REALTIME_PRIORITY_VARIABLE, use_realtime_priority)
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.scenario import (
     load_scenario, looked_for, merge_keys, read_keys, ScenarioError, TABLES)
@@ -518,6 +519,29 @@ class WaitStopped(ExternalShutdownException):
     """A node stopped (SIGINT, SIGTERM) while it waited for a peer: what it waited for."""
 
 
+def scheduling(name):
+    """
+    Give this process the scheduling its environment asks for, before ``rclpy.init``.
+
+    :data:`~active_suspension.nodes.executor.REALTIME_PRIORITY_VARIABLE`: ``SCHED_FIFO`` at
+    that priority (see :func:`~active_suspension.nodes.executor.use_realtime_priority`),
+    logged by the logger ``name``.
+
+    Raises
+    ------
+    ValueError
+        The variable is not a priority.
+    OSError
+        The process may not have that priority.
+
+    """
+    priority = realtime_priority()
+    if priority is not None:
+        use_realtime_priority(priority)
+        rclpy.logging.get_logger(name).info(
+            f'realtime scheduling: SCHED_FIFO priority {priority} ({REALTIME_PRIORITY_VARIABLE})')
+
+
 def _stopping():
     return _STOP is not None and _STOP.requested
 
@@ -834,6 +858,12 @@ def run_node(node_class, args=None, node_name=None):
         sys.stdout.write(usage(node_name, _job(node_class)))
         return 0
     stop = _StopRequest()
+    try:
+        scheduling(node_name or getattr(node_class, '__name__', 'node'))
+    except (ValueError, OSError) as error:
+        rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
+            f'invalid environment, not starting: {error.args[-1]}')
+        return EXIT_PARAMETER_ERROR
     try:
         # after _StopRequest: rclpy's handlers wake its waits, then call ours
         init(args=args)

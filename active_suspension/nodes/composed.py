@@ -49,7 +49,7 @@ import traceback
 from active_suspension.contract import NODES
 from active_suspension.nodes.common import (
     _interrupt_after, _StopRequest, diagnostic_array, EXIT_PARAMETER_ERROR, help_requested,
-    init, rcl_reason, settle_memory, SPIN_PERIOD, TEARDOWN_TIMEOUT)
+    init, rcl_reason, scheduling, settle_memory, SPIN_PERIOD, TEARDOWN_TIMEOUT)
 from active_suspension.nodes.executor import LeanExecutor, make_executor
 from active_suspension.nodes.intra import IntraProcess
 from active_suspension.params import ParameterError
@@ -373,6 +373,11 @@ def run_nodes(classes, args=None):
     """
     stop = _StopRequest()
     logger = rclpy.logging.get_logger(LOGGER)
+    try:
+        scheduling(LOGGER)
+    except (ValueError, OSError) as error:
+        logger.error(f'invalid environment, not starting: {error.args[-1]}')
+        return EXIT_PARAMETER_ERROR
     try:
         init(args=args)
     except RuntimeError as error:   # rcl's RCLError: e.g. a params file it cannot read

@@ -39,6 +39,7 @@ rclpy's own executor instead (``lean``, the default, this one); any other value 
 import os
 import time
 
+from active_suspension.contract import REALTIME_PRIORITY_VARIABLE
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -269,3 +270,66 @@ def make_executor(environment=None, context=None):
         raise ValueError(f'{EXECUTOR_VARIABLE}={choice!r}: not one of {", ".join(EXECUTORS)}')
     kind = LeanExecutor if choice == 'lean' else SingleThreadedExecutor
     return kind(context=context)
+
+
+def realtime_priority(environment=None):
+    """
+    Return the ``SCHED_FIFO`` priority :data:`REALTIME_PRIORITY_VARIABLE` asks for, or None.
+
+    ``environment`` defaults to ``os.environ``.
+
+    Raises
+    ------
+    ValueError
+        Not an integer from 0 to 99.
+
+    """
+    environment = os.environ if environment is None else environment
+    text = environment.get(REALTIME_PRIORITY_VARIABLE, '').strip()
+    try:
+        priority = int(text or '0')
+    except ValueError:
+        priority = -1
+    if not 0 <= priority <= 99:
+        raise ValueError(f'{REALTIME_PRIORITY_VARIABLE}={text!r}: a SCHED_FIFO priority '
+                         'is an integer from 1 to 99 (0 or unset: normal scheduling)')
+    return priority or None
+
+
+def use_realtime_priority(priority):
+    """
+    Run this process with ``SCHED_FIFO`` at ``priority``: its threads, and those it starts.
+
+    As ros2_control's controller manager runs its loop (``thread_priority``): a thread of
+    the realtime policy runs before any thread of the normal one as soon as it is ready,
+    so a step's wake-up does not wait for another process's time slice (beside a busy
+    core, the normal policy starts a wake-up several milliseconds late now and then).
+    Called before ``rclpy.init``, so that the threads rclpy and DDS start inherit it. The
+    kernel still keeps 5 % of each second for the normal policy
+    (``/proc/sys/kernel/sched_rt_runtime_us``): a runaway loop cannot take a core for good.
+
+    Raises
+    ------
+    OSError
+        The process may not (it needs ``CAP_SYS_NICE`` or an ``rtprio`` limit, such as
+        ``ulimit -r 99`` or ``@realtime - rtprio 99`` in ``/etc/security/limits.conf``);
+        the message says so.
+
+    """
+    try:
+        # every thread there is (numpy's BLAS started its own on import); the threads
+        # started later inherit it from the thread that starts them
+        threads = [int(task) for task in os.listdir('/proc/self/task')]
+    except OSError:
+        threads = [0]
+    try:
+        for thread in threads:
+            try:
+                os.sched_setscheduler(thread, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:     # it ended
+                pass
+    except OSError as error:
+        raise OSError(error.errno, f'{REALTIME_PRIORITY_VARIABLE}={priority}: SCHED_FIFO '
+                      f'priority {priority} not allowed ({error.strerror}); it needs '
+                      'CAP_SYS_NICE or an rtprio limit (ulimit -r, '
+                      '/etc/security/limits.conf)') from None
