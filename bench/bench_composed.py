@@ -27,8 +27,14 @@ over ``--repeat`` rounds.
 steps without a fresh command, the largest lag behind the wall clock. ``--busy``: a process
 keeps one core busy (``while True: pass``) during every run.
 
+``--realtime-priority N``: this tree's graphs with the realtime scheduling policy
+(SCHED_FIFO at priority N, as ``bringup --realtime-priority`` runs them); the busy process
+and the baseline keep the normal policy. The baseline cannot run so: in realtime its
+estimator and controller poll without sleeping, and at the realtime policy two pollers
+took both cores from the plant for good (the normal policy's time slices let it step).
+
 ``python bench/bench_composed.py [--duration S] [--repeat N] [--baseline REV] [--realtime]
-[--busy] [--dds-composed]`` prints the table.
+[--busy] [--realtime-priority N] [--dds-composed]`` prints the table.
 
 """
 
@@ -36,6 +42,7 @@ import argparse
 import os
 from pathlib import Path
 import re
+import signal
 import statistics
 import subprocess
 import sys
@@ -43,6 +50,7 @@ import tempfile
 import time
 
 from active_suspension.cli.bringup import find_executable, Graph, node_commands
+from active_suspension.contract import REALTIME_PRIORITY_VARIABLE
 from active_suspension.nodes.composed import INTRA_PROCESS_VARIABLE
 from bench_graph import cpu_seconds, environment_with, lockstep_factor, median_range, scenario
 
@@ -64,14 +72,18 @@ def baseline_commands(commands, tree):
     return result
 
 
-def run(commands, environment, log_dir):
-    """Run a lockstep graph to its end; return (steps, plant wall [s], CPU of all [s])."""
+def run(commands, environment, log_dir, timeout):
+    """Run a graph to its end (within ``timeout`` [s]); return (steps, plant wall [s], CPU)."""
     log_dir.mkdir(parents=True, exist_ok=True)
     graph = Graph(commands, environment, log_dir)
     graph.start()
     cpu, start = {}, None
+    deadline = time.monotonic() + timeout
     try:
         while graph.processes[graph.plant].poll() is None:
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'{log_dir.name}: not finished within {timeout:g} s '
+                                   f'(logs: {log_dir})')
             connected = 'graph connected' in graph.output(graph.plant)
             for name, process in graph.processes.items():
                 try:
@@ -92,10 +104,21 @@ def run(commands, environment, log_dir):
 
 
 def realtime_counts(plant_log):
-    """Return (steps without a command, late steps, largest lag [ms]) of a realtime run."""
+    """
+    Return the counts of a realtime run's summary line.
+
+    ``(steps without a command, late steps, largest lag [ms], the step of the first
+    command, steps without a command for longer than command_timeout)``; the last two are
+    None for a plant that does not say them (the baseline's).
+
+    """
     found = re.search(r'(\d+) without a command, (\d+) late, \d+ resends, largest lag '
-                      r'([0-9.]+) ms', plant_log)
-    return int(found.group(1)), int(found.group(2)), float(found.group(3))
+                      r'([0-9.]+) ms(?:, the first command at step (\w+), (\d+) steps '
+                      r'without a command for longer than command_timeout)?', plant_log)
+    first = found.group(4)
+    return (int(found.group(1)), int(found.group(2)), float(found.group(3)),
+            int(first) if first and first.isdigit() else None,
+            int(found.group(5)) if found.group(5) else None)
 
 
 def main(argv=None):
@@ -107,15 +130,28 @@ def main(argv=None):
     parser.add_argument('--realtime', action='store_true', help='on the wall clock')
     parser.add_argument('--busy', action='store_true',
                         help='another process keeps one core busy during the runs')
+    parser.add_argument('--realtime-priority', type=int, default=None, metavar='N',
+                        help="run this tree's graphs with SCHED_FIFO priority N "
+                             f'({REALTIME_PRIORITY_VARIABLE}, as bringup '
+                             '--realtime-priority; the baseline as it was)')
+    parser.add_argument('--graphs', nargs='+', default=None, metavar='KIND',
+                        help='run only these graphs (baseline, separate, composed, '
+                             'composed-dds)')
     parser.add_argument('--dds-composed', action='store_true',
                         help='also the composed process with every message through DDS')
     args = parser.parse_args(argv)
+    # SIGTERM (a timeout around the bench) as an exit, so the graphs' processes are stopped
+    signal.signal(signal.SIGTERM, lambda number, frame: sys.exit(128 + number))
     assert find_executable('plant') and find_executable('composed'), \
         'install the package first (make venv)'
     mode = 'realtime' if args.realtime else 'lockstep'
     plant = ('command_timeout: 0.2', 'realtime_max_lag: 30.0') if args.realtime else ()
     names = ('baseline', 'separate', 'composed') + (('composed-dds',) if args.dds_composed
                                                     else ())
+    if args.graphs:
+        unknown = set(args.graphs) - set(names)
+        assert not unknown, f'--graphs: not among {", ".join(names)}: {", ".join(unknown)}'
+        names = tuple(name for name in names if name in args.graphs)
     results = {kind: [] for kind in names}
     busy = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if args.busy else None
     with tempfile.TemporaryDirectory() as directory:
@@ -135,21 +171,25 @@ def main(argv=None):
                 for kind in names:
                     commands, path = kinds[kind]
                     environment = environment_with('lean')
+                    if args.realtime_priority and path is None:
+                        environment[REALTIME_PRIORITY_VARIABLE] = str(args.realtime_priority)
                     environment[INTRA_PROCESS_VARIABLE] = 'off' if kind == 'composed-dds' \
                         else 'on'
                     if path is not None:
                         environment['PYTHONPATH'] = os.pathsep.join(
                             [str(path)] + [p for p in [environment.get('PYTHONPATH')] if p])
                     steps, wall, cpu, plant_log = run(commands, environment,
-                                                      directory / f'{kind}_{repeat}')
+                                                      directory / f'{kind}_{repeat}',
+                                                      60.0 + 10.0 * args.duration)
                     result = {'factor': steps / wall / 1000.0, 'cpu': 1000.0 * cpu / steps}
                     extra = ''
                     if args.realtime:
-                        stale, late, lag = realtime_counts(plant_log)
+                        stale, late, lag, first, timeouts = realtime_counts(plant_log)
                         result.update(late=100.0 * late / steps, stale=100.0 * stale / steps,
-                                      lag=lag)
+                                      lag=lag, first=first, timeouts=timeouts)
                         extra = (f', {late} late, {stale} without a command, largest lag '
-                                 f'{lag:.1f} ms')
+                                 f'{lag:.1f} ms, the first command at step {first}, '
+                                 f'{timeouts} without one for longer than command_timeout')
                     results[kind].append(result)
                     print(f'{kind} {repeat}: real-time factor {steps / wall / 1000.0:.2f}, '
                           f'{1000.0 * cpu / steps:.3f} ms CPU per step{extra}',
@@ -167,19 +207,24 @@ def main(argv=None):
           'step, start-up not counted:\n')
     if args.realtime:
         print('| graph | CPU per step [ms] | of the baseline | late steps [%] | steps '
-              'without a command [%] | largest lag [ms] |')
-        print('|---|---|---|---|---|---|')
+              'without a command [%] | largest lag [ms] | the first command at step | '
+              'steps without a command for longer than command_timeout |')
+        print('|---|---|---|---|---|---|---|---|')
     else:
         print('| graph | CPU per step [ms] | of the baseline | real-time factor |')
         print('|---|---|---|---|')
-    base = statistics.median(result['cpu'] for result in results['baseline'])
-    columns = (('late', '{:.1f}'), ('stale', '{:.1f}'), ('lag', '{:.0f}')) if args.realtime \
-        else (('factor', '{:.2f}'),)
+    base = statistics.median(result['cpu'] for result in results['baseline']) \
+        if results.get('baseline') else None
+    columns = (('late', '{:.1f}'), ('stale', '{:.1f}'), ('lag', '{:.0f}'), ('first', '{:.0f}'),
+               ('timeouts', '{:.0f}')) if args.realtime else (('factor', '{:.2f}'),)
     for kind, runs in results.items():
         cpu = [run['cpu'] for run in runs]
-        print(f'| {kind} | {median_range(cpu, "{:.3f}")} | {statistics.median(cpu) / base:.2f} | '
-              + ' | '.join(median_range([run[key] for run in runs], form)
-                           for key, form in columns) + ' |')
+        cells = []
+        for key, form in columns:
+            values = [run[key] for run in runs if run[key] is not None]
+            cells.append(median_range(values, form) if values else '-')
+        share = '-' if base is None else f'{statistics.median(cpu) / base:.2f}'
+        print(f'| {kind} | {median_range(cpu, "{:.3f}")} | {share} | ' + ' | '.join(cells) + ' |')
     return 0
 
 
