@@ -28,6 +28,8 @@
   <!-- suspension study: tqdm has a rosdep key; dask, distributed and pyarrow have none
        (install them with pip, requirements.txt pins them) -->
   <exec_depend>python3-tqdm</exec_depend>
+  <!-- the batched studies' compiled closed loop (without numba its numpy loop runs) -->
+  <exec_depend>python3-numba</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
