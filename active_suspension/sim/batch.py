@@ -24,6 +24,7 @@ from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
+from active_suspension.sim import batch_kernel
 from active_suspension.sim.batch_columns import iter_state_columns
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               law_order, StackedMatrix)
@@ -136,6 +137,7 @@ def simulate_batch(scenario, overrides, mode='active', keep_columns=True):
     plants = {}
     runs = [None] * len(overrides)
     groups = {}
+    _state.paths = []
     for index, point_overrides in enumerate(overrides):
         point = _point(scenario, index, point_overrides, plants)
         if point.plant.limits is not None or (
@@ -163,6 +165,22 @@ def simulate_batch(scenario, overrides, mode='active', keep_columns=True):
             if sum(array.nbytes for array in workspace.values()) > WORKSPACE_BYTES:
                 workspace.clear()
     return _dropped(runs, keep_columns)
+
+
+def loop_paths():
+    """
+    Return which closed loop each batch of this thread's last :func:`simulate_batch` took.
+
+    Returns
+    -------
+    list of (str, str or None)
+        Per batch in the order run, ``('compiled', None)`` (the numba kernel,
+        :mod:`~active_suspension.sim.batch_kernel`) or ``('numpy', reason)``
+        (:func:`~active_suspension.sim.batch_kernel.loop_path`'s reason); none for the
+        points that left the batch or a passive call.
+
+    """
+    return list(getattr(_state, 'paths', []))
 
 
 def _dropped(runs, keep_columns, first=0):
@@ -361,6 +379,11 @@ def _closed_loop(points, workspace):
 
     The sensors' reading of the road and their noise are summed a block of steps at a
     time, so they come in another order than ``run_closed_loop``'s (equal to rounding).
+    Each block's steps are the compiled kernel's
+    (:class:`~active_suspension.sim.batch_kernel.CompiledLoop`) where it covers the batch's
+    estimators and laws and is not switched off, else this function's numpy loop, the
+    reference (:func:`~active_suspension.sim.batch_kernel.loop_path`; :func:`loop_paths`
+    says which ran).
 
     Returns
     -------
@@ -398,23 +421,28 @@ def _closed_loop(points, workspace):
     generators = [np.random.default_rng(loops[p].seed) for p in range(count)]
     sensor_delay = BatchDelay([loop.sensor_steps for loop in loops], len(MEASUREMENTS),
                               AT_REST)
-    estimator = batch_estimator([
-        make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(), p.plant,
-                       np.asarray(loop.noise, float)) for p, loop in zip(points, loops)])
+    filters = [make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(),
+                              p.plant, np.asarray(loop.noise, float))
+               for p, loop in zip(points, loops)]
+    estimator = batch_estimator(filters)
     width = 10 + n
-    laws = BatchLaws([
-        make_law(loop.law, loop.controller, p.plant, loop.loop_steps, p.road_params['speed'])
-        for p, loop in zip(points, loops)], width)
-    if laws.linear:
-        # the laws commute with delays: the estimator's, the controller's and the
-        # actuators' delays one line of commands (the same numbers, steps later)
-        estimator_delay = None
-        command_delay = BatchDelay([loop.estimator_steps + loop.controller_steps
-                                    + loop.actuator_steps for loop in loops], 2)
-    else:
-        estimator_delay = BatchDelay([loop.estimator_steps for loop in loops], width)
-        command_delay = _Delays(BatchDelay([loop.controller_steps for loop in loops], 2),
-                                BatchDelay([loop.actuator_steps for loop in loops], 2))
+    law_objects = [make_law(loop.law, loop.controller, p.plant, loop.loop_steps,
+                            p.road_params['speed']) for p, loop in zip(points, loops)]
+    path, reason = batch_kernel.loop_path(filters, law_objects, width)
+    _state.paths = getattr(_state, 'paths', []) + [(path, reason)]
+    compiled = None
+    if path == 'numpy':
+        laws = BatchLaws(law_objects, width)
+        if laws.linear:
+            # the laws commute with delays: the estimator's, the controller's and the
+            # actuators' delays one line of commands (the same numbers, steps later)
+            estimator_delay = None
+            command_delay = BatchDelay([loop.estimator_steps + loop.controller_steps
+                                        + loop.actuator_steps for loop in loops], 2)
+        else:
+            estimator_delay = BatchDelay([loop.estimator_steps for loop in loops], width)
+            command_delay = _Delays(BatchDelay([loop.controller_steps for loop in loops], 2),
+                                    BatchDelay([loop.actuator_steps for loop in loops], 2))
     lag = np.array([0.0 if loop.bandwidth <= 0.0 else
                     np.exp(-2.0 * np.pi * loop.bandwidth * p.plant.dt)
                     for p, loop in zip(points, loops)])[:, None]
@@ -423,6 +451,9 @@ def _closed_loop(points, workspace):
     max_step = np.array([float(loop.max_rate) * p.plant.dt
                          for p, loop in zip(points, loops)])[:, None]
     low_force, low_step = -max_force, -max_step
+    if path == 'compiled':
+        compiled = batch_kernel.CompiledLoop(step, reading, estimator, law_objects, loops,
+                                             lag[:, 0], max_force[:, 0], max_step[:, 0])
     # time first: a step writes one contiguous block of every history; the buffers are
     # the workspace's, reused from batch to batch (a new page costs as much as its use)
     x_history = _buffer(workspace, 'x', (steps, count, n))
@@ -444,6 +475,12 @@ def _closed_loop(points, workspace):
             [np.zeros((1, count, m)), road_inputs[:stop - 1]])
         known = (H_now.rows(road_inputs[start:stop]) + H_prev.rows(before)
                  + draws[:stop - start] * noise + AT_REST)
+        if compiled is not None:
+            # the workspace's arrays whole (one compiled signature), the first points used
+            compiled.run(start, stop, known, workspace['forcing'], workspace['x'],
+                         workspace['force'], workspace['saturated'],
+                         workspace['rate_limited'])
+            continue
         for k in range(start, stop):
             x_history[k] = state
             sample = reading @ z

@@ -231,7 +231,7 @@ class BatchPreview:
 _ROAD_FORCE, _BODY_VELOCITY, _WHEEL_VELOCITY, _STATE = (0, 1), (4, 5), (6, 7), 10
 
 
-def _linear_gain(law, width):
+def linear_gain(law, width):
     """Return the gain ``G`` (2, width) with ``command = G v`` of a memoryless linear law."""
     gain = np.zeros((2, width))
     axles = np.arange(2)
@@ -261,7 +261,7 @@ class BatchLinear:
     SHARED = 16
 
     def __init__(self, laws, width):
-        gains = np.array([_linear_gain(law, width) for law in laws])
+        gains = np.array([linear_gain(law, width) for law in laws])
         distinct, which = np.unique(gains.reshape(len(laws), -1), axis=0, return_inverse=True)
         self._points = np.arange(len(laws))
         if len(distinct) <= self.SHARED:

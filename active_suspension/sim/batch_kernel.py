@@ -1,0 +1,343 @@
+# Copyright 2026 active_suspension maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The batch's closed loop compiled with numba: every point's steps of a block in one call.
+
+:class:`CompiledLoop` steps what ``batch._closed_loop``'s numpy loop steps (the sensors'
+reading ``reading @ z + known``, the sensor delay, the fused Kalman step of
+:class:`~active_suspension.sim.batch_laws.BatchKalman`, the law, the estimator's,
+controller's and actuator's delays as one line of commands, the actuator's lag, rate limit
+and saturation, its flags and the state step), point after point, each point's steps of a
+block of steps in turn (the points are independent). The same operations on the same
+numbers, the products summed in another order: equal to rounding (test_batch_kernel.py).
+
+It covers the batches whose estimators are all :class:`KalmanEstimator` (every registered
+method) and whose laws all have a form here (:func:`law_form`: counter force, skyhook,
+groundhook, passive, the LQR with and without the tracked lag, the preview law from the
+wheelbase); any other batch (a law subclass, another estimator) steps in numpy, which stays
+the reference. :func:`loop_path` says which loop a batch takes and why; the environment
+variable :data:`SWITCH` set to ``off`` forces numpy, and so does a numba that does not import.
+
+The kernel is compiled on its first use in a process (a few seconds) and cached
+(``cache=True``): numba's cache beside this file (``__pycache__``), or, where that directory
+is not writable (a read-only install), numba's own user-wide location (``NUMBA_CACHE_DIR``
+if set); where no location is writable, compiled without a cache (:func:`kernel`).
+
+"""
+
+import os
+
+from active_suspension.control.estimators import KalmanEstimator
+from active_suspension.control.laws import (CounterForce, Groundhook, Lqr, Passive, Preview,
+                                            Skyhook)
+from active_suspension.model.sensors import AT_REST
+from active_suspension.sim.batch_laws import linear_gain
+import numpy as np
+
+#: The environment variable that switches the compiled loop off: ``off`` (or ``0``,
+#: ``false``, ``no``) runs every batch's closed loop in numpy.
+SWITCH = 'ACTIVE_SUSPENSION_COMPILED'
+
+_OFF = ('off', '0', 'false', 'no')
+
+#: Entries of the estimate vector: the front's road force and road velocity (the preview).
+_ROAD_FORCE_FRONT, _ROAD_VELOCITY_FRONT, _STATE = 0, 8, 10
+
+_compiled = {}
+
+
+def kernel():
+    """
+    Return the compiled block step (numba's dispatcher), or None when numba does not import.
+
+    Compiled with ``cache=True``; where numba finds no writable cache location (it raises
+    RuntimeError at the decoration), without a cache (:data:`cached` says which).
+
+    """
+    if 'step' not in _compiled:
+        try:
+            import numba
+        except ImportError:
+            _compiled['step'], _compiled['cached'] = None, False
+        else:
+            try:
+                _compiled['step'] = numba.njit(cache=True)(_step_block)
+                _compiled['cached'] = True
+            except RuntimeError:
+                _compiled['step'] = numba.njit(_step_block)
+                _compiled['cached'] = False
+    return _compiled['step']
+
+
+def cached():
+    """Return whether the compiled kernel is cached on disk (False without numba)."""
+    kernel()
+    return _compiled['cached']
+
+
+def enabled():
+    """Return whether the compiled loop may run: :data:`SWITCH` is not ``off``."""
+    return os.environ.get(SWITCH, 'on').strip().lower() not in _OFF
+
+
+def law_form(law, width):
+    """
+    Return the kernel's form of ``law``, or None when it has none.
+
+    ``command = G v - K_F f + d * e``: ``G`` (2, width) on the estimate vector ``v``, the
+    tracked force ``f`` (the LQR's lag: ``f = a f + (1 - a) command`` after each command)
+    with ``K_F`` (2, 2), and the preview's earlier estimate ``e`` (entry ``entry`` of ``v``
+    ``steps`` steps ago) with weights ``d`` (2,). Returns ``(G, K_F, a or None, steps,
+    entry, d)``.
+
+    """
+    cls = type(law)
+    force_gain, lag, ahead, entry, weights = np.zeros((2, 2)), None, 0, 0, np.zeros(2)
+    if cls in (CounterForce, Skyhook, Groundhook, Passive) or cls is Lqr and law._lag is None:
+        gain = linear_gain(law, width)
+    elif cls is Lqr:
+        n = law._n
+        gain = np.zeros((2, width))
+        gain[:, _STATE + np.asarray(law._states)] = -law.K[:, :n]
+        force_gain, lag = np.array(law.K[:, n:], dtype=float), float(law._lag)
+    elif cls is Preview and not law.timed and (
+            law.feedback is None or type(law.feedback) is Skyhook):
+        ahead = law._front.steps
+        weights = np.array([0.0, -law.gain * law.rear_over_front])
+        if law.feedback is None:        # -gain [front, ratio * earlier front]
+            gain = np.zeros((2, width))
+            gain[0, _ROAD_FORCE_FRONT] = -law.gain
+            entry = _ROAD_FORCE_FRONT
+        else:                           # skyhook, the rear less gain b_rear v_road earlier
+            gain = linear_gain(law.feedback, width)
+            entry = _ROAD_VELOCITY_FRONT
+    else:
+        return None
+    return gain, force_gain, lag, int(ahead), entry, weights
+
+
+def loop_path(filters, laws, width):
+    """
+    Return which closed loop a batch of these estimators and laws takes, and why.
+
+    Returns
+    -------
+    path, reason : str, str or None
+        ``('compiled', None)``, or ``('numpy', reason)``: the switch is off, numba does
+        not import, an estimator or a law the kernel has no form of.
+
+    """
+    if not enabled():
+        return 'numpy', f'{SWITCH}={os.environ.get(SWITCH)}'
+    for f in filters:
+        if type(f) is not KalmanEstimator:
+            return 'numpy', f'estimator {type(f).__name__} has no compiled form'
+    for law in laws:
+        if law_form(law, width) is None:
+            return 'numpy', f'law {type(law).__name__} has no compiled form'
+    if kernel() is None:
+        return 'numpy', 'numba does not import'
+    return 'compiled', None
+
+
+def _distinct(stack, transposed=False):
+    """
+    Return the distinct matrices of ``stack`` (P, r, c) and each point's index into them.
+
+    ``transposed``: the matrices' transposes (c, r), C order (the kernel's products).
+
+    """
+    stack = np.asarray(stack, dtype=float)
+    distinct, which = np.unique(stack.reshape(len(stack), -1), axis=0, return_inverse=True)
+    distinct = distinct.reshape((-1,) + stack.shape[1:])
+    if transposed:
+        distinct = distinct.transpose(0, 2, 1)
+    return (np.ascontiguousarray(distinct),
+            np.ascontiguousarray(which.ravel(), dtype=np.int64))
+
+
+def _ring(steps, width, initial=0.0):
+    """Return delay lines of ``steps[p]`` samples (their buffers, ``max + 1`` deep)."""
+    steps = np.asarray(steps, dtype=np.int64)
+    ring = np.empty((len(steps), int(steps.max(initial=0)) + 1, width))
+    ring[:] = initial
+    return ring, steps
+
+
+class CompiledLoop:
+    """
+    The state of a batch's compiled closed loop, stepped a block of steps at a time.
+
+    Parameters
+    ----------
+    step, reading : StackedMatrix
+        The state step ``[A_d B_act]`` and the sensors' reading of ``z = [x; F]``.
+    estimator : BatchKalman
+        The points' fused Kalman steps.
+    laws : list
+        Each point's law (every one with a :func:`law_form`).
+    loops : list of LoopConfig
+        Each point's delays.
+    lag, max_force, max_step : ndarray, shape (P,)
+        The actuators' lag factor, force and step limits.
+
+    """
+
+    def __init__(self, step, reading, estimator, laws, loops, lag, max_force, max_step):
+        count = len(laws)
+        self._n = step.stack.shape[1]
+        self._step, self._step_of = _distinct(step.stack, transposed=True)
+        self._reading, self._reading_of = _distinct(reading.stack, transposed=True)
+        # the first step's and the steady step's matrices, one index for both
+        both, self._filter_of = _distinct(np.concatenate(
+            [estimator._first.stack, estimator._steady.stack], axis=1), transposed=True)
+        rows = estimator._first.stack.shape[1]
+        self._first = np.ascontiguousarray(both[:, :, :rows])
+        self._steady = np.ascontiguousarray(both[:, :, rows:])
+        self._xi = np.zeros((count, estimator._n + 2))
+        self._z = np.zeros((count, self._n + 2))
+        measurements = self._reading.shape[2]
+        self._sensor, self._sensor_steps = _ring([loop.sensor_steps for loop in loops],
+                                                 measurements, AT_REST)
+        width = 10 + estimator._n
+        forms = [law_form(law, width) for law in laws]
+        self._gain, self._gain_of = _distinct([form[0] for form in forms])
+        self._force_gain = np.array([form[1] for form in forms])
+        self._tracked = np.array([form[2] is not None for form in forms])
+        self._law_lag = np.array([0.0 if form[2] is None else form[2] for form in forms])
+        self._tracked_force = np.zeros((count, 2))
+        self._ahead, self._ahead_steps = _ring([form[3] for form in forms], 1)
+        self._ahead_entry = np.array([form[4] for form in forms], dtype=np.int64)
+        self._ahead_weight = np.array([form[5] for form in forms])
+        # the laws commute with delays: the estimator's, the controller's and the
+        # actuators' one line of commands (as the numpy loop's, BatchLaws.linear)
+        self._command, self._command_steps = _ring(
+            [loop.estimator_steps + loop.controller_steps + loop.actuator_steps
+             for loop in loops], 2)
+        self._lag = np.ascontiguousarray(lag, dtype=float)
+        self._follow = 1.0 - self._lag
+        self._max_force = np.ascontiguousarray(max_force, dtype=float)
+        self._max_step = np.ascontiguousarray(max_step, dtype=float)
+        self._at_rest = np.asarray(AT_REST, dtype=float)
+
+    def run(self, start, stop, known, forcing, x_history, forces, saturated, rate_limited):
+        """
+        Step every point over steps ``start`` to ``stop`` (the next block).
+
+        ``known`` (stop - start, P, measurements): what the sensors read of the road and
+        their noise; ``forcing`` (T, >= P, n): the road's part of each step; the
+        histories (T, >= P, ...) are written at those steps for the first P points.
+
+        """
+        kernel()(start, stop, np.ascontiguousarray(known), self._z, self._xi,
+                 self._step, self._step_of, self._reading, self._reading_of,
+                 self._first, self._steady, self._filter_of, self._at_rest,
+                 self._sensor, self._sensor_steps,
+                 self._gain, self._gain_of, self._force_gain, self._tracked,
+                 self._law_lag, self._tracked_force,
+                 self._ahead, self._ahead_steps, self._ahead_entry, self._ahead_weight,
+                 self._command, self._command_steps,
+                 self._lag, self._follow, self._max_step, self._max_force,
+                 forcing, x_history, forces, saturated, rate_limited)
+
+
+def _step_block(start, stop, known, z, xi, step, step_of, reading, reading_of,
+                first, steady, filter_of, at_rest, sensor, sensor_steps,
+                gain, gain_of, force_gain, tracked, law_lag, tracked_force,
+                ahead, ahead_steps, ahead_entry, ahead_weight, command_line, command_steps,
+                lag, follow, max_step, max_force, forcing, x_history, forces, saturated,
+                rate_limited):
+    """
+    Step the points' closed loops over ``start`` to ``stop`` (compiled by :func:`kernel`).
+
+    The matrices come transposed (``M.T``, C order): a product ``M v`` is summed a column
+    at a time, ``out += v[j] M[:, j]``, every entry's sum in the order of ``j`` as a dot
+    product's, and the entries independent, so the compiler vectorises them (a dot
+    product's one chain of additions it may not reorder without fastmath).
+
+    """
+    count = z.shape[0]
+    width, n = step.shape[1], step.shape[2]
+    measurements = reading.shape[2]
+    inputs, rows = first.shape[1], first.shape[2]
+    inner = xi.shape[1]
+    entries = gain.shape[2]
+    sample = np.empty(measurements)
+    q = np.empty(inputs)
+    out = np.empty(rows)
+    command = np.empty(2)
+    advanced = np.empty(n)
+    for k in range(start, stop):
+        for p in range(count):
+            state_step = step[step_of[p]]
+            sensors = reading[reading_of[p]]
+            law = gain[gain_of[p]]
+            sensor_length = sensor_steps[p] + 1
+            ahead_length = ahead_steps[p] + 1
+            command_length = command_steps[p] + 1
+            for i in range(n):
+                x_history[k, p, i] = z[p, i]
+            # the sensors read [x[k]; F[k-1]], the road and noise known; the sensor delay
+            sample[:] = 0.0
+            for j in range(width):
+                value = z[p, j]
+                for i in range(measurements):
+                    sample[i] += sensors[j, i] * value
+            slot = k % sensor_length
+            for i in range(measurements):
+                sensor[p, slot, i] = sample[i] + known[k - start, p, i]
+            slot = (k + 1) % sensor_length          # the sample of sensor_steps ago
+            # the Kalman step: [v_head; xi'] = [M_xi M_y] [xi; y - AT_REST]
+            for i in range(inner):
+                q[i] = xi[p, i]
+            for i in range(measurements):
+                q[inner + i] = sensor[p, slot, i] - at_rest[i]
+            fused = first[filter_of[p]] if k == 0 else steady[filter_of[p]]
+            out[:] = 0.0
+            for j in range(inputs):
+                value = q[j]
+                for i in range(rows):
+                    out[i] += fused[j, i] * value
+            for i in range(inner):
+                xi[p, i] = out[10 + i]
+            # the law on v = out[:entries]
+            slot = k % ahead_length
+            ahead[p, slot, 0] = out[ahead_entry[p]]
+            earlier = ahead[p, (k + 1) % ahead_length, 0]
+            front, rear = 0.0, 0.0
+            for j in range(entries):
+                front += law[0, j] * out[j]
+                rear += law[1, j] * out[j]
+            command[0], command[1] = front, rear
+            for i in range(2):
+                command[i] = (command[i] - (force_gain[p, i, 0] * tracked_force[p, 0]
+                                            + force_gain[p, i, 1] * tracked_force[p, 1])
+                              + ahead_weight[p, i] * earlier)
+            if tracked[p]:
+                for i in range(2):
+                    tracked_force[p, i] = (law_lag[p] * tracked_force[p, i]
+                                           + (1.0 - law_lag[p]) * command[i])
+            # the commands' delay line, then the actuator: lag, rate limit, saturation
+            slot = k % command_length
+            command_line[p, slot, 0] = command[0]
+            command_line[p, slot, 1] = command[1]
+            slot = (k + 1) % command_length
+            for i in range(2):
+                force = z[p, n + i]
+                wanted = lag[p] * force + follow[p] * command_line[p, slot, i] - force
+                change = min(max(wanted, -max_step[p]), max_step[p])
+                unlimited = force + change
+                force = min(max(unlimited, -max_force[p]), max_force[p])
+                rate_limited[k, p, i] = change != wanted
+                saturated[k, p, i] = force != unlimited
+                forces[k, p, i] = force
+                z[p, n + i] = force
+            # x[k+1] = [A_d B_act] [x[k]; F[k]] + the road's forcing
+            for i in range(n):
+                advanced[i] = forcing[k, p, i]
+            for j in range(width):
+                value = z[p, j]
+                for i in range(n):
+                    advanced[i] += state_step[j, i] * value
+            for i in range(n):
+                z[p, i] = advanced[i]
