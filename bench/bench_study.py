@@ -10,12 +10,15 @@ sensor seed each. The same run times
 * ``simulate_batch`` over ``--points`` points in one call (it batches them itself), the
   runs keeping their summaries (the study's table) and only the looped points their
   columns (``keep_columns``, for the check below), as a study without time series; with
-  ``--keep-runs``, every run its columns (4.5 MB a point in memory);
+  ``--keep-runs``, every run its columns (4.5 MB a point in memory); once for each of
+  ``--paths``: the batch's closed loop compiled (numba, ``sim/batch_kernel.py``; its
+  compilation or cache load done before, by a short batch, and timed on its own line) and
+  in numpy (``ACTIVE_SUSPENSION_COMPILED=off``), each checked to have run that loop;
 * a loop of ``simulate()`` over the first ``--loop-points`` of those points, scaled to
   ``--points`` (said so in the table);
 
-and checks that the looped points equal their batched runs (largest column difference
-relative to the column's peak). Wall and CPU time; per point, throughput in points and
+and checks that the looped points equal their batched runs of each path (largest column
+difference relative to the column's peak). Wall and CPU time; per point, throughput in points and
 scenario-steps per second, and the ratio loop / batch of CPU time (``process_time``: on a
 machine shared with other work, wall time counts theirs too), on one process. With
 ``--dask-points N``, also N such points as a study on a local Dask cluster (the study runner,
@@ -25,7 +28,7 @@ a temporary study directory), its wall time from the cluster's start to the last
 written.
 
 Run: ``.venv/bin/python bench/bench_study.py [--points 1000] [--loop-points 20]
-[--keep-runs] [--dask-points 10000]``.
+[--keep-runs] [--paths compiled,numpy] [--dask-points 10000]``.
 
 """
 
@@ -41,7 +44,8 @@ for _name in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
     os.environ.setdefault(_name, '1')
 
 from active_suspension.scenario import load_scenario  # noqa: E402 (after the thread settings)
-from active_suspension.sim.batch import simulate_batch  # noqa: E402 (after the thread settings)
+from active_suspension.sim import batch_kernel  # noqa: E402 (after the thread settings)
+from active_suspension.sim.batch import loop_paths, simulate_batch  # noqa: E402 (the same)
 from active_suspension.sim.offline import simulate  # noqa: E402 (after the thread settings)
 import numpy as np  # noqa: E402 (after the thread settings)
 
@@ -117,6 +121,8 @@ def main(argv=None):
     parser.add_argument('--laws', default=','.join(LAWS))
     parser.add_argument('--keep-runs', action='store_true',
                         help='every batched run keeps its columns')
+    parser.add_argument('--paths', default='compiled,numpy',
+                        help="the batch's closed loops timed: compiled, numpy or both")
     parser.add_argument('--dask-points', type=int, default=0)
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--dask-batch', type=int, default=0,
@@ -129,20 +135,33 @@ def main(argv=None):
     simulate(scenario, 'active', study[0])          # warm-up: imports, filter gain cache
     looped = min(args.loop_points, args.points)
     keep = True if args.keep_runs else range(looped)
-    batched, batch_wall, batch_cpu = timed(
-        lambda: simulate_batch(scenario, study, keep_columns=keep))
     how = 'every run its columns' if args.keep_runs else 'summaries, the looped columns'
+    paths = args.paths.split(',')
+    batches = {}
+    if 'compiled' in paths:         # the kernel's compilation (or cache load), on its own
+        os.environ[batch_kernel.SWITCH] = 'on'
+        _, warm_wall, warm_cpu = timed(lambda: simulate_batch(scenario, points(
+            1, ('skyhook',), 0.01), keep_columns=False))
+        print(f'compiled kernel ready (compiled or loaded from its cache, cached='
+              f'{batch_kernel.cached()}): {warm_wall:.2f} s wall, {warm_cpu:.2f} s CPU')
+    for path in paths:
+        os.environ[batch_kernel.SWITCH] = 'on' if path == 'compiled' else 'off'
+        batches[path] = timed(lambda: simulate_batch(scenario, study, keep_columns=keep))
+        taken = {taken for taken, _ in loop_paths()}
+        assert taken == {path}, f'asked for the {path} loop, ran {taken}'
     references, loop_wall, loop_cpu = timed(
         lambda: [simulate(scenario, 'active', point) for point in study[:looped]])
     scale = args.points / looped
-    worst = max(largest_difference(run, reference)
-                for run, reference in zip(batched, references))
     rows = [
         (f'loop of simulate() ({looped} points, scaled to {args.points})',
          loop_wall * scale, loop_cpu * scale, args.points),
-        (f'simulate_batch ({args.points} points, {how})', batch_wall, batch_cpu,
-         args.points),
     ]
+    worst = {}
+    for path, (batched, batch_wall, batch_cpu) in batches.items():
+        worst[path] = max(largest_difference(run, reference)
+                          for run, reference in zip(batched, references))
+        rows.append((f'simulate_batch, {path} loop ({args.points} points, {how})',
+                     batch_wall, batch_cpu, args.points))
     if args.dask_points:
         seconds, batches = dask_study(scenario, args.dask_points, tuple(args.laws.split(',')),
                                       args.duration, args.workers, args.dask_batch or None)
@@ -163,8 +182,9 @@ def main(argv=None):
         print(f'| {name} | {wall:.1f} | {"-" if cpu is None else f"{cpu:.1f}"} | '
               f'{1e3 * seconds / count:.1f} | {count / seconds:.1f} | '
               f'{count * steps / seconds:.3g} | {loop_per_point * count / seconds:.1f} |')
-    print(f'largest column difference batch / simulate over the looped points: {worst:.1e} '
-          'of the column peak')
+    for path, difference in worst.items():
+        print(f'largest column difference batch ({path} loop) / simulate over the looped '
+              f'points: {difference:.1e} of the column peak')
 
 
 if __name__ == '__main__':
