@@ -17,8 +17,9 @@ import sys
 import threading
 from typing import Any, Dict
 
-from active_suspension.control.estimators import make_estimator
-from active_suspension.control.laws import make_law
+from active_suspension.control.estimators import KalmanEstimator, make_estimator
+from active_suspension.control.laws import (CounterForce, Groundhook, Lqr, make_law, Passive,
+                                            Preview, Skyhook)
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.control.preview import uses_perception
 from active_suspension.model.plant import VehiclePlant
@@ -362,6 +363,33 @@ def _buffer(workspace, name, shape, dtype=float):
     return found[:, :shape[1]]
 
 
+#: Laws whose objects points of the same parameters may share in a batch: the batched
+#: forms and the kernel read their constants and copy their initial state (a law stepped
+#: point by point, :class:`~active_suspension.sim.batch_laws.ScalarLaws`, has its own).
+SHARED_LAWS = (CounterForce, Skyhook, Groundhook, Passive, Lqr, Preview)
+
+
+def _shared(points, make, shareable):
+    """
+    Return an object per point, one per distinct key where every object is ``shareable``.
+
+    ``make(point, loop)`` returns the point's key and a function making its object. The
+    estimators and laws of equal parameters are then made once a batch (the Kalman gains
+    and LQR designs: 3-4 ms a point); a batch with any object that is not shareable (one
+    stepped point by point, whose state is its own) has one object per point.
+
+    """
+    made, objects = {}, []
+    for point in points:
+        key, build = make(point, point.loop)
+        if key not in made:
+            made[key] = build()
+        objects.append(made[key])
+    if all(shareable(item) for item in made.values()):
+        return objects
+    return [make(point, point.loop)[1]() for point in points]
+
+
 class _Delays:
     """Two delay lines one after the other."""
 
@@ -421,13 +449,19 @@ def _closed_loop(points, workspace):
     generators = [np.random.default_rng(loops[p].seed) for p in range(count)]
     sensor_delay = BatchDelay([loop.sensor_steps for loop in loops], len(MEASUREMENTS),
                               AT_REST)
-    filters = [make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(),
-                              p.plant, np.asarray(loop.noise, float))
-               for p, loop in zip(points, loops)]
+    filters = _shared(points, lambda p, loop: (
+        (loop.method, repr(sorted((loop.estimator or {}).items())), id(p.plant), loop.noise),
+        lambda: make_estimator(loop.method, loop.estimator or ESTIMATOR_PARAMS.defaults(),
+                               p.plant, np.asarray(loop.noise, float))),
+        lambda f: type(f) is KalmanEstimator)
     estimator = batch_estimator(filters)
     width = 10 + n
-    law_objects = [make_law(loop.law, loop.controller, p.plant, loop.loop_steps,
-                            p.road_params['speed']) for p, loop in zip(points, loops)]
+    law_objects = _shared(points, lambda p, loop: (
+        (loop.law, repr(sorted(loop.controller.items())), id(p.plant), loop.loop_steps,
+         p.road_params['speed']),
+        lambda: make_law(loop.law, loop.controller, p.plant, loop.loop_steps,
+                         p.road_params['speed'])),
+        lambda law: type(law) in SHARED_LAWS)
     path, reason = batch_kernel.loop_path(filters, law_objects, width)
     _state.paths = getattr(_state, 'paths', []) + [(path, reason)]
     compiled = None
