@@ -13,7 +13,9 @@ sensor seed each. The same run times
   ``--keep-runs``, every run its columns (4.5 MB a point in memory); once for each of
   ``--paths``: the batch's closed loop compiled (numba, ``sim/batch_kernel.py``; its
   compilation or cache load done before, by a short batch, and timed on its own line) and
-  in numpy (``ACTIVE_SUSPENSION_COMPILED=off``), each checked to have run that loop;
+  in numpy (``ACTIVE_SUSPENSION_COMPILED=off``), each checked to have run that loop, after
+  a batch of the largest size has made the thread's workspace (timed on its own line);
+  ``--rounds N``: the paths timed in turn N times, the table's rows their means;
 * a loop of ``simulate()`` over the first ``--loop-points`` of those points, scaled to
   ``--points`` (said so in the table);
 
@@ -28,7 +30,7 @@ a temporary study directory), its wall time from the cluster's start to the last
 written.
 
 Run: ``.venv/bin/python bench/bench_study.py [--points 1000] [--loop-points 20]
-[--keep-runs] [--paths compiled,numpy] [--dask-points 10000]``.
+[--keep-runs] [--paths compiled,numpy] [--rounds 1] [--dask-points 10000]``.
 
 """
 
@@ -45,7 +47,8 @@ for _name in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
 
 from active_suspension.scenario import load_scenario  # noqa: E402 (after the thread settings)
 from active_suspension.sim import batch_kernel  # noqa: E402 (after the thread settings)
-from active_suspension.sim.batch import loop_paths, simulate_batch  # noqa: E402 (the same)
+from active_suspension.sim.batch import (BATCH_POINTS, loop_paths,  # noqa: E402 (the same)
+                                         simulate_batch)
 from active_suspension.sim.offline import simulate  # noqa: E402 (after the thread settings)
 import numpy as np  # noqa: E402 (after the thread settings)
 
@@ -123,6 +126,8 @@ def main(argv=None):
                         help='every batched run keeps its columns')
     parser.add_argument('--paths', default='compiled,numpy',
                         help="the batch's closed loops timed: compiled, numpy or both")
+    parser.add_argument('--rounds', type=int, default=1,
+                        help='times each path is timed, in turn (the table: their means)')
     parser.add_argument('--dask-points', type=int, default=0)
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--dask-batch', type=int, default=0,
@@ -144,11 +149,23 @@ def main(argv=None):
             1, ('skyhook',), 0.01), keep_columns=False))
         print(f'compiled kernel ready (compiled or loaded from its cache, cached='
               f'{batch_kernel.cached()}): {warm_wall:.2f} s wall, {warm_cpu:.2f} s CPU')
-    for path in paths:
-        os.environ[batch_kernel.SWITCH] = 'on' if path == 'compiled' else 'off'
-        batches[path] = timed(lambda: simulate_batch(scenario, study, keep_columns=keep))
-        taken = {taken for taken, _ in loop_paths()}
-        assert taken == {path}, f'asked for the {path} loop, ran {taken}'
+    # the thread's workspace (the closed loop's histories) made before either path is
+    # timed, by a batch of the largest size: the first path timed would otherwise pay its
+    # new pages and the second not
+    _, warm_wall, warm_cpu = timed(lambda: simulate_batch(scenario, study[:BATCH_POINTS],
+                                                          keep_columns=False))
+    print(f'workspace made by a batch of {min(BATCH_POINTS, len(study))} points: '
+          f'{warm_wall:.1f} s wall, {warm_cpu:.1f} s CPU')
+    rounds = {path: [] for path in paths}
+    for _ in range(args.rounds):        # the paths in turn, round after round
+        for path in paths:
+            os.environ[batch_kernel.SWITCH] = 'on' if path == 'compiled' else 'off'
+            batches[path] = timed(lambda: simulate_batch(scenario, study, keep_columns=keep))
+            taken = {taken for taken, _ in loop_paths()}
+            assert taken == {path}, f'asked for the {path} loop, ran {taken}'
+            rounds[path].append(batches[path][1:])
+    for path, times in rounds.items():      # the table's row: the rounds' means
+        batches[path] = (batches[path][0],) + tuple(float(np.mean(t)) for t in zip(*times))
     references, loop_wall, loop_cpu = timed(
         lambda: [simulate(scenario, 'active', point) for point in study[:looped]])
     scale = args.points / looped
@@ -182,6 +199,9 @@ def main(argv=None):
         print(f'| {name} | {wall:.1f} | {"-" if cpu is None else f"{cpu:.1f}"} | '
               f'{1e3 * seconds / count:.1f} | {count / seconds:.1f} | '
               f'{count * steps / seconds:.3g} | {loop_per_point * count / seconds:.1f} |')
+    for path, times in rounds.items():
+        per_point = ', '.join(f'{1e3 * cpu / args.points:.1f}' for _, cpu in times)
+        print(f'{path} loop, CPU time a point in each round [ms]: {per_point}')
     for path, difference in worst.items():
         print(f'largest column difference batch ({path} loop) / simulate over the looped '
               f'points: {difference:.1e} of the column peak')
