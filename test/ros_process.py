@@ -49,6 +49,14 @@ _domain_counter = itertools.count()
 DOMAINS = 100
 
 
+#: The ``suspension bringup`` option for a graph on a domain of :func:`private_domain_id`
+#: (no other graph there): ``--shared-domain`` skips bringup's look for another graph on
+#: the domain, a process of its own that waits 3 s for discovery (4-5 s a bringup, the
+#: look that test_graph_domain.py tests). A test's private domain has no other graph: the
+#: tests check that every process on it is gone at their end (processes_on_domain).
+ON_PRIVATE_DOMAIN = '--shared-domain'
+
+
 def private_domain_id():
     """
     Return a ROS domain id in 1..100 for one test.

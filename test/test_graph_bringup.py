@@ -25,7 +25,8 @@ from active_suspension.sim.offline import simulate
 import numpy as np
 import pytest
 from ros_process import (
-    lines_over_time, private_domain_id, processes_on_domain, scenario_copy, wait_for)
+    lines_over_time, ON_PRIVATE_DOMAIN, private_domain_id, processes_on_domain, scenario_copy,
+    wait_for)
 
 pytestmark = pytest.mark.slow
 
@@ -57,7 +58,8 @@ def test_bringup_runs_both_modes_to_the_end_and_stops_every_process(tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'paper.yaml')
     domain_id = 100 + private_domain_id()
     result = bringup(scenario, '--mode', 'both', '--duration', 1.0, '--domain-id', domain_id,
-                     '--log-dir', tmp_path / 'logs', '--summary', tmp_path / 'summary.json')
+                     ON_PRIVATE_DOMAIN, '--log-dir', tmp_path / 'logs',
+                     '--summary', tmp_path / 'summary.json')
     assert result.returncode == 0, result.stdout + result.stderr
     assert 'active peak |z| smaller by' in result.stdout
     assert processes_on_domain(domain_id) == []
@@ -77,7 +79,8 @@ def test_a_node_that_fails_fails_bringup_with_its_output(tmp_path):
     scenario = scenario_copy(PAPER, tmp_path / 'bad.yaml',
                              {'bump_estimator': {'processing_delay': 0.0005}})
     domain_id = 100 + private_domain_id()
-    result = bringup(scenario, '--domain-id', domain_id, '--log-dir', tmp_path / 'logs')
+    result = bringup(scenario, '--domain-id', domain_id, ON_PRIVATE_DOMAIN,
+                     '--log-dir', tmp_path / 'logs')
     assert result.returncode != 0
     # the estimator refuses its delay, and so does the controller, which reads it for the
     # loop delay: whichever of the two stops first is the one bringup names
@@ -91,8 +94,9 @@ def test_ctrl_c_stops_every_process(tmp_path):
     domain_id = 100 + private_domain_id()
     process = subprocess.Popen(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
-         '--log-dir', str(tmp_path / 'logs'), '--record', str(tmp_path / 'bag'),
-         '--summary', str(tmp_path / 'summary.json')], stdout=subprocess.PIPE,
+         ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs'), '--record',
+         str(tmp_path / 'bag'), '--summary', str(tmp_path / 'summary.json')],
+        stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
     try:
         plant_log = tmp_path / 'logs' / 'plant.log'
@@ -122,7 +126,7 @@ def test_bringup_shows_progress_at_least_every_10_s(tmp_path):
     domain_id = 100 + private_domain_id()
     lines, code = lines_over_time(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '4', '--domain-id', str(domain_id),
-         '--log-dir', str(tmp_path / 'logs')], RUN_TIMEOUT)
+         ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs')], RUN_TIMEOUT)
     assert code == 0, lines
     times = [t for t, _, _ in lines]
     gaps = np.diff(times)
@@ -141,7 +145,7 @@ def test_a_killed_bringup_takes_its_nodes_with_it(tmp_path):
     domain_id = 100 + private_domain_id()
     process = subprocess.Popen(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
-         '--log-dir', str(tmp_path / 'logs')], stdout=subprocess.DEVNULL,
+         ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs')], stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
     try:
         plant_log = tmp_path / 'logs' / 'plant.log'
