@@ -27,7 +27,8 @@ import sys
 
 from active_suspension.contract import GRAPH
 import pytest
-from ros_process import child_pid, private_domain_id, process_sockets, rtps_ports, wait_for
+from ros_process import (
+    child_pid, ON_PRIVATE_DOMAIN, private_domain_id, process_sockets, rtps_ports, wait_for)
 
 pytestmark = pytest.mark.slow
 
@@ -58,7 +59,7 @@ def test_bringup_graph_is_private_and_binds_only_what_dds_needs(tmp_path):
     domain_id = 100 + private_domain_id()
     process = subprocess.Popen(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
-         '--log-dir', str(tmp_path / 'logs'), '--timeout', '50'],
+         ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs'), '--timeout', '50'],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
     try:
         plant_log = tmp_path / 'logs' / 'plant.log'

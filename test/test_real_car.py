@@ -40,7 +40,8 @@ import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
-from ros_process import private_domain_id, scenario_copy, TopicRecorder, wait_for
+from ros_process import (
+    ON_PRIVATE_DOMAIN, private_domain_id, scenario_copy, TopicRecorder, wait_for)
 from rosbags.rosbag2 import Reader
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import Imu, JointState
@@ -191,7 +192,8 @@ def test_a_recorded_run_replayed_into_estimator_and_controller_without_a_plant(
     bag = tmp_path / 'bag'
     result = subprocess.run(
         [str(SUSPENSION), 'bringup', str(original), '--mode', 'active', '--domain-id',
-         str(private_domain_id()), '--record', str(bag), '--log-dir', str(tmp_path / 'logs')],
+         str(private_domain_id()), ON_PRIVATE_DOMAIN, '--record', str(bag),
+         '--log-dir', str(tmp_path / 'logs')],
         capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
     recorded = _bag_messages(bag / 'active' if (bag / 'active').exists() else bag)
