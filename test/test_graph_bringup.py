@@ -67,7 +67,17 @@ def test_bringup_runs_both_modes_to_the_end_and_stops_every_process(tmp_path):
     short = scenario_copy(PAPER, tmp_path / 'paper_1s.yaml',
                           {'suspension_plant': {'duration': 1.0}})
     for mode in ('passive', 'active'):
-        assert set(summary[mode]['exit_codes'].values()) == {0}, summary[mode]
+        codes = summary[mode]['exit_codes']
+        # the plant ends the run (0); bringup stops the others with SIGINT: 0, or -2 when a
+        # node's teardown outlived its bound (run_node's TEARDOWN_TIMEOUT: Fast DDS can wait
+        # for ever destroying a participant while the graph's others leave; the kernel then
+        # ends it as Ctrl-C does; seen once under load 8), a stop bringup counts as clean.
+        # A KeyboardInterrupt that escaped a node ends it with -2 as well, with a traceback.
+        assert codes.pop('plant') == 0, summary[mode]
+        assert set(codes.values()) <= {0, -signal.SIGINT}, summary[mode]
+        for name, code in codes.items():
+            log = (tmp_path / 'logs' / mode / f'{name}.log').read_text()
+            assert 'Traceback' not in log, (name, code, log)
         offline = simulate(short, mode).summary['peak_abs']
         peaks = summary[mode]['peak_abs_displacement']
         for point in ('front', 'center', 'rear'):
