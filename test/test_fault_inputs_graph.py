@@ -246,6 +246,23 @@ def realtime_step_scenario(tmp_path, name):
         'bump_estimator': STALE_PARAMETERS, 'suspension_controller': STALE_PARAMETERS})
 
 
+def peer_asks(estimator):
+    """
+    Say how the estimator's read of the plant's parameters went, from its output.
+
+    common.fetch_parameters logs ``waiting for`` while the plant's service is not seen,
+    and ``asking again`` each time a get_parameters request went unanswered for its log
+    period (it then asks with a new client); the estimator logs ``active`` once configured.
+
+    """
+    output = estimator.output
+    waits, asks = output.count('waiting for suspension_plant'), output.count('asking again')
+    state = 'configured and active' if '] [bump_estimator]: active' in output else \
+        'not configured yet'
+    return (f'estimator pid {estimator.pid} {state}: {waits} waits for the service of the '
+            f'plant, {asks} unanswered get_parameters requests')
+
+
 @pytest.mark.realtime
 def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, tmp_path):
     scenario = realtime_step_scenario(tmp_path, 'realtime_step.yaml')
@@ -285,10 +302,16 @@ def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, t
         after = len(diagnostics.snapshot())
         start = time.monotonic()
         action()
-        back = wait_for(lambda: commands.first(start, is_law), 40.0)
+        plant = processes['plant']
+        back = wait_for(lambda: commands.first(start, is_law) or not plant.running, 40.0)
+        # a plant that fell realtime_max_lag behind the wall clock ended its run: the machine
+        # is too slow for this realtime graph (not a fault of the nodes under test)
+        assert plant.running, (label, 'the plant stopped', plant.output[-3000:])
+        print(f'{label}: {peer_asks(processes["estimator"])}')
         if not back:        # every node's whole output (an assertion message is cut short)
             print(f'{label}: no law command within 40 s\n{describe_all(processes)}')
-        assert back, (label, commands.since(start)[-5:], describe_all(processes))
+        assert back, (label, peer_asks(processes['estimator']), commands.since(start)[-5:],
+                      describe_all(processes))
         seen, status = wait_status(diagnostics, controller, ok, 20.0, after)
         assert seen, (label, status)
         timings[label] = (seen - start, back - start)
