@@ -17,6 +17,7 @@ import signal
 import subprocess
 import sys
 import time
+from types import SimpleNamespace
 
 from active_suspension.cli.bringup import node_commands, PEAK_LOG
 from active_suspension.contract import PROGRESS_PERIOD
@@ -54,17 +55,33 @@ def test_commands_are_ros2_run_commands(tmp_path):
     assert commands['controller'][4:] == ['-p', 'use_sim_time:=true', '-p', 'active:=false']
 
 
-def test_bringup_runs_both_modes_to_the_end_and_stops_every_process(tmp_path):
-    scenario = scenario_copy(PAPER, tmp_path / 'paper.yaml')
+@pytest.fixture(scope='module')
+def both_modes(tmp_path_factory):
+    """
+    Run ``bringup --mode both`` (1 s each) once, under a pseudo-terminal as a person runs it.
+
+    Returns its directory, lines (see :func:`lines_over_time`), exit code, and the processes
+    left on its domain right after it ended; the two tests below read the one run.
+
+    """
+    directory = tmp_path_factory.mktemp('both_modes')
+    scenario = scenario_copy(PAPER, directory / 'paper.yaml')
     domain_id = 100 + private_domain_id()
-    result = bringup(scenario, '--mode', 'both', '--duration', 1.0, '--domain-id', domain_id,
-                     ON_PRIVATE_DOMAIN, '--log-dir', tmp_path / 'logs',
-                     '--summary', tmp_path / 'summary.json')
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert 'active peak |z| smaller by' in result.stdout
-    assert processes_on_domain(domain_id) == []
-    summary = json.loads((tmp_path / 'summary.json').read_text())
-    short = scenario_copy(PAPER, tmp_path / 'paper_1s.yaml',
+    lines, code = lines_over_time(
+        [SUSPENSION, 'bringup', str(scenario), '--mode', 'both', '--duration', '1.0',
+         '--domain-id', str(domain_id), ON_PRIVATE_DOMAIN, '--log-dir', str(directory / 'logs'),
+         '--summary', str(directory / 'summary.json')], RUN_TIMEOUT)
+    return SimpleNamespace(directory=directory, lines=lines, code=code,
+                           left=processes_on_domain(domain_id))
+
+
+def test_bringup_runs_both_modes_to_the_end_and_stops_every_process(both_modes):
+    directory, lines = both_modes.directory, both_modes.lines
+    assert both_modes.code == 0, lines
+    assert any('active peak |z| smaller by' in text for _, text, _ in lines), lines
+    assert both_modes.left == []
+    summary = json.loads((directory / 'summary.json').read_text())
+    short = scenario_copy(PAPER, directory / 'paper_1s.yaml',
                           {'suspension_plant': {'duration': 1.0}})
     for mode in ('passive', 'active'):
         codes = summary[mode]['exit_codes']
@@ -76,13 +93,32 @@ def test_bringup_runs_both_modes_to_the_end_and_stops_every_process(tmp_path):
         assert codes.pop('plant') == 0, summary[mode]
         assert set(codes.values()) <= {0, -signal.SIGINT}, summary[mode]
         for name, code in codes.items():
-            log = (tmp_path / 'logs' / mode / f'{name}.log').read_text()
+            log = (directory / 'logs' / mode / f'{name}.log').read_text()
             assert 'Traceback' not in log, (name, code, log)
         offline = simulate(short, mode).summary['peak_abs']
         peaks = summary[mode]['peak_abs_displacement']
         for point in ('front', 'center', 'rear'):
             np.testing.assert_allclose(peaks[point], offline[f'z_{point}'], rtol=1e-8)
     assert summary['passive_over_active_peak']['front'] > 10.0
+
+
+def test_bringup_shows_progress_at_least_every_10_s(both_modes):
+    # Under a pseudo-terminal, as a person runs it: a line at each start, one every few
+    # seconds while a graph starts or runs (simulated time, real-time factor), one at each
+    # end, then the comparison of the modes.
+    lines = both_modes.lines
+    assert both_modes.code == 0, lines
+    times = [t for t, _, _ in lines]
+    gaps = np.diff(times)
+    print(f'\nbringup under a terminal: {len(lines)} lines over {times[-1] - times[0]:.1f} s, '
+          f'longest gap {gaps.max():.1f} s')
+    assert gaps.max() <= 10.0, lines
+    if times[-1] - times[0] > PROGRESS_PERIOD + 2.0:    # (a machine fast enough may not)
+        assert any('s simulated, real-time factor' in text or 'starting:' in text
+                   for _, text, _ in lines[1:-1]), lines
+    for mode in ('passive', 'active'):
+        assert sum(text.startswith(f'{mode}: finished in') for _, text, _ in lines) == 1, lines
+    assert 'active peak |z| smaller by' in lines[-1][1], lines
 
 
 def test_a_node_that_fails_fails_bringup_with_its_output(tmp_path):
@@ -128,25 +164,6 @@ def test_ctrl_c_stops_every_process(tmp_path):
     assert 'failed' not in stderr, stderr
     assert json.loads((tmp_path / 'summary.json').read_text())['failure'] == 'stopped by Ctrl-C'
     assert processes_on_domain(domain_id) == []
-
-
-def test_bringup_shows_progress_at_least_every_10_s(tmp_path):
-    # Under a pseudo-terminal, as a person runs it: a line at the start, one every few
-    # seconds while the graph runs (simulated time, real-time factor), one at the end.
-    domain_id = 100 + private_domain_id()
-    lines, code = lines_over_time(
-        [SUSPENSION, 'bringup', str(PAPER), '--duration', '4', '--domain-id', str(domain_id),
-         ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs')], RUN_TIMEOUT)
-    assert code == 0, lines
-    times = [t for t, _, _ in lines]
-    gaps = np.diff(times)
-    print(f'\nbringup under a terminal: {len(lines)} lines over {times[-1] - times[0]:.1f} s, '
-          f'longest gap {gaps.max():.1f} s')
-    assert gaps.max() <= 10.0, lines
-    if times[-1] - times[0] > PROGRESS_PERIOD + 2.0:    # (a machine fast enough may not)
-        assert any('s simulated, real-time factor' in text or 'starting:' in text
-                   for _, text, _ in lines[1:-1]), lines
-    assert 'finished in' in lines[-1][1], lines
 
 
 def test_a_killed_bringup_takes_its_nodes_with_it(tmp_path):
