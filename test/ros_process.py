@@ -16,6 +16,7 @@ Helpers for tests that run the package's nodes as real processes.
 * :class:`GraphProbe` is the test's own side of the graph: a private ``rclpy.Context`` on
   the same domain, one node, an executor spinning in a daemon thread;
 * :func:`wait_for` polls a condition until a timeout.
+* :func:`sigint_as_in_a_terminal`: a ``preexec_fn`` for a command the test stops with SIGINT.
 
 The fixtures ``domain_id``, ``launcher`` and ``probe`` that use these are in conftest.py.
 
@@ -26,6 +27,7 @@ import itertools
 import os
 from pathlib import Path
 import select
+import signal
 import struct
 import subprocess
 import termios
@@ -213,6 +215,19 @@ class ProcessLauncher:
     def stop_all(self, timeout=5.0):
         """Stop every process started, the last one first (the fixture finalizer)."""
         node_processes.stop_all(reversed(self.processes), timeout)
+
+
+def sigint_as_in_a_terminal():
+    """
+    Give the child SIGINT's default action, as a terminal's foreground job has it (preexec_fn).
+
+    For a command a test stops with SIGINT as Ctrl-C would: a shell starts a background job
+    with SIGINT ignored (``make test &`` in a script), the tests inherit that, and Python
+    keeps an ignored SIGINT ignored. ``suspension bringup`` then never took the test's
+    Ctrl-C (its nodes, which take SIGINT themselves, ran on until the test killed it).
+
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def wait_for(predicate, timeout, interval=0.005):

@@ -28,7 +28,8 @@ import sys
 from active_suspension.contract import GRAPH
 import pytest
 from ros_process import (
-    child_pid, ON_PRIVATE_DOMAIN, private_domain_id, process_sockets, rtps_ports, wait_for)
+    child_pid, ON_PRIVATE_DOMAIN, private_domain_id, process_sockets, rtps_ports,
+    sigint_as_in_a_terminal, wait_for)
 
 pytestmark = pytest.mark.slow
 
@@ -60,7 +61,8 @@ def test_bringup_graph_is_private_and_binds_only_what_dds_needs(tmp_path):
     process = subprocess.Popen(
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
          ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs'), '--timeout', '50'],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+        preexec_fn=sigint_as_in_a_terminal)
     try:
         plant_log = tmp_path / 'logs' / 'plant.log'
         assert wait_for(lambda: process.poll() is not None or (

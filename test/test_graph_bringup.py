@@ -27,7 +27,7 @@ import numpy as np
 import pytest
 from ros_process import (
     lines_over_time, ON_PRIVATE_DOMAIN, private_domain_id, processes_on_domain, scenario_copy,
-    wait_for)
+    sigint_as_in_a_terminal, wait_for)
 
 pytestmark = pytest.mark.slow
 
@@ -142,8 +142,8 @@ def test_ctrl_c_stops_every_process(tmp_path):
         [SUSPENSION, 'bringup', str(PAPER), '--duration', '600', '--domain-id', str(domain_id),
          ON_PRIVATE_DOMAIN, '--log-dir', str(tmp_path / 'logs'), '--record',
          str(tmp_path / 'bag'), '--summary', str(tmp_path / 'summary.json')],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL,
+        preexec_fn=sigint_as_in_a_terminal)
     try:
         plant_log = tmp_path / 'logs' / 'plant.log'
         assert wait_for(lambda: plant_log.exists() and 'graph connected' in
