@@ -400,3 +400,44 @@ def test_bringup_gives_its_nodes_the_realtime_priority_asked_for(monkeypatch):
     assert result.returncode == 2, result.stdout + result.stderr
     assert result.stderr.strip() == ('suspension bringup: error: --realtime-priority: 100 is '
                                      'not a SCHED_FIFO priority (1-99)')
+
+
+def test_a_peer_slow_to_answer_is_heard_on_the_client_asked_first():
+    # A loaded peer answers the first request after the asker's log period: the asker has
+    # asked again on a new client by then, and the peer answers that one with nothing (it
+    # does not match yet: here, an empty answer). The first client's answer is the one
+    # taken; destroyed with its client, it was lost (the restarted estimator of
+    # test_fault_inputs_graph went unanswered for 5 s under load).
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters
+    from active_suspension.params import Param, ParamTable
+    table = ParamTable('peer', [Param('gain', float, 1.0, 'a gain', 0.0, 10.0)])
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    requests = []
+
+    def answer(request, response):
+        requests.append(time.monotonic())
+        if len(requests) == 1:
+            time.sleep(0.8)         # beyond the asker's log period (0.5 s)
+            response.values = [ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                              double_value=2.5)]
+        else:
+            time.sleep(0.3)         # after the first answer has arrived
+        return response
+
+    peer = Node('standing_in_for_the_peer', context=context, start_parameter_services=False)
+    peer.create_service(GetParameters, 'peer/get_parameters', answer)
+    asker = Node('asker', context=context, start_parameter_services=False)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(peer)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        values = common.fetch_parameters(asker, 'peer', table, log_period=0.5, timeout=10.0)
+        assert values == {'gain': 2.5}
+        assert len(requests) == 2, requests      # it did ask again, on a new client
+    finally:
+        executor.shutdown(timeout_sec=1.0)
+        rclpy.shutdown(context=context)
+        thread.join(5.0)

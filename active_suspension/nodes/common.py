@@ -379,6 +379,10 @@ class PeerReader(Node):
             pass
 
 
+#: How many of its clients :func:`fetch_parameters` keeps asking at once.
+KEEP_ASKING = 3
+
+
 def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, timeout=None):
     """
     Read the parameters of ``table`` from the node ``peer`` and return them checked.
@@ -420,21 +424,29 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, t
     if _STOP is not None:
         # this wait looks at the stop itself: a signal does not raise into it (see _StopRequest)
         _STOP.waiting = waiting
+    asked = []      # (client, future) of the requests not answered yet, oldest first
     try:
         while True:
             while not client.wait_for_service(timeout_sec=left()):
                 check_stop()
                 node.get_logger().info(f'waiting for {waiting}')
             check_stop()
-            future = client.call_async(GetParameters.Request(names=names))
-            executor.spin_until_future_complete(future, timeout_sec=left())
-            check_stop()
-            if future.done():
+            asked.append((client, client.call_async(GetParameters.Request(names=names))))
+            end = time.monotonic() + left()
+            while not any(request.done() for _, request in asked) and \
+                    time.monotonic() < end:
+                executor.spin_once(timeout_sec=min(0.1, max(0.0, end - time.monotonic())))
+                check_stop()
+            future = next((request for _, request in asked if request.done()), None)
+            if future is not None:
                 break
             # No answer: ask again with a new client, matched afresh (a restarted node once
-            # waited for ever with one whose replies never arrived)
+            # waited for ever with one whose replies never arrived), keeping the clients
+            # asked before and their requests (a peer slow to match a new client, loaded,
+            # may answer an older one first: the first answer is taken)
             node.get_logger().info(f'no answer from {client.srv_name} yet: asking again')
-            reader.destroy_client(client)
+            if len(asked) >= KEEP_ASKING:
+                reader.destroy_client(asked.pop(0)[0])
             client = reader.create_client(GetParameters, f'{peer}/get_parameters')
     except (KeyboardInterrupt, ExternalShutdownException, RuntimeError) as error:
         # SIGINT or SIGTERM (or the context shut down under rclpy's wait: an RCLError)
