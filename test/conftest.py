@@ -38,7 +38,8 @@ from ros_process import GraphProbe, private_domain_id, ProcessLauncher
 #: Every test module (without ``.py``), by kind.
 KINDS = {
     'unit': (
-        'test_active_laws', 'test_active_offline', 'test_batch', 'test_drive_advice',
+        'test_active_laws', 'test_active_offline', 'test_batch', 'test_batch_kernel',
+        'test_drive_advice',
         'test_fault_messages', 'test_gain_cache', 'test_metrics', 'test_metrics_summary',
         'test_metrics_weighting', 'test_netlists', 'test_network_eigen',
         'test_network_energy', 'test_network_equivalence', 'test_network_errors',

@@ -25,11 +25,10 @@ from active_suspension.sim import batch as batch_module
 from active_suspension.sim import batch_kernel, batch_laws
 from active_suspension.sim.batch import loop_paths, simulate_batch
 from active_suspension.sim.offline import simulate
+from batch_checks import assert_same_run
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_batch import assert_same_run  # noqa: E402 (the test directory on the path)
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SEDAN = CONFIG / 'sedan_iso_c.yaml'
