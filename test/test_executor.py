@@ -434,9 +434,13 @@ def test_a_peer_slow_to_answer_is_heard_on_the_client_asked_first():
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
     try:
+        start = time.monotonic()
         values = common.fetch_parameters(asker, 'peer', table, log_period=0.5, timeout=10.0)
+        # the first request's answer, after the log period (the asker had asked again on
+        # a new client by then; whether that request reached the peer before the answer
+        # came depends on the load: the new client is matched first)
         assert values == {'gain': 2.5}
-        assert len(requests) == 2, requests      # it did ask again, on a new client
+        assert time.monotonic() - start >= 0.8
     finally:
         executor.shutdown(timeout_sec=1.0)
         rclpy.shutdown(context=context)

@@ -425,18 +425,25 @@ def fetch_parameters(node: Node, peer: str, table: ParamTable, log_period=5.0, t
         # this wait looks at the stop itself: a signal does not raise into it (see _StopRequest)
         _STOP.waiting = waiting
     asked = []      # (client, future) of the requests not answered yet, oldest first
+
+    def answered():
+        return any(request.done() for _, request in asked)
+
+    def spin_until(condition, seconds):
+        # the reader's executor spun meanwhile: the answers to the clients asked before
+        end = time.monotonic() + seconds
+        while not condition() and time.monotonic() < end:
+            executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+            check_stop()
+        return condition()
     try:
         while True:
-            while not client.wait_for_service(timeout_sec=left()):
-                check_stop()
+            while not spin_until(lambda: answered() or client.service_is_ready(), left()):
                 node.get_logger().info(f'waiting for {waiting}')
             check_stop()
-            asked.append((client, client.call_async(GetParameters.Request(names=names))))
-            end = time.monotonic() + left()
-            while not any(request.done() for _, request in asked) and \
-                    time.monotonic() < end:
-                executor.spin_once(timeout_sec=min(0.1, max(0.0, end - time.monotonic())))
-                check_stop()
+            if not answered():
+                asked.append((client, client.call_async(GetParameters.Request(names=names))))
+                spin_until(answered, left())
             future = next((request for _, request in asked if request.done()), None)
             if future is not None:
                 break
