@@ -585,6 +585,9 @@ class PlantProtocol:
             force, received = self.latest_command
             if now - received <= self.command_timeout:
                 command, stale = force, False
+        if stale and (self.latest_command is not None
+                      or now - self.started_at > self.command_timeout):
+            self.timeout_steps += 1     # (a step passive for a conflict had a fresh one)
         if not stale and COMMAND in self.guard.conflicting():
             # Two live publishers of commands: which is the controller's cannot be told,
             # so neither is applied (passive, the safe state) while both are there.
@@ -598,9 +601,6 @@ class PlantProtocol:
             self._report_now()
         if not stale and self.first_command_step is None:
             self.first_command_step = self.step
-        if stale and (self.latest_command is not None
-                      or now - self.started_at > self.command_timeout):
-            self.timeout_steps += 1
         self._finish_step(command, stale, now)
         lag = now - self.deadline()
         self.lag = max(self.lag, lag)
