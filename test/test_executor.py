@@ -20,11 +20,12 @@ import threading
 import time
 
 from active_suspension.nodes import common
+from active_suspension.nodes import executor as executor_module
 from active_suspension.nodes.composed import (
     ComposedExecutor, intra_process_choice, INTRA_PROCESS_VARIABLE)
 from active_suspension.nodes.executor import (
     DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor, realtime_priority,
-    REALTIME_PRIORITY_VARIABLE)
+    REALTIME_PRIORITY_VARIABLE, take_polled)
 import numpy as np
 import pytest
 import rclpy
@@ -175,6 +176,48 @@ def test_a_callback_that_destroys_its_subscription_ends_the_drain():
         for _ in range(5):
             executor.spin_once(timeout_sec=0.2)
         assert received == [0]
+    finally:
+        executor.shutdown()
+        rclpy.shutdown(context=context)
+
+
+def test_a_polled_subscription_is_read_when_its_node_asks_and_does_not_wake_it(monkeypatch):
+    # The realtime plant reads its road samples and commands at each step (take_polled):
+    # the executor does not wait on them, so a message there wakes nothing and calls no
+    # callback, and take_polled takes every waiting one in order, in the caller's callback.
+    # Setting polled_subscriptions back (and waking the executor) waits on it again.
+    # (rclpy's own path, every POLL, takes from every subscription: POLL made long here.)
+    monkeypatch.setattr(executor_module, 'POLL', 30.0)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=private_domain_id())
+    node = Node('lean_polled', context=context)
+    sender = Node('lean_polled_sender', context=context)
+    publisher = sender.create_publisher(Int64, 'polled', QOS)
+    received, ticks = [], []
+    subscription = node.create_subscription(Int64, 'polled',
+                                            lambda m: received.append(m.data), QOS)
+    executor = LeanExecutor(context=context)
+    executor.add_node(node)
+    try:
+        assert wait_for(lambda: publisher.get_subscription_count() == 1, 10.0)
+        node.polled_subscriptions = (subscription,)
+        executor.wake()
+        executor.spin_once(timeout_sec=0.0)     # the first call is rclpy's own path
+        for number in range(5):
+            publisher.publish(Int64(data=number))
+        time.sleep(0.3)                         # delivered to the reader's history
+        start = time.monotonic()
+        executor.spin_once(timeout_sec=0.2)     # not ended by the waiting messages
+        assert time.monotonic() - start >= 0.18 and received == []
+        timer = node.create_timer(0.01, lambda: ticks.append(take_polled(
+            node.polled_subscriptions)))
+        assert spin_until(executor, lambda: ticks)
+        assert received == list(range(5)) and ticks[0] == 5
+        node.destroy_timer(timer)
+        node.polled_subscriptions = ()
+        executor.wake()
+        publisher.publish(Int64(data=5))
+        assert spin_until(executor, lambda: received[-1:] == [5], 5.0)
     finally:
         executor.shutdown()
         rclpy.shutdown(context=context)

@@ -91,33 +91,16 @@ class ComposedExecutor(LeanExecutor):
     """
     The :class:`~active_suspension.nodes.executor.LeanExecutor` for several nodes.
 
-    The lean executor finds out whether its wait set is still the right one by listing
-    every entity of every node at each wake-up; with four nodes (some sixty entities,
-    mostly parameter and lifecycle services) that costs more than a message. rclpy tells
-    the executor whenever a node of it creates or destroys an entity (``wake``) and
-    whenever a node is added or removed, so this one lists them only after such a change.
+    It takes what the nodes published to each other within the process in the same
+    wake-up (:class:`~active_suspension.nodes.intra.IntraProcess`, or DDS's readers of the
+    process when intra-process delivery is off), and links the nodes' publishers and
+    subscriptions anew whenever their entities change.
 
     """
 
     def __init__(self, *, context=None, intra_process=True):
         super().__init__(context=context)
-        self._changed = True
         self.intra = IntraProcess() if intra_process else None
-
-    def wake(self):
-        """Note that an entity was created or destroyed (rclpy calls this), then wake."""
-        self._changed = True
-        super().wake()
-
-    def add_node(self, node):
-        """Add ``node``; the wait set is built anew."""
-        self._changed = True
-        return super().add_node(node)
-
-    def remove_node(self, node):
-        """Remove ``node``; the wait set is built anew."""
-        self._changed = True
-        super().remove_node(node)
 
     def shutdown(self, timeout_sec=None):
         """Shut down; the publishers and subscriptions get rclpy's own path back."""
@@ -204,17 +187,10 @@ class ComposedExecutor(LeanExecutor):
             if not taken or time.monotonic() > deadline:
                 return
 
-    def _current_wait_set(self):
-        if self._changed or self._wait_set is None:
-            # cleared before the entities are listed: a change while they are listed
-            # leaves the flag set for the next wake-up
-            self._changed = False
-            self._key = None
-            wait_set = super()._current_wait_set()
-            if self.intra is not None:
-                self.intra.link(self.get_nodes())
-            return wait_set
-        return self._wait_set
+    def _rebuilt(self):
+        # the entities listed anew: the links follow them
+        if self.intra is not None:
+            self.intra.link(self.get_nodes())
 
 
 def intra_process_choice(environment=None):

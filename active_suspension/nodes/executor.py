@@ -71,6 +71,7 @@ class LeanExecutor(SingleThreadedExecutor):
     def __init__(self, *, context=None):
         super().__init__(context=context)
         self._key = None
+        self._changed = True        # an entity or node added or removed since the last build
         self._wait_set = None
         self._subscriptions = self._timers = ()
         self._services = self._clients = self._handles = ()
@@ -84,21 +85,53 @@ class LeanExecutor(SingleThreadedExecutor):
         self._woken = False     # rclpy woke the executor (an entity made or destroyed)
 
     def wake(self):
-        """Note that rclpy woke the executor (a node made or destroyed an entity), then wake."""
+        """Note that an entity was created or destroyed (rclpy calls this), then wake."""
         self._woken = True
+        self._changed = True
         super().wake()
 
+    def add_node(self, node):
+        """Add ``node``; the wait set is built anew."""
+        self._changed = True
+        return super().add_node(node)
+
+    def remove_node(self, node):
+        """Remove ``node``; the wait set is built anew."""
+        self._changed = True
+        super().remove_node(node)
+
     def _current_wait_set(self):
-        # One wait set for as long as the nodes' entities stay the same.
+        # One wait set for as long as the nodes' entities stay the same: rclpy tells the
+        # executor whenever a node of it creates or destroys an entity (wake) and whenever
+        # a node is added or removed, so they are listed only after such a change (and on
+        # each pass of rclpy's own path, every POLL, in case a change went untold). Listing
+        # them cost more than a wake-up's wait (a composed process: some sixty entities).
+        if self._changed or self._wait_set is None:
+            # cleared before the entities are listed: a change while they are listed
+            # leaves the flag set for the next wake-up
+            self._changed = False
+            self._build(told=True)
+        return self._wait_set
+
+    def _entities(self):
+        # The nodes and their entities the fast path waits on: a node's
+        # polled_subscriptions (see take_polled) are not among them.
         nodes = self.get_nodes()
-        subscriptions = [s for node in nodes for s in node.subscriptions]
+        polled = {id(s) for node in nodes for s in getattr(node, 'polled_subscriptions', ())}
+        subscriptions = [(node, s) for node in nodes for s in node.subscriptions
+                         if id(s) not in polled]
         timers = [t for node in nodes for t in node.timers]
         services = [s for node in nodes for s in node.services]
         clients = [c for node in nodes for c in node.clients]
-        key = tuple(map(id, subscriptions + timers + services + clients))
-        if key != self._key:
+        return nodes, subscriptions, timers, services, clients
+
+    def _build(self, told):
+        # told: rclpy told of a change (a publisher too, which is not in the key)
+        nodes, subscriptions, timers, services, clients = self._entities()
+        key = tuple(id(s) for _, s in subscriptions) + tuple(map(id, timers + services + clients))
+        changed = key != self._key or self._wait_set is None
+        if changed:
             hooks = {node: getattr(node, 'after_messages', None) for node in nodes}
-            owners = [hooks[node] for node in nodes for _ in node.subscriptions]
             with self._context.handle:
                 self._wait_set = _rclpy.WaitSet(
                     len(subscriptions), 0, len(timers), len(clients), len(services), 0,
@@ -108,8 +141,8 @@ class LeanExecutor(SingleThreadedExecutor):
                     self._context.handle)
             self._subscriptions = [
                 (s, s.handle, s.msg_type, s.raw,
-                 s._callback_type is Subscription.CallbackType.MessageOnly, owner)
-                for s, owner in zip(subscriptions, owners)]
+                 s._callback_type is Subscription.CallbackType.MessageOnly, hooks[node])
+                for node, s in subscriptions]
             self._timers = [(t, t.handle) for t in timers]
             self._services = [(s, s.handle) for s in services]
             self._clients = [c.handle for c in clients]
@@ -120,7 +153,12 @@ class LeanExecutor(SingleThreadedExecutor):
                 entry[1] for entry in self._subscriptions + self._timers] + self._clients
             self._hooks = [hook for hook in hooks.values() if hook is not None]
             self._key = key
-        return self._wait_set
+        if changed or told:
+            self._rebuilt()
+
+    def _rebuilt(self):
+        # called when the entities changed (a subclass links what it needs to them)
+        pass
 
     def _full_pass(self, wait_condition):
         # rclpy's own path: guard conditions, QoS events, clients, whatever else is ready
@@ -133,7 +171,8 @@ class LeanExecutor(SingleThreadedExecutor):
     def _spin_once_impl(self, timeout_sec=None, wait_condition=lambda: False):
         now = time.monotonic()
         if now - self._last_full >= POLL:
-            self._current_wait_set()
+            told, self._changed = self._changed, False
+            self._build(told)       # listed anew: a change rclpy did not tell is seen
             self._full_pass(wait_condition)
             return
         if wait_condition() or self._is_shutdown:
@@ -157,6 +196,7 @@ class LeanExecutor(SingleThreadedExecutor):
                 held.append(handle)
         except InvalidHandle:       # destroyed meanwhile: rebuild on the next wake-up
             self._key = None
+            self._changed = True
             self._release(held)
             return
         try:
@@ -250,6 +290,37 @@ class LeanExecutor(SingleThreadedExecutor):
             return False
         service.send_response(service.callback(request, service.srv_type.Response()), header)
         return True
+
+
+def take_polled(subscriptions, limit=DRAIN):
+    """
+    Take the messages waiting in ``subscriptions`` (at most ``limit`` each), calling back.
+
+    For a node's ``polled_subscriptions``: the subscriptions the :class:`LeanExecutor`
+    does not wait on, because the node reads them only at its own times (the realtime
+    plant at each step, which uses the newest road sample and command there: waking up
+    for each message as it came cost two wake-ups a step, 60-140 us each here, for
+    messages that waited for the step anyway). A node sets the attribute and calls its
+    executor's ``wake()`` to change it; the subscriptions' callbacks run here, in the
+    caller's callback, in the order of ``subscriptions``. Return how many were taken.
+
+    """
+    taken = 0
+    for subscription in subscriptions:
+        handle = subscription.handle
+        message_type, raw = subscription.msg_type, subscription.raw
+        message_only = subscription._callback_type is Subscription.CallbackType.MessageOnly
+        with handle:
+            for _ in range(limit):
+                message = handle.take_message(message_type, raw)
+                if message is None:
+                    break
+                taken += 1
+                if message_only:
+                    subscription.callback(message[0])
+                else:
+                    subscription.callback(*message)
+    return taken
 
 
 def make_executor(environment=None, context=None):
