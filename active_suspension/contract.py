@@ -182,6 +182,12 @@ QOS = {
     'odometry': QosSpec(False, 50, 'odometry from outside the package: best effort, so '
                         'that a best-effort (sensor data) publisher matches as well as a '
                         'reliable one'),
+    'loop': QosSpec('lockstep', None, "the loop's per-step inputs from the graph's own "
+                    'nodes (road/profile and actuator/command at the plant, the estimates '
+                    'at the controller): reliable in lockstep (a lost message stalls the '
+                    'step), best effort in realtime (a step uses the newest, and a message '
+                    'resent late is worth nothing there; a reliable publisher matches too), '
+                    'keep last GRAPH_DEPTH of the mode'),
     'sensors': QosSpec('lockstep', None, 'the sensors as the estimator reads them: reliable '
                        'in lockstep (a lost sample stalls the step), best effort in '
                        "realtime (a car's sensor drivers publish best effort), keep last "
@@ -227,7 +233,7 @@ def qos_depth(kind, lockstep, queue_depth=None):
     """
     if kind not in QOS:
         raise KeyError(f'QoS kind {kind!r}: unknown (known: {", ".join(QOS)})')
-    if kind in ('graph', 'sensors'):
+    if kind in ('graph', 'loop', 'sensors'):
         return GRAPH_DEPTH['lockstep' if lockstep else 'realtime']
     if kind == 'recording':
         return queue_depth if queue_depth is not None else RECORDER_PARAMS['queue_depth'].default
@@ -407,7 +413,7 @@ _PLANT = NodeSpec(
     publishes=(_at('suspension/state'), _at('sensors/imu'), _at('sensors/suspension'),
                _at('sensors/road_force'), _at('actuator/state'), _at('/diagnostics'),
                _at('/clock', when=LOCKSTEP)),
-    subscribes=(_at('road/profile'), _at('actuator/command'),
+    subscribes=(_at('road/profile', 'loop'), _at('actuator/command', 'loop'),
                 _at('recorder/progress', 'status', LOCKSTEP)))
 
 _ESTIMATOR = NodeSpec(
@@ -431,7 +437,8 @@ _CONTROLLER = NodeSpec(
                _at('effort_controller/commands', when=Condition(
                    'with effort_command.joints',
                    lambda s: bool(s['effort_command.joints'].strip())))),
-    subscribes=(_at('estimate/road_force'), _at('estimate/state', when=STATE_LAW),
+    subscribes=(_at('estimate/road_force', 'loop'),
+                _at('estimate/state', 'loop', STATE_LAW),
                 _at('road/preview', 'sensors', Condition(
                     'with a law that reads perception (law preview, preview.front_source '
                     'or rear_source perception)', uses_perception)),

@@ -219,7 +219,7 @@ def test_rogue_commands_are_limited_and_a_dead_controller_falls_back(
     assert mismatch[0], (mismatch[1], describe_all(processes))
     text = mismatch[1][2]['actuator/command QoS incompatible']
     assert 'incompatible QoS (liveliness)' in text and \
-        'this subscription (reliable, volatile, liveliness lease 2 s)' in text and \
+        'this subscription (best_effort, volatile, liveliness lease 2 s)' in text and \
         '/test_probe (reliable, volatile, liveliness lease none)' in text, text
     assert unleased.get_subscription_count() == 0
     probe.node.destroy_publisher(unleased)

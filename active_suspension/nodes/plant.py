@@ -18,7 +18,7 @@ import sys
 import time
 
 from active_suspension.contract import (
-    EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, UNTRUSTED_LOG)
+    EXIT_UNTRUSTED, PEAK_LOG, PROGRESS_LOG, PROGRESS_PERIOD, qos_reliable, UNTRUSTED_LOG)
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
 from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.model.plant import PlantConfig, VehiclePlant
@@ -27,6 +27,7 @@ from active_suspension.nodes.cdr import write_clock, write_joint_state
 from active_suspension.nodes.common import (
     answered_parameters, clock_reader, declare_parameters, diagnostic_array, lean_publisher,
     lean_subscription, NodeLog, run_node)
+from active_suspension.nodes.executor import take_polled
 from active_suspension.nodes.guard import (
     describe_publishers, guarded_subscription, input_qos, leased_publisher, QosProblems)
 from active_suspension.nodes.messages import (
@@ -188,9 +189,11 @@ class PlantNode(Node):
         # whose lease ran out must lose nothing when it resumes).
         self.guard = PublisherGuard({ROAD: 'road_profile', COMMAND: 'suspension_controller'},
                                     self.log, lambda topic: describe_publishers(self, topic))
+        self.polled_subscriptions = ()     # realtime, once stepping: read at each step
         self.subscriptions_by_topic = {
             topic: guarded_subscription(self, JointState, topic, callback,
-                                        input_qos(depth, lease=not lockstep),
+                                        input_qos(depth, qos_reliable('loop', lockstep),
+                                                  lease=not lockstep),
                                         self.guard, self.qos_problems, fast=True)
             for topic, callback in ((ROAD, self.on_road), (COMMAND, self.on_command))}
         if lockstep:
@@ -327,6 +330,11 @@ class PlantNode(Node):
             return
         self.start_timer.cancel()
         self.destroy_timer(self.start_timer)
+        # From now on the road samples and commands are read at each step, not as they
+        # come: a step uses the newest of each, so a wake-up for each message would only
+        # cost CPU (the executor learns of the change from the timer made next)
+        self.polled_subscriptions = (self.subscriptions_by_topic[ROAD],
+                                     self.subscriptions_by_topic[COMMAND])
         self.step_timer = self.create_timer(protocol.dt, self.on_realtime_steps,
                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         # The timer fires at its creation + k dt (steady time, time.monotonic's clock):
@@ -343,10 +351,10 @@ class PlantNode(Node):
             if protocol.phase is not Phase.RUNNING:
                 self.step_timer.cancel()
                 return
-            now = time.monotonic()
-            if protocol.deadline() - now > early:
+            if protocol.deadline() - time.monotonic() > early:
                 return
-            protocol.realtime_step(now, self._now_ns())
+            take_polled(self.polled_subscriptions)
+            protocol.realtime_step(time.monotonic(), self._now_ns())
 
     # The end ------------------------------------------------------------------------
 

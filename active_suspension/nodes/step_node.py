@@ -322,18 +322,18 @@ class StepNode(LifecycleNode):
         """
         Return the QoS of the input ``topic`` as the contract gives it.
 
-        The sensors best effort in realtime and without a liveliness lease, so that a car's
-        sensor drivers match; the estimates (only the estimator publishes them) in realtime
-        with one, so that a restarted estimator replaces its killed predecessor instead of
-        looking foreign (lockstep asks for none: a paused estimator must lose nothing when
-        it resumes).
+        Best effort in realtime (a step uses the newest). The sensors without a liveliness
+        lease, so that a car's sensor drivers match; the estimates (only the estimator
+        publishes them) in realtime with one, so that a restarted estimator replaces its
+        killed predecessor instead of looking foreign (lockstep asks for none: a paused
+        estimator must lose nothing when it resumes).
 
         """
         spec = next(spec for spec in NODES.values() if spec.name == self.get_name())
         endpoint = next((e for e in spec.subscribes if e.name == topic), None)
         kind = endpoint.qos if endpoint is not None else 'graph'
         return input_qos(self.depth, qos_reliable(kind, self.lockstep),
-                         lease=kind == 'graph' and not self.lockstep)
+                         lease=kind in ('graph', 'loop') and not self.lockstep)
 
     def side_inputs(self):
         """
