@@ -177,7 +177,7 @@ class LeanExecutor(SingleThreadedExecutor):
             return
         if wait_condition() or self._is_shutdown:
             return
-        if not self._context.ok():
+        if self._context.handle is None:    # destroyed
             raise ExternalShutdownException()
         timeout = getattr(timeout_sec, 'timeout', timeout_sec)
         timeout = POLL if timeout is None or timeout < 0 else min(timeout, POLL)
@@ -200,6 +200,10 @@ class LeanExecutor(SingleThreadedExecutor):
             self._release(held)
             return
         try:
+            # the context's own handle, held: its ok() costs 0.5 us, Context.ok() 6 us
+            # (a lock, and the handle held and let go), which a wake-up paid twice
+            if not held[0].ok():
+                raise ExternalShutdownException()
             self._wait_and_take(wait_set, timeout, wait_condition)
         finally:
             self._release(held)
@@ -227,7 +231,7 @@ class LeanExecutor(SingleThreadedExecutor):
         wait_set.wait(int(timeout * 1e9))
         if self._is_shutdown:
             return
-        if not self._context.ok():
+        if not self._handles[0].ok():       # the context's handle, held by this wake-up
             raise ExternalShutdownException()
         ready = wait_set.get_ready_entities('subscription')
         if ready:
