@@ -17,7 +17,7 @@ from active_suspension.model.parameters import PLANT_PARAMS
 from active_suspension.road.iso8608 import Iso8608Road
 from active_suspension.scenario import load_scenario
 from active_suspension.sim import batch as batch_module
-from active_suspension.sim import batch_laws, batch_road
+from active_suspension.sim import batch_kernel, batch_laws, batch_road
 from active_suspension.sim.batch import simulate_batch
 from active_suspension.sim.offline import plant_road, run_setup, simulate
 from batch_checks import assert_same_run
@@ -200,30 +200,71 @@ def test_iso_roads_sampled_together_against_their_sinusoids():
             assert before.any() and not np.any(height[before]) and not np.any(slope[before])
 
 
-@pytest.mark.parametrize('road_points', [batch_road.ROAD_POINTS, 2])
-def test_batch_roads_equal_plant_road(monkeypatch, road_points):
-    """
-    ISO roads of two speeds and a pulse road: each equals its own plant_road.
+def _assert_same_roads(roads, references, error=0.0):
+    """Each road's arrays to 1e-13 of their peak (``error``: a relative error added first)."""
+    for road, reference in zip(roads, references):
+        for name in ('height', 'rate', 'forcing', 'coefficients', 'end_jumps'):
+            expected = getattr(reference, name)
+            np.testing.assert_allclose(getattr(road, name) * (1.0 + error), expected, rtol=0,
+                                       atol=1e-13 * np.max(np.abs(expected)), err_msg=name)
+        assert road.pieces.keys() == reference.pieces.keys()
+        assert all(np.array_equal(a[2], b[2]) for k in road.pieces
+                   for a, b in zip(road.pieces[k], reference.pieces[k]))
 
-    With 2 roads sampled at once, a grid's basis serves three groups of its roads.
+
+#: Road overrides of a batch: ISO roads of two speeds (the compiled grid twice), one
+#: starting inside a step (its grid in numpy: a breakpoint splits the step), one starting
+#: ahead of the front axle, two classes, a pulse road and a haversine.
+ROADS = ({'iso8608.seed': 3}, {'iso8608.seed': 4}, {'iso8608.seed': 3},
+         {'iso8608.seed': 5}, {'iso8608.seed': 6}, {'iso8608.seed': 4, 'speed': 12.5},
+         {'iso8608.seed': 7, 'iso8608.start_distance': 0.0105},
+         {'iso8608.seed': 8, 'iso8608.start_distance': 4.0, 'iso8608.road_class': 'D'},
+         {'profile': 'pulse'}, {'profile': 'haversine'})
+
+
+@pytest.mark.parametrize('compiled', ['on', 'off'])
+@pytest.mark.parametrize('road_points', [batch_road.ROAD_POINTS, 2])
+def test_batch_roads_equal_plant_road(monkeypatch, road_points, compiled):
+    """
+    ISO roads of every grid kind, pulse and haversine roads: each equals its own plant_road.
+
+    With 2 roads sampled at once, a grid's basis serves three groups of its roads. The
+    compiled roads (numba, ``batch_kernel._iso_road_block``) and the numpy path alike;
+    a 0.1 % error of a road's arrays fails.
 
     """
     monkeypatch.setattr(batch_road, 'ROAD_POINTS', road_points)
+    monkeypatch.setenv(batch_kernel.SWITCH, compiled)
     scenario = load_scenario(SEDAN)
-    params = []
-    for overrides in ({'iso8608.seed': 3}, {'iso8608.seed': 4}, {'iso8608.seed': 3},
-                      {'iso8608.seed': 5}, {'iso8608.seed': 6},
-                      {'iso8608.seed': 4, 'speed': 12.5}, {'profile': 'pulse'}):
-        point = _short(1.0, road_profile=overrides)
-        params.append(run_setup(scenario, point).road_params)
+    params = [run_setup(scenario, _short(1.0, road_profile=overrides)).road_params
+              for overrides in ROADS]
     plant = run_setup(scenario, _short(1.0)).plant
-    for road, road_params in zip(batch_road.batch_roads(plant, params, 1.0), params):
-        reference = plant_road(plant, road_params, 1.0)
-        for name in ('height', 'rate', 'forcing', 'coefficients', 'end_jumps'):
-            expected = getattr(reference, name)
-            np.testing.assert_allclose(getattr(road, name), expected, rtol=0,
-                                       atol=1e-13 * np.max(np.abs(expected)), err_msg=name)
-        assert road.pieces.keys() == reference.pieces.keys()
+    roads = batch_road.batch_roads(plant, params, 1.0)
+    paths = batch_road.road_paths()
+    if compiled == 'on':        # the start inside a step: its grid's group in numpy
+        assert paths.count('numpy') == 1 and 'compiled' in paths
+    else:
+        assert set(paths) == {'numpy'}
+    references = [plant_road(plant, road_params, 1.0) for road_params in params]
+    assert references[6].pieces and not references[0].pieces
+    _assert_same_roads(roads, references)
+    with pytest.raises(AssertionError):
+        _assert_same_roads(roads[:1], references[:1], error=1e-3)
+
+
+def test_compiled_roads_in_force_mode_and_before_the_start():
+    """The compiled rows in force mode (K z at the nodes) and of samples before the start."""
+    scenario = load_scenario(CONFIG / 'paper_bump.yaml')
+    points = [_short(1.0, road_profile={'profile': 'iso8608', 'iso8608.seed': seed,
+                                        'iso8608.start_distance': 1.0})
+              for seed in (1, 2)]
+    setups = [run_setup(scenario, point) for point in points]
+    plant = setups[0].plant
+    assert plant.config.road_input == 'force'
+    params = [setup.road_params for setup in setups]
+    roads = batch_road.batch_roads(plant, params, 1.0)
+    assert batch_road.road_paths() == ['compiled']
+    _assert_same_roads(roads, [plant_road(plant, p, 1.0) for p in params])
 
 
 def test_quadratic_forms_by_their_covers_against_the_direct_sum():

@@ -54,19 +54,29 @@ def kernel():
     RuntimeError at the decoration), without a cache (:data:`cached` says which).
 
     """
-    if 'step' not in _compiled:
+    return _compile('step', _step_block)
+
+
+def road_kernel():
+    """Return the compiled ISO road block (:func:`_iso_road_block`), or None without numba."""
+    return _compile('road', _iso_road_block)
+
+
+def _compile(name, function):
+    """Return ``function`` compiled (cached by ``name``), as :func:`kernel` says."""
+    if name not in _compiled:
         try:
             import numba
         except ImportError:
-            _compiled['step'], _compiled['cached'] = None, False
+            _compiled[name], _compiled['cached'] = None, False
         else:
             try:
-                _compiled['step'] = numba.njit(cache=True)(_step_block)
-                _compiled['cached'] = True
+                _compiled[name] = numba.njit(cache=True)(function)
+                _compiled.setdefault('cached', True)
             except RuntimeError:
-                _compiled['step'] = numba.njit(_step_block)
+                _compiled[name] = numba.njit(function)
                 _compiled['cached'] = False
-    return _compiled['step']
+    return _compiled[name]
 
 
 def cached():
@@ -341,3 +351,81 @@ def _step_block(start, stop, known, z, xi, step, step_of, reading, reading_of,
                     advanced[i] += state_step[j, i] * value
             for i in range(n):
                 z[p, i] = advanced[i]
+
+
+def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain, force_mode,
+                    vandermonde_inverse, hold, height, rate, hold_coefficients, forcing):
+    """
+    Sample ISO roads of one grid and make their ``road_input`` rows (compiled by numba).
+
+    :class:`~active_suspension.sim.batch_road.IsoGrid`'s Chebyshev series of every road at
+    the samples (row ``2 k + axle`` of the grid, its coarse anchor ``row_anchor`` (-1: no
+    sample on the road), ``t`` its samples' positions on the anchor, ``on`` whether each
+    is on the road), ``T_m`` and ``T_m'`` by the numpy path's recurrence and the sums
+    over ``m`` in order, the roads innermost (independent: vectorised); then
+    :func:`~active_suspension.model.road_input.road_input`'s rows of a run without
+    breakpoints inside a step: the height and rate at the sample, the hold's coefficients
+    ``values @ vandermonde_inverse.T`` of the model's road input at the hold's nodes (the
+    rate, or the height times ``gain`` in force mode) and the forcing
+    ``sum_j hold[j].T c_j`` (``hold[j]`` ``G_j.T``), the last row zero. Outputs (P, T, ...).
+
+    """
+    steps = height.shape[1]
+    count = at_start.shape[0]
+    order = coefficients.shape[1]
+    shifts = t.shape[1]
+    n = forcing.shape[2]
+    nodes = vandermonde_inverse.shape[0]
+    value = np.zeros((shifts, count))
+    slope = np.zeros((shifts, count))
+    for k in range(steps):
+        for axle in range(2):
+            row = 2 * k + axle
+            c = row_anchor[row]
+            for s in range(shifts):
+                for p in range(count):
+                    value[s, p] = 0.0
+                    slope[s, p] = 0.0
+                if c < 0 or not on[row, s]:
+                    continue
+                x = t[row, s]
+                for p in range(count):
+                    value[s, p] += coefficients[c, 0, p]
+                if order > 1:
+                    for p in range(count):
+                        value[s, p] += x * coefficients[c, 1, p]
+                        slope[s, p] += coefficients[c, 1, p]
+                before, current = 1.0, x                    # T_0, T_1
+                u_before, u = 1.0, 2.0 * x                  # U_0, U_1
+                for m in range(2, order):
+                    before, current = current, 2.0 * x * current - before
+                    derivative = m * u
+                    u_before, u = u, 2.0 * x * u - u_before
+                    for p in range(count):
+                        value[s, p] += current * coefficients[c, m, p]
+                        slope[s, p] += derivative * coefficients[c, m, p]
+                for p in range(count):
+                    value[s, p] -= at_start[p]
+                    slope[s, p] /= half
+            for p in range(count):
+                height[p, k, axle] = value[0, p]
+                rate[p, k, axle] = slope[0, p] * speed
+                for j in range(nodes):
+                    total = 0.0
+                    if k < steps - 1:
+                        for node in range(nodes):
+                            if force_mode:
+                                entry = value[1 + node, p] * gain[axle]
+                            else:
+                                entry = slope[1 + node, p] * speed
+                            total += entry * vandermonde_inverse[j, node]
+                    hold_coefficients[p, k, axle, j] = total
+        for p in range(count):
+            for i in range(n):
+                forcing[p, k, i] = 0.0
+            if k < steps - 1:
+                for j in range(nodes):
+                    front = hold_coefficients[p, k, 0, j]
+                    rear = hold_coefficients[p, k, 1, j]
+                    for i in range(n):
+                        forcing[p, k, i] += front * hold[j, 0, i] + rear * hold[j, 1, i]

@@ -15,12 +15,16 @@ by one batched matrix product. The rest of each road (its hold, forcing, breakpo
 """
 
 import math
+import os
+import threading
 
-from active_suspension.model.road_input import HOLD_NODES, road_input
+from active_suspension.model.road_input import (_VANDERMONDE_INVERSE, HOLD_DEGREE,
+                                                HOLD_NODES, road_input, RoadHold, RoadInput)
 from active_suspension.road import profile_from_params
 from active_suspension.road.iso8608 import (ANCHOR_PHASE, anchor_phases, FINE_ANCHORS,
                                             Iso8608Road, MAX_ANGLE)
-from active_suspension.road.profiles import _on_interval
+from active_suspension.road.profiles import _on_interval, EDGE_TOLERANCE
+from active_suspension.sim import batch_kernel
 import numpy as np
 
 #: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s; the
@@ -36,6 +40,8 @@ _PROFILE_BLOCK = 8
 #: amplitude.
 TRUNCATION = 1e-17
 
+_paths = threading.local()      # the paths of this thread's groups since batch_roads
+
 
 def batch_roads(plant, road_params, duration):
     """
@@ -46,6 +52,7 @@ def batch_roads(plant, road_params, duration):
     peak height and slope, test_batch_road.py); every other road is ``road_input``'s.
 
     """
+    _paths.taken = []
     profiles = [profile_from_params(params) for params in road_params]
     roads = [None] * len(profiles)
     groups = {}
@@ -69,7 +76,21 @@ def batch_roads(plant, road_params, duration):
 
 def _sample_group(plant, profiles, members, roads, speed, wheelbase, initial, duration,
                   grid):
-    """Sample the ISO roads ``members`` on ``grid``, then give each its ``road_input``."""
+    """
+    Sample the ISO roads ``members`` on ``grid``, then give each its ``road_input``.
+
+    Compiled (:func:`compiled_road_inputs`) where :func:`road_path` says so, else in numpy:
+    :meth:`IsoGrid.sample`, then ``road_input`` of each road (the reference).
+
+    """
+    path, _ = road_path(plant, profiles[members[0]], speed, wheelbase, initial, duration,
+                        grid)
+    _paths.taken = getattr(_paths, 'taken', []) + [path]
+    if path == 'compiled':
+        for i, road in zip(members, compiled_road_inputs(
+                plant, grid, [profiles[i] for i in members], speed)):
+            roads[i] = road
+        return
     sampled = None if grid is None else grid.sample([profiles[i] for i in members])
     for k, i in enumerate(members):
         profile = profiles[i]
@@ -77,6 +98,99 @@ def _sample_group(plant, profiles, members, roads, speed, wheelbase, initial, du
             profile = _Presampled(profile, grid.distance, grid.offsets, sampled[0][..., k],
                                   sampled[1][..., k])
         roads[i] = road_input(plant, profile, speed, wheelbase, initial, duration)
+
+
+def road_paths():
+    """Return the path (``compiled`` or ``numpy``) of each group of ISO roads sampled since
+    :func:`batch_roads` was last called in this thread."""
+    return list(getattr(_paths, 'taken', []))
+
+
+def road_path(plant, profile, speed, wheelbase, initial_distance, duration, grid):
+    """
+    Return how a group of ISO roads of ``profile``'s grid is made, and why.
+
+    ``('compiled', None)`` where the compiled loop may run (:mod:`batch_kernel`'s switch,
+    numba), the grid is a Chebyshev one and ``road_input`` would split no step and move
+    no state at a jump on this run (:func:`whole_steps`: an ISO road's start on a sample
+    or outside the run); else ``('numpy', reason)``.
+
+    """
+    if not batch_kernel.enabled():
+        return 'numpy', f'{batch_kernel.SWITCH}={os.environ.get(batch_kernel.SWITCH)}'
+    if grid is None:
+        return 'numpy', 'beyond MAX_ANGLE: sinusoids evaluated directly'
+    if not grid.on_road:
+        return 'numpy', 'no sample on the road'
+    if not whole_steps(plant, profile, speed, wheelbase, initial_distance, duration):
+        return 'numpy', 'a breakpoint inside a step or a height jump'
+    if batch_kernel.road_kernel() is None:
+        return 'numpy', 'numba does not import'
+    return 'compiled', None
+
+
+def whole_steps(plant, profile, speed, wheelbase, initial_distance, duration):
+    """
+    Return whether ``road_input`` of this run has no pieces and no end jumps.
+
+    Its own classification of the profile's breakpoints over the run (``first = 0``): a
+    breakpoint within the tolerance of a sample ends the step before it (a jump there
+    moves the states in displacement mode); one inside a step splits it.
+
+    """
+    dt = plant.dt
+    steps = int(round(duration / dt)) + 1
+    speed = float(speed)
+    starts = initial_distance - np.array([0.0, wheelbase])
+    tolerance = EDGE_TOLERANCE / speed
+    span = speed * dt * (steps - 1)
+    force_mode = plant.config.road_input == 'force'
+    for axle in range(2):
+        positions, jumps = profile.breakpoints(starts[axle], starts[axle] + span)
+        for position, jump in zip(positions, jumps):
+            tau = (position - starts[axle]) / speed
+            k = int(np.floor(tau / dt))
+            sigma = tau - k * dt
+            if sigma > dt - tolerance:
+                k, sigma = k + 1, 0.0
+            if sigma < tolerance:
+                if not force_mode and jump != 0.0 and 1 <= k < steps:
+                    return False
+                continue
+            if 0 <= k < steps - 1:
+                return False
+    return True
+
+
+def compiled_road_inputs(plant, grid, profiles, speed):
+    """
+    Return the ``RoadInput`` of each of ``profiles`` on ``grid``, compiled.
+
+    :func:`~active_suspension.sim.batch_kernel._iso_road_block`: the Chebyshev series at
+    the samples (:meth:`IsoGrid.sample`'s coefficients) and ``road_input``'s rows of a run
+    without pieces or jumps (:func:`whole_steps`), every road of the group in one call.
+
+    """
+    count = len(profiles)
+    steps = grid.distance.shape[0]
+    n = plant.model.nstates
+    coefficients = np.ascontiguousarray(grid.coefficients(profiles))         # (C, M, P)
+    at_start = np.array([p._height_at_start for p in profiles])
+    row_anchor, t, on = grid.kernel_rows()
+    force_mode = plant.config.road_input == 'force'
+    gain = (np.array([plant.vehicle.road_stiffness(a) for a in ('front', 'rear')])
+            if force_mode else np.zeros(2))
+    _, _, G = RoadHold.of(plant).matrices(plant.dt)
+    hold = np.ascontiguousarray(np.stack([G_j.T for G_j in G]))             # (4, 2, n)
+    height, rate = np.empty((count, steps, 2)), np.empty((count, steps, 2))
+    hold_coefficients = np.empty((count, steps, 2, HOLD_DEGREE + 1))
+    forcing = np.empty((count, steps, n))
+    batch_kernel.road_kernel()(row_anchor, t, on, coefficients, at_start, grid.half,
+                               float(speed), gain, force_mode, _VANDERMONDE_INVERSE, hold,
+                               height, rate, hold_coefficients, forcing)
+    times = np.arange(steps) * plant.dt
+    return [RoadInput(times, height[p], rate[p], forcing[p], hold_coefficients[p])
+            for p in range(count)]
 
 
 def road_grid(plant, speed, wheelbase, initial_distance, duration):
@@ -215,6 +329,44 @@ class IsoGrid:
         pair_anchor = np.repeat(coarse_index, shift.size)
         self._basis, self._where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
         self._coarse = (first, len(coarse), spacing)
+        self._x, self._coarse_index = x, coarse_index
+
+    @property
+    def on_road(self):
+        """Return whether any sample of the grid is on the road (after its start)."""
+        return bool(self._rows.size)
+
+    @property
+    def half(self):
+        """Return the half width of the anchors' interval (``x = mid + half t``) [m]."""
+        return self._half
+
+    def kernel_rows(self):
+        """
+        Return each sample row's coarse anchor (-1 off the road), ``t`` and ``on``.
+
+        For the compiled roads: rows of ``distance.ravel()`` (all of them), ``t`` (rows, S)
+        the positions the numpy path's basis is of, ``(x - mid) / half``.
+
+        """
+        if getattr(self, '_kernel_rows', None) is None:
+            rows = self._rows
+            anchor = np.full(self._shape[0], -1, dtype=np.int64)
+            t = np.zeros(self._shape)
+            on = np.zeros(self._shape, dtype=np.bool_)
+            if rows.size:
+                anchor[rows] = self._coarse_index
+                t[rows] = (self._x - self._mid) / self._half
+                on[:] = self._on
+            self._kernel_rows = (anchor, t, on)
+        return self._kernel_rows
+
+    def coefficients(self, profiles):
+        """Return the Chebyshev coefficients (C, M, P) of ``profiles`` about the anchors."""
+        return np.concatenate([
+            _coefficients(profiles[k:k + _PROFILE_BLOCK], self._coarse, self._mid,
+                          self._half, self._order)
+            for k in range(0, len(profiles), _PROFILE_BLOCK)], axis=-1)
 
     def sample(self, profiles):
         """Return heights and slopes of ``profiles`` (:func:`sample_iso_roads`)."""
@@ -223,10 +375,7 @@ class IsoGrid:
         slope = np.zeros(self._shape + (count,))
         rows = self._rows
         if rows.size:
-            coefficients = np.concatenate([
-                _coefficients(profiles[k:k + _PROFILE_BLOCK], self._coarse, self._mid,
-                              self._half, self._order)
-                for k in range(0, count, _PROFILE_BLOCK)], axis=-1)      # (C, M, P)
+            coefficients = self.coefficients(profiles)                   # (C, M, P)
             series = np.matmul(self._basis, coefficients)                # (C, 2 slots, P)
             slots = self._basis.shape[1] // 2
             at_start = np.array([p._height_at_start for p in profiles])
