@@ -22,17 +22,19 @@ from active_suspension.control.laws import (CounterForce, Groundhook, Lqr, make_
                                             Preview, Skyhook)
 from active_suspension.control.parameters import ESTIMATOR_PARAMS
 from active_suspension.control.preview import uses_perception
+from active_suspension.metrics.batch_summary import summarize_rows
+from active_suspension.model.limits import static_axle_loads
 from active_suspension.model.plant import VehiclePlant
 from active_suspension.model.sensors import AT_REST, MEASUREMENTS, sensor_matrices
 from active_suspension.scenario import load_scenario, Scenario
 from active_suspension.sim import batch_kernel
-from active_suspension.sim.batch_columns import iter_state_columns
+from active_suspension.sim.batch_columns import iter_column_rows
 from active_suspension.sim.batch_laws import (batch_estimator, BatchDelay, BatchLaws,
                                               law_order, StackedMatrix)
 from active_suspension.sim.batch_road import batch_roads
 from active_suspension.sim.closed_loop import LoopConfig
-from active_suspension.sim.offline import (finish_run, passive_response, plant_road, run_setup,
-                                           simulate)
+from active_suspension.sim.offline import (finish_run, passive_response, plant_road, Run,
+                                           run_setup, simulate)
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -285,13 +287,6 @@ def _roads(points):
         point.road = roads[_road_key(point)]
 
 
-class _Flags:
-    """What ``finish_run`` reads of a batched point's response: times and actuator flags."""
-
-    def __init__(self, t, saturated, rate_limited):
-        self.t, self.saturated, self.rate_limited = t, saturated, rate_limited
-
-
 def _finish(point, response, counts, mode, columns=None):
     """Return the Run of a point's response: columns and summary as ``simulate`` makes them."""
     return finish_run(point.plant, point.loop, response, point.road.height, counts, mode,
@@ -309,9 +304,10 @@ def _active_runs(points, workspace, keep_columns=True):
     Run points of one structure as one batch; return their Runs in order.
 
     Each run is made as soon as its columns are (a few points at a time,
-    :func:`~active_suspension.sim.batch_columns.iter_state_columns`), and the columns of
-    those not kept (:func:`simulate_batch`'s ``keep_columns``) are dropped then, so the
-    next points' columns reuse their memory.
+    :func:`~active_suspension.sim.batch_columns.iter_column_rows`), their summaries
+    together (:func:`~active_suspension.metrics.batch_summary.summarize_rows`, ``finish_run``'s
+    summary of each), and the columns of those not kept (:func:`simulate_batch`'s
+    ``keep_columns``) are dropped then, so the next points' columns reuse their memory.
 
     """
     _roads(points)
@@ -326,21 +322,50 @@ def _active_runs(points, workspace, keep_columns=True):
         by_plant.setdefault(id(point.plant), []).append(p)
     for members in by_plant.values():
         plant = points[members[0]].plant
+        loads = static_axle_loads(plant.vehicle)
         chunk = slice(members[0], members[-1] + 1) if _contiguous(members) else members
-        for p, columns in zip(members, iter_state_columns(
-                plant, x[chunk], u[chunk], [points[p].road for p in members])):
-            point = points[p]
-            response = _Flags(columns['t'], saturated[p], rate_limited[p])
-            counts = {'steps': steps, 'actuator': {}}
-            for k, axle in enumerate(AXLES):
-                sat, rate = int(saturated_steps[p, k]), int(rate_limited_steps[p, k])
-                counts['actuator'][axle] = {
-                    'saturated_steps': sat, 'saturated_fraction': sat / steps,
-                    'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
-            runs[p] = _dropped([_finish(point, response, counts, 'active', columns)],
-                               keep_columns, point.index)[0]
-            del columns
+        for first, rows, names in iter_column_rows(plant, x[chunk], u[chunk],
+                                                   [points[p].road for p in members]):
+            chosen = members[first:first + len(rows['t'])]
+            # the points with actuator limits have their flags' columns (finish_run's)
+            flagged = {}
+            for r, p in enumerate(chosen):
+                loop = points[p].loop
+                limited = bool(np.isfinite(loop.max_force) or np.isfinite(loop.max_rate))
+                flagged.setdefault(limited, []).append(r)
+            for limited, kept in flagged.items():
+                select = slice(None) if len(kept) == len(chosen) else kept
+                group = {name: rows[name][select] for name in names}
+                if limited:
+                    which = [chosen[r] for r in kept]
+                    for k, axle in enumerate(AXLES):
+                        for name, flags in (('saturated', saturated),
+                                            ('rate_limited', rate_limited)):
+                            group[f'{name}_{axle}'] = flags[which, :, k].astype(float)
+                counts = [_counts(steps, saturated_steps[chosen[r]],
+                                  rate_limited_steps[chosen[r]]) for r in kept]
+                for r, column_row, summary in zip(kept, range(len(kept)),
+                                                  summarize_rows(group, loads, counts)):
+                    p = chosen[r]
+                    point = points[p]
+                    summary['loop_delay'] = point.loop.loop_steps * plant.dt
+                    summary['law'] = point.controller_params['law']
+                    columns = {name: values[column_row] for name, values in group.items()}
+                    runs[p] = _dropped([Run('active', columns, summary)], keep_columns,
+                                       point.index)[0]
+            del rows, group
     return runs
+
+
+def _counts(steps, saturated_steps, rate_limited_steps):
+    """Return a batched point's counts (``run_closed_loop``'s): its actuator's flags."""
+    counts = {'steps': steps, 'actuator': {}}
+    for k, axle in enumerate(AXLES):
+        sat, rate = int(saturated_steps[k]), int(rate_limited_steps[k])
+        counts['actuator'][axle] = {
+            'saturated_steps': sat, 'saturated_fraction': sat / steps,
+            'rate_limited_steps': rate, 'rate_limited_fraction': rate / steps}
+    return counts
 
 
 def _contiguous(members):
@@ -487,7 +512,8 @@ def _closed_loop(points, workspace):
     low_force, low_step = -max_force, -max_step
     if path == 'compiled':
         compiled = batch_kernel.CompiledLoop(step, reading, estimator, law_objects, loops,
-                                             lag[:, 0], max_force[:, 0], max_step[:, 0])
+                                             lag[:, 0], max_force[:, 0], max_step[:, 0],
+                                             H_now, H_prev, noise)
     # time first: a step writes one contiguous block of every history; the buffers are
     # the workspace's, reused from batch to batch (a new page costs as much as its use)
     x_history = _buffer(workspace, 'x', (steps, count, n))
@@ -503,18 +529,19 @@ def _closed_loop(points, workspace):
         for p in noisy:
             draws[:stop - start, p] = generators[p].standard_normal((stop - start,
                                                                      len(MEASUREMENTS)))
+        if compiled is not None:
+            # the workspace's arrays whole (one compiled signature), the first points used;
+            # the kernel adds what the sensors read of the road and their noise
+            compiled.run(start, stop, draws, workspace['u'], workspace['forcing'],
+                         workspace['x'], workspace['force'], workspace['saturated'],
+                         workspace['rate_limited'])
+            continue
         # what the sensors read of the road (now and over the previous step) and their
         # noise, for the block at once; the previous step's force is added step by step
         before = road_inputs[start - 1:stop - 1] if start else np.concatenate(
             [np.zeros((1, count, m)), road_inputs[:stop - 1]])
         known = (H_now.rows(road_inputs[start:stop]) + H_prev.rows(before)
                  + draws[:stop - start] * noise + AT_REST)
-        if compiled is not None:
-            # the workspace's arrays whole (one compiled signature), the first points used
-            compiled.run(start, stop, known, workspace['forcing'], workspace['x'],
-                         workspace['force'], workspace['saturated'],
-                         workspace['rate_limited'])
-            continue
         for k in range(start, stop):
             x_history[k] = state
             sample = reading @ z
