@@ -266,3 +266,83 @@ def test_a_time_base_that_is_not_even_is_refused(t, problem):
 def test_the_time_step_of_stamps_rounded_to_nanoseconds():
     stamps = np.round(np.arange(3001) / 300.0 * 1e9).astype(np.int64)
     assert time_step(stamps / 1e9) == pytest.approx(1 / 300.0, rel=1e-12)
+
+
+def _assert_same_summary(got, expected, rtol=1e-12):
+    """Keys in the same order, other values equal, floats to ``rtol`` (1e-300 absolute)."""
+    from active_suspension.params import flatten
+    got, expected = flatten(got), flatten(expected)
+    assert list(got) == list(expected)
+    for key, value in expected.items():
+        if isinstance(value, float):
+            np.testing.assert_allclose(got[key], value, rtol=rtol, atol=1e-300, err_msg=key)
+        else:
+            assert got[key] == value, key
+
+
+def _rows(run, factor=1.3):
+    """Two runs' columns stacked: the run's and the run's scaled by ``factor`` (t, flags kept)."""
+    kept = ('t', 'saturated_front', 'saturated_rear', 'rate_limited_front',
+            'rate_limited_rear', 'contact_front', 'contact_rear', 'stop_front', 'stop_rear')
+    return {name: np.stack([values, values if name in kept else factor * values])
+            for name, values in run.columns.items()}
+
+
+def test_summaries_of_stacked_runs_equal_each_run_summarized(active_run):
+    """
+    summarize_rows: every block and measure of each row as summarize gives it, to 1e-12.
+
+    With and without wheels (tire load), limit columns (the lift-off run), static loads
+    and counts; the comfort block of a record shorter than the MTVV's second too.
+
+    """
+    from active_suspension.metrics.batch_summary import summarize_rows
+    name, run = active_run
+    rows = _rows(run)
+    loads = {'front': 5000.0, 'rear': 6000.0}
+    counts = [{'steps': 1001, 'actuator': {'front': {'saturated_steps': 3}}}, {'steps': 1001}]
+    for static, counted in ((loads, counts), (None, None)):
+        got = summarize_rows(rows, static, counted)
+        for p in range(2):
+            expected = summarize({key: values[p] for key, values in rows.items()}, static,
+                                 None if counted is None else counted[p])
+            _assert_same_summary(got[p], expected)
+    short = {key: values[:, :600] for key, values in rows.items()}
+    got = summarize_rows(short, loads)
+    assert got[0]['comfort']['mtvv'] is None
+    _assert_same_summary(got[1], summarize({key: values[1] for key, values in short.items()},
+                                           loads))
+
+
+@pytest.mark.parametrize('column', ['z_front', 'v_center', 'deflection_rear',
+                                    'tire_load_front', 'F_act_rear', 'P_act_front',
+                                    'W_act_front', 'P_rear', 'E_stored', 'W_road',
+                                    'saturated_front'])
+def test_a_tenth_of_a_percent_in_any_measured_column_is_caught(column):
+    """The comparison above fails when one column of one row is 0.1 % off (its measures)."""
+    from active_suspension.metrics.batch_summary import summarize_rows
+    run = simulate(REPO / 'config' / 'sedan_bump.yaml', 'active',
+                   {'suspension_plant': {'duration': 0.5, 'actuator.max_force': 200.0}})
+    rows = _rows(run)
+    expected = summarize({key: values[1] for key, values in rows.items()})
+    rows[column][1] *= 1.001
+    if column == 'saturated_front':
+        rows[column][1, :10] = 1.0 - rows[column][1, :10]
+    with pytest.raises(AssertionError):
+        _assert_same_summary(summarize_rows(rows)[1], expected)
+
+
+def test_stacked_runs_with_a_non_finite_sample_or_limit_counts_are_summarized_one_by_one():
+    """A NaN is refused as summarize refuses it; a hybrid run's counts give its limits."""
+    from active_suspension.metrics.batch_summary import summarize_rows
+    t = np.arange(2000) * 1e-3
+    rows = {'t': np.stack([t, t]), 'z_front': np.stack([np.sin(t), np.cos(t)])}
+    counts = [{'hybrid_steps': 4, 'contact_front': {'air_time': 0.0}}, None]
+    got = summarize_rows(rows, None, counts)
+    for p in range(2):
+        _assert_same_summary(got[p], summarize({k: v[p] for k, v in rows.items()}, None,
+                                               counts[p]))
+    assert got[0]['limits']['hybrid_steps'] == 4
+    rows['z_front'][1, 5] = np.nan
+    with pytest.raises(ValueError, match='non-finite'):
+        summarize_rows(rows)

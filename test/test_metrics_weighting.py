@@ -152,3 +152,21 @@ def test_polyphase_resampling_equals_resample_poly(factor, length):
     got = weighting.decimate(fast, factor, fir)
     assert got.shape == expected.shape
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14 * np.max(np.abs(expected)))
+
+
+@pytest.mark.parametrize('oversample', [1, 2, 8])
+def test_signals_weighted_together_equal_each_weighted_alone(oversample):
+    """weight_signals: each row as weight_signal weights it, to 1e-14 of its peak."""
+    rng = np.random.default_rng(3)
+    rows = rng.standard_normal((3, 2500)) * np.array([[1.0], [1e-3], [50.0]])
+    got = weighting.weight_signals('Wk', rows, 1000.0, oversample)
+    for row, weighted in zip(rows, got):
+        expected = weight_signal('Wk', row, 1000.0, oversample)
+        np.testing.assert_allclose(weighted, expected, rtol=0,
+                                   atol=1e-14 * np.max(np.abs(expected)))
+    with pytest.raises(AssertionError):         # a 0.1 % error is caught
+        np.testing.assert_allclose(got[0] * 1.001, weight_signal('Wk', rows[0], 1000.0,
+                                                                 oversample),
+                                   rtol=0, atol=1e-14 * np.max(np.abs(got[0])))
+    with pytest.raises(ValueError, match='2-D'):
+        weighting.weight_signals('Wk', rows[0], 1000.0)

@@ -404,3 +404,30 @@ def _decimation_phases(factor, fir):
         inside = (taps >= 0) & (taps < len(fir))
         phases[inside, column] = fir[taps[inside]]
     return low, high, phases
+
+
+def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE):
+    """
+    Return :func:`weight_signal` of each row of ``signals`` (P, T), at once.
+
+    The same digital filter on each row: :func:`interpolate` of each row, the SOS filter
+    along the rows (``scipy.signal.sosfilt`` with ``axis=-1``) and :func:`decimate` of each
+    row, the same sums of the same products as the single signal's (equal to it to their
+    rounding, test_metrics_weighting.py; the resampling's products of a few rows at once
+    took longer here than a row's at a time). Rows of finite samples (the caller checks).
+
+    """
+    samples = np.asarray(signals, dtype=float)
+    if samples.ndim != 2:
+        raise ValueError(f'signals must be 2-D (signals, samples), got shape {samples.shape}')
+    fs = check_rate(fs)
+    if isinstance(oversample, bool) or not isinstance(oversample, (int, np.integer)) \
+            or oversample < 1:
+        raise ValueError(f'oversample must be a positive integer, got {oversample!r}')
+    if oversample == 1:
+        return signal.sosfilt(weighting_sos(name, fs), samples, axis=-1)
+    fir = _interpolation_fir(oversample)
+    fast = np.array([interpolate(row, oversample, fir) for row in samples])
+    fast = signal.sosfilt(weighting_sos(name, fs * oversample), fast, axis=-1)
+    return np.array([decimate(row, oversample, fir) for row in fast])
+
