@@ -57,19 +57,33 @@ def iter_state_columns(plant, x, u, roads):
     has used them (a summary) keeps only a few points' in memory.
 
     """
+    for _, rows, names in iter_column_rows(plant, x, u, roads):
+        yield from ({name: rows[name][p] for name in names} for p in range(len(rows['t'])))
+
+
+def iter_column_rows(plant, x, u, roads):
+    """
+    Yield the columns of :data:`COLUMN_POINTS` points at a time, stacked.
+
+    Yields ``(first, rows, names)``: the index of the chunk's first point, each column's
+    (points, T) array (row ``p`` the column of point ``first + p``) and the columns' names
+    in ``state_columns``' order.
+
+    """
     if plant.limits is not None:
         raise ValueError('batch_state_columns: a plant with physical limits')
     for first in range(0, len(x), COLUMN_POINTS):
         chunk = slice(first, first + COLUMN_POINTS)
-        yield from _columns(plant, x[chunk], u[chunk], roads[chunk])
+        rows, names = _columns(plant, x[chunk], u[chunk], roads[chunk])
+        yield first, rows, names
 
 
 def _columns(plant, x, u, roads):
-    """Return the columns of a few points (:func:`batch_state_columns`)."""
+    """Return the columns of a few points, (points, T) each, and their names in order."""
     vehicle, model = plant.vehicle, plant.model
     count, steps, n = x.shape
     l_, a_f, a_r = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
-    w = np.concatenate([x, u], axis=2)                          # (P, T, n + m)
+    entries = _entries(plant, x, u, roads)      # [u_other; x; F_act; c] (E, P, T)
     rows = _Rows(model)
     col = {}
     for axle in AXLES:
@@ -99,10 +113,10 @@ def _columns(plant, x, u, roads):
     for name, s in storage:
         for i, row in enumerate(s.across if s.storage == 'capacitive' else s.through):
             rows.add(('energy', name, i), row)
-    values = rows.apply(w)                                      # (P, K, T)
+    values = rows.apply(entries, _w_order(plant))                # (K, P, T)
 
     def get(key):
-        return values[:, rows.index[key]]
+        return values[rows.index[key]]
 
     col['t'] = np.tile(np.arange(steps) * plant.dt, (count, 1))
     for axle in AXLES:
@@ -113,7 +127,7 @@ def _columns(plant, x, u, roads):
     col['pitch'] = (col['z_rear'] - col['z_front']) / l_
     col['pitch_rate'] = (col['v_rear'] - col['v_front']) / l_
     col['a_center'] = get('a_center')
-    work = _batch_work(plant, x, u, roads)
+    work = _batch_work(plant, x, u, roads, entries)
     height = np.stack([road.height for road in roads])          # (P, T, 2)
     for k, axle in enumerate(AXLES):
         col[f'z_road_{axle}'] = height[:, :, k]
@@ -151,7 +165,7 @@ def _columns(plant, x, u, roads):
     for name in names:          # + 0.0: no '-0.0' in the CSV (in place: rows of new arrays)
         col[name] = np.add(col[name], 0.0, out=col[name] if col[name].base is None
                            or col[name].base is values else None)
-    return [{name: col[name][p] for name in names} for p in range(count)]
+    return {name: col[name] for name in names}, names
 
 
 class _Rows:
@@ -192,19 +206,66 @@ class _Rows:
             row = np.eye(n + m)[n + model._input_index[name]]
         self.add(name, row)
 
-    def apply(self, w):
-        """Return every row applied to ``w`` (P, T, D), as (P, K, T)."""
-        return np.matmul(np.array(self._rows), w.transpose(0, 2, 1))
+    def apply(self, entries, order):
+        """
+        Return every row applied to ``w``, as (K, P, T), one matrix product.
+
+        ``entries`` (E, P, T): the entries ``order`` of ``w`` first (:func:`_entries`).
+
+        """
+        count, steps = entries.shape[1:]
+        rows = np.array(self._rows)[:, order]
+        return (rows @ entries[:len(order)].reshape(len(order), -1)).reshape(-1, count, steps)
 
 
-def _batch_work(plant, x, u, roads):
+def _w_order(plant):
+    """Return the entries of ``w = [x; u]`` in :func:`_entries`' order: u_other, x, F_act."""
+    n, m = plant.model.nstates, plant.model.ninputs
+    actuators = list(plant.actuator_columns)
+    others = [j for j in range(m) if j not in actuators]
+    return [n + j for j in others] + list(range(n)) + [n + j for j in actuators]
+
+
+def _entries(plant, x, u, roads):
+    """
+    Return the points' entries first (E, P, T): ``[u_other; x; F_act; c]``.
+
+    ``u_other`` the inputs but the actuators', ``c`` each road's hold coefficients (8):
+    so ``w = [x; u]`` (permuted, :func:`_w_order`) is the first ``n + m`` entries and the
+    step work's ``z = [x; F_act; c]`` the last ``n + 10``, each step's entries of every
+    point contiguous rows.
+
+    """
+    count, steps, n = x.shape
+    m = u.shape[2]
+    actuators = list(plant.actuator_columns)
+    others = [j for j in range(m) if j not in actuators]
+    hold = roads[0].coefficients.shape[1] * roads[0].coefficients.shape[2]
+    entries = np.empty((m + n + hold, count, steps))
+    low = len(others)
+    for first in range(0, steps, TRANSPOSE_STEPS):
+        # a block of steps at a time: the histories are stored time first (a step's
+        # points together), and a whole run's transpose would read a new cache line for
+        # every entry
+        block = slice(first, min(first + TRANSPOSE_STEPS, steps))
+        inputs = u[:, block]
+        entries[:low, :, block] = inputs[..., others].transpose(2, 0, 1)
+        entries[low:low + n, :, block] = x[:, block].transpose(2, 0, 1)
+        entries[low + n:m + n, :, block] = inputs[..., actuators].transpose(2, 0, 1)
+    for p, road in enumerate(roads):
+        entries[m + n:, p] = road.coefficients.reshape(steps, hold).T
+    return entries
+
+
+def _batch_work(plant, x, u, roads, entries):
     """
     Return the work since ``t[0]`` per point (P, T): actuators, road, dissipation.
 
     ``road_work``'s quadratic forms of whole steps, those of the two roads summed and of
     the conductances summed (what the columns need), applied to the points' stacked
-    steps as :func:`_cover_forms` writes them; a point whose road has steps split by
-    breakpoints or height jumps is ``road_work``'s own.
+    steps as :func:`_cover_forms` writes them (to :func:`_entries`' ``z``, every step's:
+    the last sample's, which no step follows, dropped); a point whose road has steps
+    split by breakpoints or height jumps is ``road_work``'s own.
 
     """
     model = plant.model
@@ -224,25 +285,12 @@ def _batch_work(plant, x, u, roads):
               if not road.pieces and not np.any(road.end_jumps[:steps - 1])]
     if simple:
         # entries first: each entry of z = [x; F_act; c] of every step a contiguous row
-        c = np.stack([roads[p].coefficients[:steps - 1] for p in simple])
-        c = c.reshape(len(simple), steps - 1, -1)
-        # views, not copies, of the points' histories when every point is simple
-        chosen = slice(None) if len(simple) == count else simple
-        z = np.empty((products.shape[0], len(simple), steps - 1))
-        actuators = plant.actuator_columns
-        for first in range(0, steps - 1, TRANSPOSE_STEPS):
-            # a block of steps at a time: the histories are stored time first (a step's
-            # points together), and a whole run's transpose would read a new cache line
-            # for every entry
-            block = slice(first, min(first + TRANSPOSE_STEPS, steps - 1))
-            z[:n, :, block] = x[chosen, block].transpose(2, 0, 1)
-            z[n:n + 2, :, block] = u[chosen, block][..., actuators].transpose(2, 0, 1)
-            z[n + 2:, :, block] = c[:, block].transpose(2, 0, 1)
-        z = z.reshape(products.shape[0], -1)
+        z = entries[len(entries) - products.shape[0]:].reshape(products.shape[0], -1)
         y = products.T @ z
-        for columns, entries in covers:
-            y[columns] *= z[entries]
-        per_step[:, simple] = (sums.T @ y).reshape(len(names), len(simple), steps - 1)
+        for columns, rows in covers:
+            y[columns] *= z[rows]
+        every = (sums.T @ y).reshape(len(names), count, steps)
+        per_step[:, simple] = every[:, simple, :steps - 1]
     for p in sorted(set(range(count)) - set(simple)):
         own = road_work(plant, roads[p], x[p], u[p])
         per_step[:, p] = np.stack([own['actuator_front'], own['actuator_rear'],
