@@ -308,21 +308,10 @@ def anchor_phases(wavenumbers, phases, first, count, spacing):
     itself (about ``1e-16 |A|``, both ways; test_road_iso8608.py).
 
     """
-    w = np.asarray(wavenumbers, dtype=float)
-    lead, size = w.shape[:-1], w.shape[-1]
-    blocks = -(-count // BLOCK_ANCHORS)
-    heads = (first + np.arange(blocks) * (BLOCK_ANCHORS * FINE_ANCHORS)) * spacing
-    angle = w[..., None, :] * heads[:, None]
-    angle += np.asarray(phases, dtype=float)[..., None, :]
-    cos_h, sin_h = np.cos(angle)[..., :, None, :], np.sin(angle)[..., :, None, :]
-    step = w * (FINE_ANCHORS * spacing)
-    cos_step, sin_step = np.cos(step), np.sin(step)
-    cos_t, sin_t = np.empty(lead + (BLOCK_ANCHORS, size)), np.empty(lead + (BLOCK_ANCHORS, size))
-    cos_t[..., 0, :], sin_t[..., 0, :] = 1.0, 0.0
-    for turn in range(1, BLOCK_ANCHORS):
-        before_cos, before_sin = cos_t[..., turn - 1, :], sin_t[..., turn - 1, :]
-        cos_t[..., turn, :] = before_cos * cos_step - before_sin * sin_step
-        sin_t[..., turn, :] = before_sin * cos_step + before_cos * sin_step
+    cos_h, sin_h, cos_t, sin_t = anchor_turns(wavenumbers, phases, first, count, spacing)
+    lead, size = cos_h.shape[:-2], cos_h.shape[-1]
+    blocks = cos_h.shape[-2]
+    cos_h, sin_h = cos_h[..., :, None, :], sin_h[..., :, None, :]
     cos_t, sin_t = cos_t[..., None, :, :], sin_t[..., None, :, :]
     shape = lead + (blocks, BLOCK_ANCHORS, size)
     cos_a, sin_a, other = np.empty(shape), np.empty(shape), np.empty(shape)
@@ -332,3 +321,31 @@ def anchor_phases(wavenumbers, phases, first, count, spacing):
     sin_a += np.multiply(cos_h, sin_t, out=other)
     shape = lead + (blocks * BLOCK_ANCHORS, size)
     return cos_a.reshape(shape)[..., :count, :], sin_a.reshape(shape)[..., :count, :]
+
+
+def anchor_turns(wavenumbers, phases, first, count, spacing):
+    """
+    Return :func:`anchor_phases`' parts: its blocks' first angles and the turns in a block.
+
+    ``cos_h``, ``sin_h`` (..., blocks, N) of each block's first anchor's angle, evaluated;
+    ``cos_t``, ``sin_t`` (..., BLOCK_ANCHORS, N) of the turns ``l theta_i`` by repeated
+    multiplication. Anchor ``h + l`` is ``cos_h cos_t - sin_h sin_t`` and
+    ``sin_h cos_t + cos_h sin_t``.
+
+    """
+    w = np.asarray(wavenumbers, dtype=float)
+    lead, size = w.shape[:-1], w.shape[-1]
+    blocks = -(-count // BLOCK_ANCHORS)
+    heads = (first + np.arange(blocks) * (BLOCK_ANCHORS * FINE_ANCHORS)) * spacing
+    angle = w[..., None, :] * heads[:, None]
+    angle += np.asarray(phases, dtype=float)[..., None, :]
+    cos_h, sin_h = np.cos(angle), np.sin(angle)
+    step = w * (FINE_ANCHORS * spacing)
+    cos_step, sin_step = np.cos(step), np.sin(step)
+    cos_t, sin_t = np.empty(lead + (BLOCK_ANCHORS, size)), np.empty(lead + (BLOCK_ANCHORS, size))
+    cos_t[..., 0, :], sin_t[..., 0, :] = 1.0, 0.0
+    for turn in range(1, BLOCK_ANCHORS):
+        before_cos, before_sin = cos_t[..., turn - 1, :], sin_t[..., turn - 1, :]
+        cos_t[..., turn, :] = before_cos * cos_step - before_sin * sin_step
+        sin_t[..., turn, :] = before_sin * cos_step + before_cos * sin_step
+    return cos_h, sin_h, cos_t, sin_t

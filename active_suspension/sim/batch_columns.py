@@ -148,6 +148,10 @@ def _columns(plant, x, u, roads):
         col[f'F_spring_{axle}'] = get(f'F_spring_{axle}')
     energy = 0
     for name, s in storage:
+        if len(s.matrix) == 1:      # one port: the same product, without a stack of (P, T, 1)
+            port = get(('energy', name, 0))
+            energy = energy + 0.5 * ((port * s.matrix[0, 0]) * port)
+            continue
         ports = np.stack([get(('energy', name, i)) for i in range(len(s.matrix))], axis=-1)
         energy = energy + 0.5 * np.sum((ports @ s.matrix) * ports, axis=-1)
     col['E_stored'] = energy

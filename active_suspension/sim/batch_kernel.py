@@ -62,6 +62,11 @@ def road_kernel():
     return _compile('road', _iso_road_block)
 
 
+def anchor_kernel():
+    """Return the compiled anchors' rotation (:func:`_anchor_rotations`), or None."""
+    return _compile('anchors', _anchor_rotations)
+
+
 def _compile(name, function):
     """Return ``function`` compiled (cached by ``name``), as :func:`kernel` says."""
     if name not in _compiled:
@@ -157,9 +162,16 @@ def _distinct(stack, transposed=False):
     ``transposed``: the matrices' transposes (c, r), C order (the kernel's products).
 
     """
-    stack = np.asarray(stack, dtype=float)
-    distinct, which = np.unique(stack.reshape(len(stack), -1), axis=0, return_inverse=True)
-    distinct = distinct.reshape((-1,) + stack.shape[1:])
+    stack = np.ascontiguousarray(stack, dtype=float)
+    # by their bytes, in the order first met (np.unique's sort of rows took 0.7 ms a point)
+    found, firsts = {}, []
+    which = np.empty(len(stack), dtype=np.int64)
+    for p, matrix in enumerate(stack):
+        index = found.setdefault(matrix.tobytes(), len(firsts))
+        if index == len(firsts):
+            firsts.append(p)
+        which[p] = index
+    distinct = stack[firsts]
     if transposed:
         distinct = distinct.transpose(0, 2, 1)
     return (np.ascontiguousarray(distinct),
@@ -462,3 +474,26 @@ def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain
                     rear = hold_coefficients[p, k, 1, j]
                     for i in range(n):
                         forcing[p, k, i] += front * hold[j, 0, i] + rear * hold[j, 1, i]
+
+
+def _anchor_rotations(cos_h, sin_h, cos_t, sin_t, cos_a, sin_a):
+    """
+    Turn each block's first anchor to its others: ``anchor_phases``' last products.
+
+    ``cos_h``, ``sin_h`` (P, blocks, N), ``cos_t``, ``sin_t`` (P, L, N)
+    (:func:`~active_suspension.road.iso8608.anchor_turns`); anchor ``c`` (block ``c // L``,
+    turn ``c % L``) of ``cos_a``, ``sin_a`` (P, C, N): ``cos_h cos_t - sin_h sin_t`` and
+    ``sin_h cos_t + cos_h sin_t``, in one pass (numpy's four products and two sums were
+    passes over arrays of every anchor).
+
+    """
+    roads, count, size = cos_a.shape
+    turns = cos_t.shape[1]
+    for p in range(roads):
+        for c in range(count):
+            b, turn = c // turns, c % turns
+            for i in range(size):
+                cos_a[p, c, i] = (cos_h[p, b, i] * cos_t[p, turn, i]
+                                  - sin_h[p, b, i] * sin_t[p, turn, i])
+                sin_a[p, c, i] = (sin_h[p, b, i] * cos_t[p, turn, i]
+                                  + cos_h[p, b, i] * sin_t[p, turn, i])

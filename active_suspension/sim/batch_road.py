@@ -21,8 +21,8 @@ import threading
 from active_suspension.model.road_input import (_VANDERMONDE_INVERSE, HOLD_DEGREE,
                                                 HOLD_NODES, road_input, RoadHold, RoadInput)
 from active_suspension.road import profile_from_params
-from active_suspension.road.iso8608 import (ANCHOR_PHASE, anchor_phases, FINE_ANCHORS,
-                                            Iso8608Road, MAX_ANGLE)
+from active_suspension.road.iso8608 import (ANCHOR_PHASE, anchor_phases, anchor_turns,
+                                            FINE_ANCHORS, Iso8608Road, MAX_ANGLE)
 from active_suspension.road.profiles import _on_interval, EDGE_TOLERANCE
 from active_suspension.sim import batch_kernel
 import numpy as np
@@ -124,7 +124,7 @@ def road_path(plant, profile, speed, wheelbase, initial_distance, duration, grid
         return 'numpy', 'no sample on the road'
     if not whole_steps(plant, profile, speed, wheelbase, initial_distance, duration):
         return 'numpy', 'a breakpoint inside a step or a height jump'
-    if batch_kernel.road_kernel() is None:
+    if batch_kernel.road_kernel() is None or batch_kernel.anchor_kernel() is None:
         return 'numpy', 'numba does not import'
     return 'compiled', None
 
@@ -174,7 +174,7 @@ def compiled_road_inputs(plant, grid, profiles, speed):
     count = len(profiles)
     steps = grid.distance.shape[0]
     n = plant.model.nstates
-    coefficients = np.ascontiguousarray(grid.coefficients(profiles))         # (C, M, P)
+    coefficients = np.ascontiguousarray(grid.coefficients(profiles, compiled=True))
     at_start = np.array([p._height_at_start for p in profiles])
     row_anchor, t, on = grid.kernel_rows()
     force_mode = plant.config.road_input == 'force'
@@ -361,11 +361,16 @@ class IsoGrid:
             self._kernel_rows = (anchor, t, on)
         return self._kernel_rows
 
-    def coefficients(self, profiles):
-        """Return the Chebyshev coefficients (C, M, P) of ``profiles`` about the anchors."""
+    def coefficients(self, profiles, compiled=False):
+        """
+        Return the Chebyshev coefficients (C, M, P) of ``profiles`` about the anchors.
+
+        ``compiled``: the anchors' turns compiled (:func:`_coefficients`).
+
+        """
         return np.concatenate([
             _coefficients(profiles[k:k + _PROFILE_BLOCK], self._coarse, self._mid,
-                          self._half, self._order)
+                          self._half, self._order, compiled)
             for k in range(0, len(profiles), _PROFILE_BLOCK)], axis=-1)
 
     def sample(self, profiles):
@@ -434,12 +439,23 @@ def _by_anchor(pair_anchor, anchors, values, derivatives):
     return basis, (pair_anchor, slot)
 
 
-def _coefficients(profiles, coarse, mid, half, order):
-    """Return the Chebyshev coefficients (C, M, P) of roads about the coarse anchors."""
+def _coefficients(profiles, coarse, mid, half, order, compiled=False):
+    """
+    Return the Chebyshev coefficients (C, M, P) of roads about the coarse anchors.
+
+    ``compiled``: the anchors' ``cos`` and ``sin`` turned from their blocks' first
+    (``anchor_phases``' last products) by :func:`batch_kernel._anchor_rotations`.
+
+    """
     w = np.array([p._wavenumbers for p in profiles])                # (P, N)
     first, count, spacing = coarse
-    cos_a, sin_a = anchor_phases(w, np.array([p.phases for p in profiles]), first, count,
-                                 spacing)                           # (P, C, N) each
+    phases = np.array([p.phases for p in profiles])
+    if compiled:
+        parts = anchor_turns(w, phases, first, count, spacing)
+        cos_a, sin_a = np.empty((2, len(profiles), count, w.shape[1]))
+        batch_kernel.anchor_kernel()(*parts, cos_a, sin_a)
+    else:
+        cos_a, sin_a = anchor_phases(w, phases, first, count, spacing)  # (P, C, N) each
     m = np.arange(order)
     weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
