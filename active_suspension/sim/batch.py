@@ -513,7 +513,7 @@ def _closed_loop(points, workspace):
     if path == 'compiled':
         compiled = batch_kernel.CompiledLoop(step, reading, estimator, law_objects, loops,
                                              lag[:, 0], max_force[:, 0], max_step[:, 0],
-                                             H_now, H_prev, noise)
+                                             noise)
     # time first: a step writes one contiguous block of every history; the buffers are
     # the workspace's, reused from batch to batch (a new page costs as much as its use)
     x_history = _buffer(workspace, 'x', (steps, count, n))
@@ -529,19 +529,20 @@ def _closed_loop(points, workspace):
         for p in noisy:
             draws[:stop - start, p] = generators[p].standard_normal((stop - start,
                                                                      len(MEASUREMENTS)))
-        if compiled is not None:
-            # the workspace's arrays whole (one compiled signature), the first points used;
-            # the kernel adds what the sensors read of the road and their noise
-            compiled.run(start, stop, draws, workspace['u'], workspace['forcing'],
-                         workspace['x'], workspace['force'], workspace['saturated'],
-                         workspace['rate_limited'])
-            continue
         # what the sensors read of the road (now and over the previous step) and their
         # noise, for the block at once; the previous step's force is added step by step
         before = road_inputs[start - 1:stop - 1] if start else np.concatenate(
             [np.zeros((1, count, m)), road_inputs[:stop - 1]])
-        known = (H_now.rows(road_inputs[start:stop]) + H_prev.rows(before)
-                 + draws[:stop - start] * noise + AT_REST)
+        road_read = H_now.rows(road_inputs[start:stop])
+        road_read += H_prev.rows(before)
+        if compiled is not None:
+            # the workspace's arrays whole (one compiled signature), the first points used;
+            # the kernel adds the noise and AT_REST
+            compiled.run(start, stop, draws, road_read, workspace['forcing'],
+                         workspace['x'], workspace['force'], workspace['saturated'],
+                         workspace['rate_limited'])
+            continue
+        known = road_read + draws[:stop - start] * noise + AT_REST
         for k in range(start, stop):
             x_history[k] = state
             sample = reading @ z

@@ -206,14 +206,11 @@ class CompiledLoop:
     """
 
     def __init__(self, step, reading, estimator, laws, loops, lag, max_force, max_step,
-                 road_now, road_before, noise):
+                 noise):
         count = len(laws)
         self._n = step.stack.shape[1]
         self._step, self._step_of = _distinct(step.stack, transposed=True)
         self._reading, self._reading_of = _distinct(reading.stack, transposed=True)
-        self._road_now, self._road_now_of = _distinct(road_now.stack, transposed=True)
-        self._road_before, self._road_before_of = _distinct(road_before.stack,
-                                                            transposed=True)
         self._noise = np.ascontiguousarray(noise, dtype=float)
         # the first step's and the steady step's matrices, one index for both
         both, self._filter_of = _distinct(np.concatenate(
@@ -247,21 +244,19 @@ class CompiledLoop:
         self._max_step = np.ascontiguousarray(max_step, dtype=float)
         self._at_rest = np.asarray(AT_REST, dtype=float)
 
-    def run(self, start, stop, draws, road_inputs, forcing, x_history, forces, saturated,
+    def run(self, start, stop, draws, road_read, forcing, x_history, forces, saturated,
             rate_limited):
         """
         Step every point over steps ``start`` to ``stop`` (the next block).
 
         ``draws`` (>= stop - start, P, measurements): the block's standard normal draws of
-        the sensor noise (times each point's ``noise``); ``road_inputs`` (T, >= P, m): the
-        model's inputs with zero actuator force, which the sensors read (``H_now`` of step
-        k's, ``H_prev`` of step k-1's); ``forcing`` (T, >= P, n): the road's part of each
-        step; the histories (T, >= P, ...) are written at those steps for the first P
-        points.
+        the sensor noise (times each point's ``noise``); ``road_read`` (stop - start, P,
+        measurements): what the sensors read of the road, ``H_now u[k] + H_prev u[k-1]``;
+        ``forcing`` (T, >= P, n): the road's part of each step; the histories (T, >= P,
+        ...) are written at those steps for the first P points.
 
         """
-        kernel()(start, stop, draws, self._noise, road_inputs, self._road_now,
-                 self._road_now_of, self._road_before, self._road_before_of,
+        kernel()(start, stop, draws, self._noise, np.ascontiguousarray(road_read),
                  self._z, self._xi,
                  self._step, self._step_of, self._reading, self._reading_of,
                  self._first, self._steady, self._filter_of, self._at_rest,
@@ -274,8 +269,8 @@ class CompiledLoop:
                  forcing, x_history, forces, saturated, rate_limited)
 
 
-def _step_block(start, stop, draws, noise, road_inputs, road_now, road_now_of, road_before,
-                road_before_of, z, xi, step, step_of, reading, reading_of,
+def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, reading,
+                reading_of,
                 first, steady, filter_of, at_rest, sensor, sensor_steps,
                 gain, gain_of, force_gain, tracked, law_lag, tracked_force,
                 ahead, ahead_steps, ahead_entry, ahead_weight, command_line, command_steps,
@@ -288,14 +283,11 @@ def _step_block(start, stop, draws, noise, road_inputs, road_now, road_now_of, r
     at a time, ``out += v[j] M[:, j]``, every entry's sum in the order of ``j`` as a dot
     product's, and the entries independent, so the compiler vectorises them (a dot
     product's one chain of additions it may not reorder without fastmath). What the
-    sensors read of the road, ``H_now u[k] + H_prev u[k-1]``, plus their noise and
-    ``at_rest`` is added to their reading of ``[x; F]`` (the numpy loop's ``known``).
+    sensors read of the road (``road_read``), plus their noise and ``at_rest`` is added to
+    their reading of ``[x; F]`` (the numpy loop's ``known``, summed as it is).
 
     """
     count = z.shape[0]
-    road_width = road_now.shape[1]
-    now = np.empty(reading.shape[2])
-    before = np.empty(reading.shape[2])
     width, n = step.shape[1], step.shape[2]
     measurements = reading.shape[2]
     inputs, rows = first.shape[1], first.shape[2]
@@ -323,22 +315,9 @@ def _step_block(start, stop, draws, noise, road_inputs, road_now, road_now_of, r
                 for i in range(measurements):
                     sample[i] += sensors[j, i] * value
             # what they read of the road (now and over the previous step), their noise
-            now[:] = 0.0
-            before[:] = 0.0
-            sensors_now = road_now[road_now_of[p]]
-            for j in range(road_width):
-                value = road_inputs[k, p, j]
-                for i in range(measurements):
-                    now[i] += sensors_now[j, i] * value
-            if k > 0:
-                sensors_before = road_before[road_before_of[p]]
-                for j in range(road_width):
-                    value = road_inputs[k - 1, p, j]
-                    for i in range(measurements):
-                        before[i] += sensors_before[j, i] * value
             slot = k % sensor_length
             for i in range(measurements):
-                sensor[p, slot, i] = sample[i] + (now[i] + before[i]
+                sensor[p, slot, i] = sample[i] + (road_read[k - start, p, i]
                                                   + draws[k - start, p, i] * noise[p, i]
                                                   + at_rest[i])
             slot = (k + 1) % sensor_length          # the sample of sensor_steps ago
