@@ -114,7 +114,7 @@ def _rms(values):
 def _comfort(summaries, columns, steps):
     """Add the ``comfort`` block: ISO 2631-1 measures of each run's Wk-weighted accel."""
     if 'v_center' in columns:
-        t, velocity = columns['t'], columns['v_center']
+        velocity = columns['v_center']
         dt = np.array(steps)[:, None]
         accel = np.diff(velocity, axis=1) / dt
         signal = 'v_center: mean acceleration over each step'

@@ -430,4 +430,3 @@ def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE):
     fast = np.array([interpolate(row, oversample, fir) for row in samples])
     fast = signal.sosfilt(weighting_sos(name, fs * oversample), fast, axis=-1)
     return np.array([decimate(row, oversample, fir) for row in fast])
-

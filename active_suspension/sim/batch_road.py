@@ -101,8 +101,7 @@ def _sample_group(plant, profiles, members, roads, speed, wheelbase, initial, du
 
 
 def road_paths():
-    """Return the path (``compiled`` or ``numpy``) of each group of ISO roads sampled since
-    :func:`batch_roads` was last called in this thread."""
+    """Return how each group of ISO roads of this thread's last :func:`batch_roads` was made."""
     return list(getattr(_paths, 'taken', []))
 
 
@@ -363,7 +362,7 @@ class IsoGrid:
 
     def coefficients(self, profiles, compiled=False):
         """
-        Return the Chebyshev coefficients (C, M, P) of ``profiles`` about the anchors.
+        Return the roads' Chebyshev coefficients about the anchors, shape (C, M, P).
 
         ``compiled``: the anchors' turns compiled (:func:`_coefficients`).
 
