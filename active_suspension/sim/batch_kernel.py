@@ -18,6 +18,9 @@ wheelbase); any other batch (a law subclass, another estimator) steps in numpy, 
 the reference. :func:`loop_path` says which loop a batch takes and why; the environment
 variable :data:`SWITCH` set to ``off`` forces numpy, and so does a numba that does not import.
 
+The batch's ISO roads have kernels here too (:func:`road_kernel`, :func:`anchor_kernel`:
+``batch_road.compiled_road_inputs``), under the same switch.
+
 The kernel is compiled on its first use in a process (a few seconds) and cached
 (``cache=True``): numba's cache beside this file (``__pycache__``), or, where that directory
 is not writable (a read-only install), numba's own user-wide location (``NUMBA_CACHE_DIR``

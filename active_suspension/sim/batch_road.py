@@ -10,7 +10,9 @@ once by :func:`sample_iso_roads`: a Chebyshev series per anchor instead of
 :meth:`~active_suspension.road.iso8608.Iso8608Road.sample_offsets`' Taylor series, the
 same anchors' angles, the series of every point evaluated at the shared sample positions
 by one batched matrix product. The rest of each road (its hold, forcing, breakpoints) is
-:func:`~active_suspension.model.road_input.road_input`'s own.
+:func:`~active_suspension.model.road_input.road_input`'s own. Where :func:`road_path` says
+so, a group's series and ``road_input``'s rows are compiled instead
+(:func:`compiled_road_inputs`); the numpy path stays the reference.
 
 """
 
@@ -49,7 +51,7 @@ def batch_roads(plant, road_params, duration):
 
     Equal to it to rounding: an ISO 8608 road sampled with the others of its grid differs
     from its own :meth:`sample_offsets` by the rounding of its series (about 1e-14 of the
-    peak height and slope, test_batch_road.py); every other road is ``road_input``'s.
+    peak height and slope, test_batch.py); every other road is ``road_input``'s.
 
     """
     _paths.taken = []
