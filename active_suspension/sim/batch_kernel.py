@@ -18,6 +18,9 @@ wheelbase); any other batch (a law subclass, another estimator) steps in numpy, 
 the reference. :func:`loop_path` says which loop a batch takes and why; the environment
 variable :data:`SWITCH` set to ``off`` forces numpy, and so does a numba that does not import.
 
+The batch's ISO roads have kernels here too (:func:`road_kernel`, :func:`anchor_kernel`:
+``batch_road.compiled_road_inputs``), under the same switch.
+
 The kernel is compiled on its first use in a process (a few seconds) and cached
 (``cache=True``): numba's cache beside this file (``__pycache__``), or, where that directory
 is not writable (a read-only install), numba's own user-wide location (``NUMBA_CACHE_DIR``
@@ -54,19 +57,34 @@ def kernel():
     RuntimeError at the decoration), without a cache (:data:`cached` says which).
 
     """
-    if 'step' not in _compiled:
+    return _compile('step', _step_block)
+
+
+def road_kernel():
+    """Return the compiled ISO road block (:func:`_iso_road_block`), or None without numba."""
+    return _compile('road', _iso_road_block)
+
+
+def anchor_kernel():
+    """Return the compiled anchors' rotation (:func:`_anchor_rotations`), or None."""
+    return _compile('anchors', _anchor_rotations)
+
+
+def _compile(name, function):
+    """Return ``function`` compiled (cached by ``name``), as :func:`kernel` says."""
+    if name not in _compiled:
         try:
             import numba
         except ImportError:
-            _compiled['step'], _compiled['cached'] = None, False
+            _compiled[name], _compiled['cached'] = None, False
         else:
             try:
-                _compiled['step'] = numba.njit(cache=True)(_step_block)
-                _compiled['cached'] = True
+                _compiled[name] = numba.njit(cache=True)(function)
+                _compiled.setdefault('cached', True)
             except RuntimeError:
-                _compiled['step'] = numba.njit(_step_block)
+                _compiled[name] = numba.njit(function)
                 _compiled['cached'] = False
-    return _compiled['step']
+    return _compiled[name]
 
 
 def cached():
@@ -147,9 +165,16 @@ def _distinct(stack, transposed=False):
     ``transposed``: the matrices' transposes (c, r), C order (the kernel's products).
 
     """
-    stack = np.asarray(stack, dtype=float)
-    distinct, which = np.unique(stack.reshape(len(stack), -1), axis=0, return_inverse=True)
-    distinct = distinct.reshape((-1,) + stack.shape[1:])
+    stack = np.ascontiguousarray(stack, dtype=float)
+    # by their bytes, in the order first met (np.unique's sort of rows took 0.7 ms a point)
+    found, firsts = {}, []
+    which = np.empty(len(stack), dtype=np.int64)
+    for p, matrix in enumerate(stack):
+        index = found.setdefault(matrix.tobytes(), len(firsts))
+        if index == len(firsts):
+            firsts.append(p)
+        which[p] = index
+    distinct = stack[firsts]
     if transposed:
         distinct = distinct.transpose(0, 2, 1)
     return (np.ascontiguousarray(distinct),
@@ -183,11 +208,13 @@ class CompiledLoop:
 
     """
 
-    def __init__(self, step, reading, estimator, laws, loops, lag, max_force, max_step):
+    def __init__(self, step, reading, estimator, laws, loops, lag, max_force, max_step,
+                 noise):
         count = len(laws)
         self._n = step.stack.shape[1]
         self._step, self._step_of = _distinct(step.stack, transposed=True)
         self._reading, self._reading_of = _distinct(reading.stack, transposed=True)
+        self._noise = np.ascontiguousarray(noise, dtype=float)
         # the first step's and the steady step's matrices, one index for both
         both, self._filter_of = _distinct(np.concatenate(
             [estimator._first.stack, estimator._steady.stack], axis=1), transposed=True)
@@ -220,16 +247,20 @@ class CompiledLoop:
         self._max_step = np.ascontiguousarray(max_step, dtype=float)
         self._at_rest = np.asarray(AT_REST, dtype=float)
 
-    def run(self, start, stop, known, forcing, x_history, forces, saturated, rate_limited):
+    def run(self, start, stop, draws, road_read, forcing, x_history, forces, saturated,
+            rate_limited):
         """
         Step every point over steps ``start`` to ``stop`` (the next block).
 
-        ``known`` (stop - start, P, measurements): what the sensors read of the road and
-        their noise; ``forcing`` (T, >= P, n): the road's part of each step; the
-        histories (T, >= P, ...) are written at those steps for the first P points.
+        ``draws`` (>= stop - start, P, measurements): the block's standard normal draws of
+        the sensor noise (times each point's ``noise``); ``road_read`` (stop - start, P,
+        measurements): what the sensors read of the road, ``H_now u[k] + H_prev u[k-1]``;
+        ``forcing`` (T, >= P, n): the road's part of each step; the histories (T, >= P,
+        ...) are written at those steps for the first P points.
 
         """
-        kernel()(start, stop, np.ascontiguousarray(known), self._z, self._xi,
+        kernel()(start, stop, draws, self._noise, np.ascontiguousarray(road_read),
+                 self._z, self._xi,
                  self._step, self._step_of, self._reading, self._reading_of,
                  self._first, self._steady, self._filter_of, self._at_rest,
                  self._sensor, self._sensor_steps,
@@ -241,7 +272,8 @@ class CompiledLoop:
                  forcing, x_history, forces, saturated, rate_limited)
 
 
-def _step_block(start, stop, known, z, xi, step, step_of, reading, reading_of,
+def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, reading,
+                reading_of,
                 first, steady, filter_of, at_rest, sensor, sensor_steps,
                 gain, gain_of, force_gain, tracked, law_lag, tracked_force,
                 ahead, ahead_steps, ahead_entry, ahead_weight, command_line, command_steps,
@@ -253,7 +285,9 @@ def _step_block(start, stop, known, z, xi, step, step_of, reading, reading_of,
     The matrices come transposed (``M.T``, C order): a product ``M v`` is summed a column
     at a time, ``out += v[j] M[:, j]``, every entry's sum in the order of ``j`` as a dot
     product's, and the entries independent, so the compiler vectorises them (a dot
-    product's one chain of additions it may not reorder without fastmath).
+    product's one chain of additions it may not reorder without fastmath). What the
+    sensors read of the road (``road_read``), plus their noise and ``at_rest`` is added to
+    their reading of ``[x; F]`` (the numpy loop's ``known``, summed as it is).
 
     """
     count = z.shape[0]
@@ -283,9 +317,12 @@ def _step_block(start, stop, known, z, xi, step, step_of, reading, reading_of,
                 value = z[p, j]
                 for i in range(measurements):
                     sample[i] += sensors[j, i] * value
+            # what they read of the road (now and over the previous step), their noise
             slot = k % sensor_length
             for i in range(measurements):
-                sensor[p, slot, i] = sample[i] + known[k - start, p, i]
+                sensor[p, slot, i] = sample[i] + (road_read[k - start, p, i]
+                                                  + draws[k - start, p, i] * noise[p, i]
+                                                  + at_rest[i])
             slot = (k + 1) % sensor_length          # the sample of sensor_steps ago
             # the Kalman step: [v_head; xi'] = [M_xi M_y] [xi; y - AT_REST]
             for i in range(inner):
@@ -341,3 +378,104 @@ def _step_block(start, stop, known, z, xi, step, step_of, reading, reading_of,
                     advanced[i] += state_step[j, i] * value
             for i in range(n):
                 z[p, i] = advanced[i]
+
+
+def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain, force_mode,
+                    vandermonde_inverse, hold, height, rate, hold_coefficients, forcing):
+    """
+    Sample ISO roads of one grid and make their ``road_input`` rows (compiled by numba).
+
+    :class:`~active_suspension.sim.batch_road.IsoGrid`'s Chebyshev series of every road at
+    the samples (row ``2 k + axle`` of the grid, its coarse anchor ``row_anchor`` (-1: no
+    sample on the road), ``t`` its samples' positions on the anchor, ``on`` whether each
+    is on the road), ``T_m`` and ``T_m'`` by the numpy path's recurrence and the sums
+    over ``m`` in order, the roads innermost (independent: vectorised); then
+    :func:`~active_suspension.model.road_input.road_input`'s rows of a run without
+    breakpoints inside a step: the height and rate at the sample, the hold's coefficients
+    ``values @ vandermonde_inverse.T`` of the model's road input at the hold's nodes (the
+    rate, or the height times ``gain`` in force mode) and the forcing
+    ``sum_j hold[j].T c_j`` (``hold[j]`` ``G_j.T``), the last row zero. Outputs (P, T, ...).
+
+    """
+    steps = height.shape[1]
+    count = at_start.shape[0]
+    order = coefficients.shape[1]
+    shifts = t.shape[1]
+    n = forcing.shape[2]
+    nodes = vandermonde_inverse.shape[0]
+    value = np.zeros((shifts, count))
+    slope = np.zeros((shifts, count))
+    for k in range(steps):
+        for axle in range(2):
+            row = 2 * k + axle
+            c = row_anchor[row]
+            for s in range(shifts):
+                for p in range(count):
+                    value[s, p] = 0.0
+                    slope[s, p] = 0.0
+                if c < 0 or not on[row, s]:
+                    continue
+                x = t[row, s]
+                for p in range(count):
+                    value[s, p] += coefficients[c, 0, p]
+                if order > 1:
+                    for p in range(count):
+                        value[s, p] += x * coefficients[c, 1, p]
+                        slope[s, p] += coefficients[c, 1, p]
+                before, current = 1.0, x                    # T_0, T_1
+                u_before, u = 1.0, 2.0 * x                  # U_0, U_1
+                for m in range(2, order):
+                    before, current = current, 2.0 * x * current - before
+                    derivative = m * u
+                    u_before, u = u, 2.0 * x * u - u_before
+                    for p in range(count):
+                        value[s, p] += current * coefficients[c, m, p]
+                        slope[s, p] += derivative * coefficients[c, m, p]
+                for p in range(count):
+                    value[s, p] -= at_start[p]
+                    slope[s, p] /= half
+            for p in range(count):
+                height[p, k, axle] = value[0, p]
+                rate[p, k, axle] = slope[0, p] * speed
+                for j in range(nodes):
+                    total = 0.0
+                    if k < steps - 1:
+                        for node in range(nodes):
+                            if force_mode:
+                                entry = value[1 + node, p] * gain[axle]
+                            else:
+                                entry = slope[1 + node, p] * speed
+                            total += entry * vandermonde_inverse[j, node]
+                    hold_coefficients[p, k, axle, j] = total
+        for p in range(count):
+            for i in range(n):
+                forcing[p, k, i] = 0.0
+            if k < steps - 1:
+                for j in range(nodes):
+                    front = hold_coefficients[p, k, 0, j]
+                    rear = hold_coefficients[p, k, 1, j]
+                    for i in range(n):
+                        forcing[p, k, i] += front * hold[j, 0, i] + rear * hold[j, 1, i]
+
+
+def _anchor_rotations(cos_h, sin_h, cos_t, sin_t, cos_a, sin_a):
+    """
+    Turn each block's first anchor to its others: ``anchor_phases``' last products.
+
+    ``cos_h``, ``sin_h`` (P, blocks, N), ``cos_t``, ``sin_t`` (P, L, N)
+    (:func:`~active_suspension.road.iso8608.anchor_turns`); anchor ``c`` (block ``c // L``,
+    turn ``c % L``) of ``cos_a``, ``sin_a`` (P, C, N): ``cos_h cos_t - sin_h sin_t`` and
+    ``sin_h cos_t + cos_h sin_t``, in one pass (numpy's four products and two sums were
+    passes over arrays of every anchor).
+
+    """
+    roads, count, size = cos_a.shape
+    turns = cos_t.shape[1]
+    for p in range(roads):
+        for c in range(count):
+            b, turn = c // turns, c % turns
+            for i in range(size):
+                cos_a[p, c, i] = (cos_h[p, b, i] * cos_t[p, turn, i]
+                                  - sin_h[p, b, i] * sin_t[p, turn, i])
+                sin_a[p, c, i] = (sin_h[p, b, i] * cos_t[p, turn, i]
+                                  + cos_h[p, b, i] * sin_t[p, turn, i])
