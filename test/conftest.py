@@ -71,6 +71,13 @@ KIND_OF = {module: kind for kind, modules in KINDS.items() for module in modules
 #: wall clock, whose result depends on the CPU they get), ``others`` all but those; unset,
 #: every test. ``make test`` runs the others on pytest-xdist, then the realtime ones alone.
 SELECTION = os.environ.get('SUSPENSION_TESTS', '')
+#: What the source of a test module holds when it has a realtime test (``@pytest.mark.realtime``
+#: or ``pytestmark = pytest.mark.realtime``). With ``SUSPENSION_TESTS=realtime`` only those
+#: modules are collected: importing all the others (hypothesis, the simulator, rosbags,
+#: matplotlib) took 5-7 s of the realtime part, which runs alone. Every other run checks
+#: that each realtime test's module holds it (:func:`pytest_collection_modifyitems`), so no
+#: realtime test is left out of both parts of ``make test``.
+REALTIME_MARK = 'mark.realtime'
 
 
 #: The gain cache directory this run made (the first process of the run makes it, its
@@ -120,6 +127,18 @@ def pytest_unconfigure(config):
         shutil.rmtree(directory, ignore_errors=True)
 
 
+def _marks_realtime(path):
+    return REALTIME_MARK in Path(path).read_text(errors='replace')
+
+
+def pytest_ignore_collect(collection_path, config):
+    """With ``SUSPENSION_TESTS=realtime``, skip the test modules that have no realtime test."""
+    if SELECTION == 'realtime' and collection_path.suffix == '.py' and \
+            collection_path.name.startswith('test_') and not _marks_realtime(collection_path):
+        return True
+    return None
+
+
 def pytest_collection_modifyitems(config, items):
     """Mark every test with the kind of its module; keep the SUSPENSION_TESTS selection."""
     for item in items:
@@ -128,6 +147,13 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(getattr(pytest.mark, kind))
     if SELECTION not in ('', 'realtime', 'others'):
         raise pytest.UsageError(f'SUSPENSION_TESTS={SELECTION!r}: use realtime or others')
+    unseen = sorted({item.path.name for item in items
+                     if item.get_closest_marker('realtime') is not None
+                     and not _marks_realtime(item.path)})
+    if unseen:
+        raise pytest.UsageError(
+            f'realtime tests in {", ".join(unseen)}, whose source does not hold '
+            f'{REALTIME_MARK!r}: SUSPENSION_TESTS=realtime would not collect them')
     if SELECTION:
         keep = [item for item in items
                 if (item.get_closest_marker('realtime') is not None) == (SELECTION == 'realtime')]
