@@ -13,8 +13,8 @@ Faults injected into a running node graph: bad messages, a stale or dead estimat
   started again. The controller's /diagnostics goes to ERROR naming the stale estimate
   topics within ``input_timeout`` plus a diagnostics period, its commands go to zero, and
   it resumes the law (non-zero commands, OK) when estimates return; the times are printed
-  (``pytest -s``). The plant paused the same way makes the estimator report its sensors
-  stale.
+  (``pytest -s``). The plant paused the same way, in the same realtime graph (a module
+  fixture, one start-up for both), makes the estimator report its sensors stale.
 
 """
 
@@ -23,6 +23,7 @@ from pathlib import Path
 import signal
 import threading
 import time
+from types import SimpleNamespace
 
 from active_suspension.contract import LIVELINESS_LEASE
 from active_suspension.control.parameters import CONTROLLER_PARAMS, ESTIMATOR_PARAMS
@@ -41,13 +42,15 @@ import pytest
 from rclpy.duration import Duration
 from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from ros_process import (
-    describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
+    describe_all, GraphProbe, inject, private_domain_id, ProcessLauncher, scenario_copy,
+    start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import Imu, JointState
 
 pytestmark = pytest.mark.slow
 
 PAPER = Path(__file__).resolve().parents[1] / 'config' / 'paper_bump.yaml'
 DURATION = 2.0  # [s] simulated, lockstep
+STEPS = round(DURATION * 1000) + 1  # at 1 kHz
 RUN_TIMEOUT = 90.0  # [s] wall
 # Realtime graphs on this loaded 2-core machine stall for a few hundred ms at times (a
 # stall longer than input_timeout is a genuine fall-back, and a message older than
@@ -144,7 +147,7 @@ def test_bad_messages_on_every_input_are_dropped_and_counted(launcher, probe, tm
     assert plant.wait(5.0) == 0, plant.describe()
 
     # The run is the clean one: equal to the offline simulator sample for sample.
-    error, _ = assert_equals_offline(state.settled(), scenario, 'active')
+    error, _ = assert_equals_offline(state.settled(expected=STEPS), scenario, 'active')
 
     expected = {topic: {} for topic in bad}
     for topic, messages in bad.items():
@@ -263,14 +266,39 @@ def peer_asks(estimator):
             f'plant, {asks} unanswered get_parameters requests')
 
 
+@pytest.fixture(scope='module')
+def realtime_graph(tmp_path_factory):
+    """
+    Start one realtime graph of the step road for the module's two realtime tests.
+
+    The estimator's faults, then the plant's pause, on the one run (the graph's start-up, some
+    5 s, once): the pause test asks the estimator for fresh sensors and the law's command first,
+    whatever the estimator test left (a restarted estimator). Alone, either test starts it.
+
+    """
+    directory = tmp_path_factory.mktemp('realtime_graph')
+    domain_id = private_domain_id()
+    launcher = ProcessLauncher(directory, domain_id)
+    probe = GraphProbe(domain_id)
+    try:
+        scenario = realtime_step_scenario(directory, 'realtime_step.yaml')
+        diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+        commands = CommandLog(probe)
+        processes = start_graph(launcher, scenario, 'active', None,
+                                lambda _: wait_for(lambda: diagnostics.connected, 20.0),
+                                lockstep=False)
+        yield SimpleNamespace(launcher=launcher, scenario=scenario, diagnostics=diagnostics,
+                              commands=commands, processes=processes)
+    finally:
+        launcher.stop_all()
+        probe.shutdown()
+
+
 @pytest.mark.realtime
-def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, tmp_path):
-    scenario = realtime_step_scenario(tmp_path, 'realtime_step.yaml')
-    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    commands = CommandLog(probe)
-    processes = start_graph(launcher, scenario, 'active', None,
-                            lambda _: wait_for(lambda: diagnostics.connected, 20.0),
-                            lockstep=False)
+def test_stale_and_dead_estimator_make_the_controller_passive(realtime_graph):
+    launcher, scenario = realtime_graph.launcher, realtime_graph.scenario
+    diagnostics, commands = realtime_graph.diagnostics, realtime_graph.commands
+    processes = realtime_graph.processes
     controller = 'suspension_controller'
     ok = (lambda s: level_of(s[0]) < 2 and s[2]['stale'] == 'no' and int(s[2]['steps']) > 0)
     # counter_force reads estimate/road_force only: the controller does not subscribe
@@ -342,16 +370,18 @@ def test_stale_and_dead_estimator_make_the_controller_passive(launcher, probe, t
 
 
 @pytest.mark.realtime
-def test_paused_plant_makes_the_estimator_report_stale_sensors(launcher, probe, tmp_path):
-    scenario = realtime_step_scenario(tmp_path, 'realtime_pause.yaml')
-    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    commands = CommandLog(probe)
-    processes = start_graph(launcher, scenario, 'active', None,
-                            lambda _: wait_for(lambda: diagnostics.connected, 20.0),
-                            lockstep=False)
+def test_paused_plant_makes_the_estimator_report_stale_sensors(realtime_graph):
+    diagnostics, commands = realtime_graph.diagnostics, realtime_graph.commands
+    processes = realtime_graph.processes
     estimator = 'bump_estimator'
+    begun = time.monotonic()
     assert wait_for(lambda: commands.first(0.0, is_law), 40.0), describe_all(processes)
-    assert wait_status(diagnostics, estimator, lambda s: s[2]['stale'] == 'no', 20.0)[0]
+    fresh = wait_status(diagnostics, estimator, lambda s: s[2]['stale'] == 'no', 20.0,
+                        len(diagnostics.snapshot()))
+    assert fresh[0], fresh[1]
+    # the restarts before the pause (none in a graph of its own): the pause adds one
+    restarts = int(fresh[1][2]['restarts after stale sensors'])
+    assert wait_for(lambda: commands.first(begun, is_law), 20.0), describe_all(processes)
     plant = processes['plant']
     after = len(diagnostics.snapshot())
     start = time.monotonic()
@@ -369,8 +399,8 @@ def test_paused_plant_makes_the_estimator_report_stale_sensors(launcher, probe, 
     resumed = time.monotonic()
     seen, status = wait_status(
         diagnostics, estimator,
-        lambda s: level_of(s[0]) < 2 and int(s[2]['restarts after stale sensors']) >= 1, 20.0,
-        after)
+        lambda s: level_of(s[0]) < 2 and int(s[2]['restarts after stale sensors']) > restarts,
+        20.0, after)
     assert seen, status
     assert wait_for(lambda: commands.first(resumed, is_law), 20.0)
     print(f'\nplant paused: estimator ERROR after {stale_after:.3f} s, back after '
