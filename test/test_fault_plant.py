@@ -6,9 +6,10 @@ Faults at the plant, injected into a running node graph.
 * lockstep, the paper's scenario shortened: bad ``road/profile`` and ``actuator/command``
   messages of every kind are published while the graph runs; the run still equals the
   offline simulator and the plant's /diagnostics counts them exactly, per topic and reason;
-* lockstep: the road_profile node paused (SIGSTOP) stalls the plant, which waits without
-  spinning and reports ERROR naming the step it waits for; resumed (SIGCONT), the run goes
-  on and still equals the offline simulator;
+* lockstep, the same run (one graph for both, a module fixture), once the bad messages are
+  in: the road_profile node paused (SIGSTOP) stalls the plant, which waits without spinning
+  and reports ERROR naming the step it waits for; resumed (SIGCONT), the run goes on, still
+  equals the offline simulator, and the stall adds no reason not to trust it;
 * realtime, a step road (the counter-force law commands -100 N on every step): a rogue
   second publisher on ``actuator/command`` sending +-1 MN at a kilohertz; the applied force
   (``actuator/state``) stays within the actuator's force and rate limits, and the plant
@@ -23,6 +24,7 @@ from pathlib import Path
 import signal
 import threading
 import time
+from types import SimpleNamespace
 
 from active_suspension.contract import EXIT_UNTRUSTED, LIVELINESS_LEASE, UNTRUSTED_LOG
 from diagnostic_msgs.msg import DiagnosticArray
@@ -33,7 +35,8 @@ import pytest
 from rclpy.duration import Duration
 from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from ros_process import (
-    describe_all, inject, scenario_copy, start_graph, TopicRecorder, wait_for)
+    describe_all, GraphProbe, inject, private_domain_id, ProcessLauncher, scenario_copy,
+    start_graph, TopicRecorder, wait_for)
 from sensor_msgs.msg import JointState
 
 pytestmark = pytest.mark.slow
@@ -80,35 +83,101 @@ def plant_injections():
     return injections
 
 
-def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, tmp_path):
-    # command_timeout: a load spike on this 2-core machine must not make a step fall back
-    # (zero force): the run is compared with the offline one sample for sample.
-    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml', {
-        'suspension_plant': {'duration': DURATION, 'command_timeout': 10.0}})
-    state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
-    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    qos = PLANT_INPUT_QOS
-    bad = plant_injections()
-    publishers = {topic: probe.node.create_publisher(JointState, f'/{topic}', qos)
-                  for topic in bad}
-    processes = start_graph(launcher, scenario, 'active', None,
-                            lambda p: wait_for(lambda: state.connected, 20.0))
-    plant = processes['plant']
-    assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
-        describe_all(processes)
-    inject(publishers, bad)
-    assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
+class Stall:
+    """What was seen while road_profile was paused (SIGSTOP) in the lockstep run."""
+
+    def __init__(self):
+        self.seen = self.status = self.cpu = None
+        self.paused = self.steps_before = self.steps_after = None
+        self.running = False
+
+    def pause(self, plant, road, state, diagnostics):
+        """Pause road_profile, watch the plant for :data:`WATCHED` s, resume it."""
+        road.process.send_signal(signal.SIGSTOP)
+        self.paused = time.monotonic()
+        try:
+            after = len(diagnostics.snapshot())
+            self.seen, self.status = wait_status(
+                diagnostics, PLANT,
+                lambda s: level_of(s[0]) == 2 and 'waiting for road/profile of step' in s[1],
+                20.0, after)
+            if self.seen:
+                cpu_before = cpu_seconds(plant.process.pid)
+                self.steps_before = state.count()
+                time.sleep(WATCHED)
+                self.cpu = cpu_seconds(plant.process.pid) - cpu_before
+                self.steps_after = state.count()
+                self.running = plant.running
+        finally:
+            road.process.send_signal(signal.SIGCONT)
+
+
+@pytest.fixture(scope='module')
+def lockstep_run(tmp_path_factory):
+    """
+    Run the module's lockstep graph once, for its two lockstep tests: bad inputs, a stall.
+
+    The paper's scenario shortened, active. Once it steps, the bad road/profile and
+    actuator/command messages are injected; then road_profile is paused (SIGSTOP) for the
+    plant's ERROR and :data:`WATCHED` s more, and resumed (SIGCONT); the run goes to its
+    end. One graph start-up (some 5 s) for both: the drops and the stall are different
+    things of the same run (each test checks its own; the exit code is the foreign
+    publishers', and the stall adds no reason to it).
+
+    """
+    directory = tmp_path_factory.mktemp('lockstep_run')
+    domain_id = private_domain_id()
+    launcher = ProcessLauncher(directory, domain_id)
+    probe = GraphProbe(domain_id)
+    try:
+        # command_timeout: a load spike on this 2-core machine must not make a step fall
+        # back (zero force): the run is compared with the offline one sample for sample.
+        scenario = scenario_copy(PAPER, directory / 'paper_short.yaml', {
+            'suspension_plant': {'duration': DURATION, 'command_timeout': 10.0}})
+        state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
+        diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
+        bad = plant_injections()
+        publishers = {topic: probe.node.create_publisher(JointState, f'/{topic}',
+                                                         PLANT_INPUT_QOS)
+                      for topic in bad}
+        processes = start_graph(launcher, scenario, 'active', None,
+                                lambda p: wait_for(lambda: state.connected, 20.0))
+        plant, road = processes['plant'], processes['road_profile']
+        assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
+            describe_all(processes)
+        inject(publishers, bad)
+        stall = Stall()
+        if plant.running:
+            stall.pause(plant, road, state, diagnostics)
+        assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
+        yield SimpleNamespace(scenario=scenario, diagnostics=diagnostics, bad=bad,
+                              processes=processes, code=plant.wait(5.0), stall=stall,
+                              states=state.settled(expected=STEPS))
+    finally:
+        launcher.stop_all()
+        probe.shutdown()
+
+
+def untrusted_reasons(plant):
+    """Return the reasons of the plant's 'run not trusted' line."""
+    line = next(line for line in plant.output.splitlines() if UNTRUSTED_LOG in line)
+    return line.split(UNTRUSTED_LOG, 1)[1].strip().split('; ')
+
+
+def test_bad_road_and_command_messages_are_dropped_and_counted(lockstep_run):
+    run = lockstep_run
+    plant, bad, diagnostics = run.processes['plant'], run.bad, run.diagnostics
     # The test's publishers are foreign to the graph: the run, equal to the offline one as
     # every bad message was dropped, still ends untrusted, naming them.
-    assert plant.wait(5.0) == EXIT_UNTRUSTED, plant.describe()
-    untrusted = next(line for line in plant.output.splitlines() if UNTRUSTED_LOG in line)
+    assert run.code == EXIT_UNTRUSTED, plant.describe()
+    untrusted = '; '.join(untrusted_reasons(plant))
     for topic in bad:
         assert f'1 foreign publisher(s) on {topic}' in untrusted, untrusted
     assert '/test_probe (gid ' in untrusted, untrusted
 
-    error, _ = assert_equals_offline(state.settled(expected=STEPS), scenario, 'active')
+    error, _ = assert_equals_offline(run.states, run.scenario, 'active')
     status = wait_for(lambda: latest_status(diagnostics, PLANT), 5.0)
-    assert status, describe_all(processes)
+    assert status, describe_all(run.processes)
     level, message, values = status
     print(f'\nmax |z - offline| = {error:.3g} m; plant ({message}):')
     for topic, messages in bad.items():
@@ -125,42 +194,25 @@ def test_bad_road_and_command_messages_are_dropped_and_counted(launcher, probe, 
     assert level_of(level) == 2 and 'publishers on' in message, message
 
 
-def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(
-        launcher, probe, tmp_path):
-    scenario = scenario_copy(PAPER, tmp_path / 'paper_short.yaml',
-                             {'suspension_plant': {'duration': DURATION}})
-    state = TopicRecorder(probe, JointState, '/suspension/state')
-    diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics', depth=1000)
-    processes = start_graph(launcher, scenario, 'passive', None,
-                            lambda p: wait_for(lambda: state.connected, 20.0))
-    plant, road = processes['plant'], processes['road_profile']
-    assert wait_for(lambda: len(state.snapshot()) > 300 or not plant.running, RUN_TIMEOUT), \
-        describe_all(processes)
-    road.process.send_signal(signal.SIGSTOP)
-    paused = time.monotonic()
-    try:
-        after = len(diagnostics.snapshot())
-        seen, status = wait_status(
-            diagnostics, PLANT,
-            lambda s: level_of(s[0]) == 2 and 'waiting for road/profile of step' in s[1],
-            20.0, after)
-        assert seen, (status, describe_all(processes))
-        cpu_before = cpu_seconds(plant.process.pid)
-        steps_before = len(state.snapshot())
-        time.sleep(WATCHED)
-        cpu = cpu_seconds(plant.process.pid) - cpu_before
-        assert len(state.snapshot()) == steps_before     # waiting, not stepping
-        # (a plant spinning on its wait uses a core: WATCHED s of CPU)
-        assert cpu < 0.3 * WATCHED, f'the waiting plant used {cpu:.2f} s of CPU in {WATCHED} s'
-        assert plant.running
-    finally:
-        road.process.send_signal(signal.SIGCONT)
-    assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
-    assert plant.wait(5.0) == 0, plant.describe()
-    assert_equals_offline(state.settled(expected=STEPS), scenario, 'passive')
+def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(lockstep_run):
+    run, stall = lockstep_run, lockstep_run.stall
+    plant = run.processes['plant']
+    assert stall.paused is not None, ('the run ended before the pause', plant.describe())
+    assert stall.seen, (stall.status, describe_all(run.processes))
+    assert stall.steps_after == stall.steps_before      # waiting, not stepping
+    # (a plant spinning on its wait uses a core: WATCHED s of CPU)
+    assert stall.cpu < 0.3 * WATCHED, \
+        f'the waiting plant used {stall.cpu:.2f} s of CPU in {WATCHED} s'
+    assert stall.running
+    # resumed, the run went on to its end and equals the offline one; the stall is no
+    # reason not to trust it (the exit code is the foreign publishers' alone)
+    reasons = untrusted_reasons(plant)
+    assert run.code == EXIT_UNTRUSTED and len(reasons) == 2 and all(
+        'foreign publisher(s) on' in reason for reason in reasons), (run.code, reasons)
+    assert_equals_offline(run.states, run.scenario, 'active')
     assert 'waiting for road/profile of step' in plant.output
-    print(f'\nstall reported {seen - paused:.2f} s after SIGSTOP ({status[1]}); the waiting '
-          f'plant used {cpu:.2f} s CPU in {WATCHED} s')
+    print(f'\nstall reported {stall.seen - stall.paused:.2f} s after SIGSTOP '
+          f'({stall.status[1]}); the waiting plant used {stall.cpu:.2f} s CPU in {WATCHED} s')
 
 
 class AppliedForce:
