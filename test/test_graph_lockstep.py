@@ -47,7 +47,8 @@ def test_lockstep_graph_equals_offline_simulator(launcher, probe, tmp_path):
                                                    # no fallback on a load spike
                                                    'command_timeout': 10.0}})
     state, processes = run_graph(launcher, probe, scenario, 'active')
-    error, offline = assert_equals_offline(state.settled(), scenario, 'active')
+    error, offline = assert_equals_offline(
+        state.settled(expected=round(DURATION * 1000) + 1), scenario, 'active')
     print(f'active: max |z graph - z offline| = {error:.3g} m over {len(offline["t"])} steps')
     assert error == 0.0     # bit for bit
     # The run is a real bump response, not zeros equal to zeros.

@@ -80,8 +80,8 @@ def test_perception_lockstep_graph_equals_offline_simulator(launcher, probe, tmp
     plant = processes['plant']
     assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
     assert plant.wait(5.0) == 0, plant.describe()
-    error, offline = assert_equals_offline(state.settled(), scenario, 'active',
-                                           road_force=False)
+    error, offline = assert_equals_offline(state.settled(expected=round(DURATION * 1000) + 1),
+                                           scenario, 'active', road_force=False)
     steps = len(offline['t'])
     print(f'perception: max |z graph - z offline| = {error:.3g} m over {steps} steps')
     assert error == 0.0     # bit for bit: the same numbers through DDS as offline

@@ -40,12 +40,25 @@ def test_two_vehicles_in_namespaces_do_not_cross_talk(launcher, probe, tmp_path)
             'road_profile': {'speed': 5.0, 'pulse.amplitude': -0.03}}),
     }
     modes = {'/car1': 'active', '/car2': 'passive'}
-    recorders, graphs = {}, {}
-    for namespace, scenario in scenarios.items():
-        recorders[namespace] = TopicRecorder(probe, JointState, f'{namespace}/suspension/state')
-        graphs[namespace] = start_graph(
-            launcher, scenario, modes[namespace], namespace,
-            lambda processes, r=recorders[namespace]: wait_for(lambda: r.connected, 20.0))
+    recorders = {namespace: TopicRecorder(probe, JointState, f'{namespace}/suspension/state')
+                 for namespace in scenarios}
+    graphs = {}
+
+    def start(namespaces):
+        # Each controller starts once the test listens to its vehicle; the next vehicle's
+        # other nodes start while this one's connect (the two start-ups overlap).
+        namespace, rest = namespaces[0], namespaces[1:]
+
+        def before_controller(processes):
+            if rest:
+                start(rest)
+            assert wait_for(lambda: recorders[namespace].connected, 20.0), \
+                describe_all(processes)
+
+        graphs[namespace] = start_graph(launcher, scenarios[namespace], modes[namespace],
+                                        namespace, before_controller)
+
+    start(list(scenarios))
     for namespace, processes in graphs.items():
         plant = processes['plant']
         assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
