@@ -27,10 +27,15 @@ $(STAMP): requirements.txt setup.py setup.cfg package.xml
 	touch $(STAMP)
 	@echo 'make: $(VENV) ready'
 
+# PYTHONDONTWRITEBYTECODE empty (Python's default, whatever the caller's environment says):
+# the first process to import a module of the package (or pytest, a test module) writes its
+# bytecode, and the several hundred node and command processes of the run read it instead
+# of compiling the package's source each (0.15 s of CPU a node process here).
 test: $(STAMP)
-	SUSPENSION_TESTS=others $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile \
+	PYTHONDONTWRITEBYTECODE= SUSPENSION_TESTS=others $(BIN)/python -m pytest \
+		-n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS) || [ $$? -eq 5 ]
+	PYTHONDONTWRITEBYTECODE= SUSPENSION_TESTS=realtime $(BIN)/python -m pytest \
 		$(PYTEST_ARGS) || [ $$? -eq 5 ]
-	SUSPENSION_TESTS=realtime $(BIN)/python -m pytest $(PYTEST_ARGS) || [ $$? -eq 5 ]
 
 demo: $(STAMP)
 	$(BIN)/suspension demo --out out/demo
