@@ -4,11 +4,11 @@
 The recorder as a real process, its bag read by rosbags' own Reader.
 
 The test drives the graph's simulated time itself: it publishes ``/clock`` at 1 kHz for
-:data:`DURATION` and, at each tick, one ``suspension/state`` sample of the paper's passive
+:data:`DRIVEN` and, at each tick, one ``suspension/state`` sample of the paper's passive
 run (computed offline); the ``road_profile`` node (a real process, ``use_sim_time``) answers
 each tick with its ``road/profile`` sample. So every count is exact: the bag must hold all
-3,001 ``suspension/state`` messages, every ``road/profile`` sample and every ``/clock`` tick,
-with their stamps and values. Then the four nodes in lockstep, recorded, over the same
+1,001 ``suspension/state`` messages, every ``road/profile`` sample and every ``/clock`` tick,
+with their stamps and values. Then the four nodes in lockstep, recorded, over
 :data:`DURATION`: every message of every topic; and a plant told to wait for a recorder that
 comes late (a 1 s run).
 
@@ -50,6 +50,10 @@ PAPER = REPO / 'config' / 'paper_bump.yaml'
 #: of the plant's recorder hold, so a recorder behind the graph is held, not lost.
 DURATION = 3.0
 STEPS = round(DURATION * RATE_HZ) + 1
+#: [s] simulated, of the graph the test drives tick by tick (no plant, so no recorder hold
+#: to reach): the bump and the swing of the body after it, 1,001 ticks, each a round trip to
+#: road_profile (2-4 ms on a loaded machine; 3,001 of them were most of the test's time).
+DRIVEN = 1.0
 
 
 @pytest.fixture(scope='module')
@@ -61,6 +65,12 @@ def paper_short(tmp_path_factory):
 @pytest.fixture(scope='module')
 def passive_run(paper_short):
     return simulate(paper_short, mode='passive')
+
+
+@pytest.fixture(scope='module')
+def driven_run(tmp_path_factory):
+    return simulate(scenario_copy(PAPER, tmp_path_factory.mktemp('driven') / 'paper_driven.yaml',
+                                  {'suspension_plant': {'duration': DRIVEN}}), mode='passive')
 
 
 def time_message(nanoseconds):
@@ -105,7 +115,7 @@ def state_message(columns, k, stamp):
     return message
 
 
-def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, passive_run):
+def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, driven_run):
     test_start_ns = time.time_ns()
     road = launcher.start('road_profile', parameters={
         'use_sim_time': True, 'profile': 'pulse', 'pulse.amplitude': 0.05,
@@ -138,7 +148,7 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
     for number in range(5):
         notes.publish(String(data=f'note {number}'))
 
-    columns = passive_run.columns
+    columns = driven_run.columns
     ticks = np.round(columns['t'] * 1e9).astype(np.int64)
     clock_published = 0
     started = time.monotonic()
@@ -169,7 +179,8 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
             '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
             f'{NAMESPACE}/late/notes': 'std_msgs/msg/String'}
         assert by_topic[f'{NAMESPACE}/late/notes'].msgcount == 5
-        assert by_topic[f'{NAMESPACE}/suspension/state'].msgcount == STEPS == len(ticks)
+        assert by_topic[f'{NAMESPACE}/suspension/state'].msgcount == len(ticks) == \
+            round(DRIVEN * RATE_HZ) + 1
         # one road/profile sample per tick (the node samples a time once, however often
         # the tick is sent): all of them, and the lockstep_lookahead ones past the last
         # tick; a tick sent again (no sample within 50 ms, on a loaded machine) is answered
@@ -233,8 +244,8 @@ def test_bag_of_a_real_graph_holds_every_message(launcher, graph, tmp_path, pass
     assert run.mode == 'passive' and run.kind == 'bag'
     metrics, expected = report.metrics[run.label], direct_metrics(columns)
     for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'pitch'):
-        assert metrics['peak_abs'][name] == passive_run.summary['peak_abs'][name]
-        assert metrics['rms'][name] == passive_run.summary['rms'][name]
+        assert metrics['peak_abs'][name] == driven_run.summary['peak_abs'][name]
+        assert metrics['rms'][name] == driven_run.summary['rms'][name]
     np.testing.assert_allclose(metrics['comfort']['a_w'], expected['a_w'], rtol=1e-9)
     np.testing.assert_allclose(metrics['comfort']['vdv'], expected['vdv'], rtol=1e-9)
     np.testing.assert_allclose(metrics['travel']['front']['max_abs'],
