@@ -208,11 +208,27 @@ def sqlite_bags(offline_runs, tmp_path_factory):
     return bag
 
 
+@pytest.fixture(scope='module')
+def sqlite_bag_reports(sqlite_bags, tmp_path_factory):
+    """Return a function giving the report of a mode's sqlite3 bag, written once."""
+    directory = tmp_path_factory.mktemp('sqlite_bag_reports')
+    written = {}
+
+    def report(mode):
+        if mode not in written:
+            written[mode] = write_report([sqlite_bags(mode)], directory / mode)
+        return written[mode]
+    return report
+
+
 @pytest.mark.parametrize('prefer_rclpy', [True, False], ids=['rclpy', 'rosbags'])
 @pytest.mark.parametrize('mode', ['passive', 'active'])
-def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, sqlite_bags, tmp_path,
-                                                           mode, prefer_rclpy):
-    # one bag per mode, read by each decoder (the reading is what the two cases differ in)
+def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, sqlite_bags,
+                                                           sqlite_bag_reports, mode,
+                                                           prefer_rclpy):
+    # one bag per mode, read by each decoder (the reading is what the two cases differ in);
+    # its report (which reads the bag as the command does, whichever the decoder here) made
+    # once per mode, checked by both
     _, runs = offline_runs
     columns = runs[mode].columns
     bag = sqlite_bags(mode)
@@ -229,7 +245,7 @@ def test_bag_from_another_writer_gives_the_offline_metrics(offline_runs, sqlite_
     for name in ('z_front', 'z_center', 'z_rear', 'v_front', 'F_act_front'):
         np.testing.assert_array_equal(run.columns[name], columns[name])
     np.testing.assert_allclose(run.columns['pitch'], columns['pitch'], rtol=1e-12, atol=1e-18)
-    report = write_report([bag], tmp_path / 'report')
+    report = sqlite_bag_reports(mode)
     (reported,) = report.runs
     for name in ('P_rear', 'deflection_front', 'P_act_front'):    # derived, as offline
         np.testing.assert_array_equal(reported.columns[name], columns[name])
