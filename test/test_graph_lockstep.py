@@ -29,7 +29,7 @@ RUN_TIMEOUT = 60.0  # [s] wall time for the whole run
 
 def run_graph(launcher, probe, scenario, mode, namespace=''):
     """Run the graph of ``scenario`` to its end; return the suspension/state messages."""
-    state = TopicRecorder(probe, JointState, f'{namespace}/suspension/state')
+    state = TopicRecorder(probe, JointState, f'{namespace}/suspension/state', raw=True)
 
     def connect(processes):
         assert wait_for(lambda: state.connected, 20.0), describe_all(processes)

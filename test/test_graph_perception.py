@@ -70,7 +70,7 @@ def test_perception_lockstep_graph_equals_offline_simulator(launcher, probe, tmp
     scenario = scenario_copy(PERCEPTION, tmp_path / 'perception_short.yaml',
                              {'suspension_plant': {'duration': DURATION,
                                                    'command_timeout': 10.0}})
-    state = TopicRecorder(probe, JointState, '/suspension/state')
+    state = TopicRecorder(probe, JointState, '/suspension/state', raw=True)
     diagnostics = TopicRecorder(probe, DiagnosticArray, '/diagnostics')
 
     def connect(processes):

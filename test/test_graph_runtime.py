@@ -40,7 +40,10 @@ def test_two_vehicles_in_namespaces_do_not_cross_talk(launcher, probe, tmp_path)
             'road_profile': {'speed': 5.0, 'pulse.amplitude': -0.03}}),
     }
     modes = {'/car1': 'active', '/car2': 'passive'}
-    recorders = {namespace: TopicRecorder(probe, JointState, f'{namespace}/suspension/state')
+    # raw: a fast callback, so that the test keeps up with both plants (a plant ends once
+    # its last states are acknowledged)
+    recorders = {namespace: TopicRecorder(probe, JointState, f'{namespace}/suspension/state',
+                                          raw=True)
                  for namespace in scenarios}
     graphs = {}
 
