@@ -6,10 +6,10 @@ Faults at the plant, injected into a running node graph.
 * lockstep, the paper's scenario shortened: bad ``road/profile`` and ``actuator/command``
   messages of every kind are published while the graph runs; the run still equals the
   offline simulator and the plant's /diagnostics counts them exactly, per topic and reason;
-* lockstep, the same run (one graph for both, a module fixture), once the bad messages are
-  in: the road_profile node paused (SIGSTOP) stalls the plant, which waits without spinning
-  and reports ERROR naming the step it waits for; resumed (SIGCONT), the run goes on, still
-  equals the offline simulator, and the stall adds no reason not to trust it;
+* lockstep, the same run (one graph for both, a module fixture), before the bad messages
+  go in: the road_profile node paused (SIGSTOP) stalls the plant, which waits without
+  spinning and reports ERROR naming the step it waits for; resumed (SIGCONT), the run goes
+  on, still equals the offline simulator, and the stall adds no reason not to trust it;
 * realtime, a step road (the counter-force law commands -100 N on every step): a rogue
   second publisher on ``actuator/command`` sending +-1 MN at a kilohertz; the applied force
   (``actuator/state``) stays within the actuator's force and rate limits, and the plant
@@ -117,10 +117,9 @@ def lockstep_run(tmp_path_factory):
     """
     Run the module's lockstep graph once, for its two lockstep tests: bad inputs, a stall.
 
-    The paper's scenario shortened, active. Once it steps, the bad road/profile and
-    actuator/command messages are injected; then road_profile is paused (SIGSTOP) for the
-    plant's ERROR and :data:`WATCHED` s more, and resumed (SIGCONT); the run goes to its
-    end. One graph start-up (some 5 s) for both: the drops and the stall are different
+    The paper's scenario shortened, active. Once it steps, road_profile is paused (SIGSTOP)
+    for the plant's ERROR and :data:`WATCHED` s more, and resumed (SIGCONT); then the bad
+    road/profile and actuator/command messages are injected; the run goes to its end. One graph start-up (some 5 s) for both: the drops and the stall are different
     things of the same run (each test checks its own; the exit code is the foreign
     publishers', and the stall adds no reason to it).
 
@@ -145,10 +144,12 @@ def lockstep_run(tmp_path_factory):
         plant, road = processes['plant'], processes['road_profile']
         assert wait_for(lambda: state.count() > 100 or not plant.running, RUN_TIMEOUT), \
             describe_all(processes)
-        inject(publishers, bad)
+        # the pause first, at once: mid-run whatever the machine's speed (the plant does not
+        # step while paused, so the injection that follows is still early in the run)
         stall = Stall()
         if plant.running:
             stall.pause(plant, road, state, diagnostics)
+        inject(publishers, bad)
         assert wait_for(lambda: not plant.running, RUN_TIMEOUT), describe_all(processes)
         yield SimpleNamespace(scenario=scenario, diagnostics=diagnostics, bad=bad,
                               processes=processes, code=plant.wait(5.0), stall=stall,
@@ -199,6 +200,7 @@ def test_a_stalled_road_node_makes_the_lockstep_plant_wait_and_report(lockstep_r
     plant = run.processes['plant']
     assert stall.paused is not None, ('the run ended before the pause', plant.describe())
     assert stall.seen, (stall.status, describe_all(run.processes))
+    assert stall.steps_before < STEPS       # paused mid-run
     assert stall.steps_after == stall.steps_before      # waiting, not stepping
     # (a plant spinning on its wait uses a core: WATCHED s of CPU)
     assert stall.cpu < 0.3 * WATCHED, \
