@@ -119,7 +119,8 @@ def lockstep_run(tmp_path_factory):
 
     The paper's scenario shortened, active. Once it steps, road_profile is paused (SIGSTOP)
     for the plant's ERROR and :data:`WATCHED` s more, and resumed (SIGCONT); then the bad
-    road/profile and actuator/command messages are injected; the run goes to its end. One graph start-up (some 5 s) for both: the drops and the stall are different
+    road/profile and actuator/command messages are injected; the run goes to its end.
+    One graph start-up (some 5 s) for both: the drops and the stall are different
     things of the same run (each test checks its own; the exit code is the foreign
     publishers', and the stall adds no reason to it).
 
