@@ -16,6 +16,7 @@ the column).
 
 import math
 
+from active_suspension.metrics.signals import interval_energies
 from active_suspension.metrics.summary import (_finite, _have, ENERGY_COLUMNS, SIGNALS,
                                                summarize, SUMMARY_UNITS, time_step)
 from active_suspension.metrics.weighting import DEFAULT_OVERSAMPLE, weight_signals
@@ -201,15 +202,7 @@ def _actuator(summaries, columns):
 
 def _energy_balance(power, steps):
     """Return ``energy_balance``'s delivered and absorbed energy of each row (lists)."""
-    start, end = power[:, :-1], power[:, 1:]
-    same_sign = start * end >= 0.0
-    span = np.where(same_sign, 1.0, np.abs(start) + np.abs(end))
-    high = np.maximum(np.maximum(start, end), 0.0)
-    low = np.maximum(-np.minimum(start, end), 0.0)
-    delivered = np.where(same_sign, np.maximum(start, 0.0) + np.maximum(end, 0.0),
-                         high ** 2 / span)
-    absorbed = np.where(same_sign, np.maximum(-start, 0.0) + np.maximum(-end, 0.0),
-                        low ** 2 / span)
+    delivered, absorbed = interval_energies(power[:, :-1], power[:, 1:])
     delivered, absorbed = np.sum(delivered, axis=1).tolist(), np.sum(absorbed, axis=1).tolist()
     return ([0.5 * dt * value for dt, value in zip(steps, delivered)],
             [0.5 * dt * value for dt, value in zip(steps, absorbed)])

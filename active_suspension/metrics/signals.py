@@ -67,6 +67,26 @@ class EnergyBalance:
     net: float
 
 
+def interval_energies(start, end):
+    """
+    Return each interval's delivered and absorbed parts of the power, in units of dt / 2.
+
+    ``start`` and ``end``: the power at the intervals' ends (arrays of one shape, any
+    batch axes). Linear between them, split at the zero crossing where the sign changes
+    (:func:`energy_balance`); the interval's energies are these times ``dt / 2``.
+
+    """
+    same_sign = start * end >= 0.0
+    span = np.where(same_sign, 1.0, np.abs(start) + np.abs(end))
+    high = np.maximum(np.maximum(start, end), 0.0)
+    low = np.maximum(-np.minimum(start, end), 0.0)
+    delivered = np.where(same_sign, np.maximum(start, 0.0) + np.maximum(end, 0.0),
+                         high ** 2 / span)
+    absorbed = np.where(same_sign, np.maximum(-start, 0.0) + np.maximum(-end, 0.0),
+                        low ** 2 / span)
+    return delivered, absorbed
+
+
 def energy_balance(power, fs):
     """
     Return the energy delivered and taken back by a sampled power signal.
@@ -93,15 +113,7 @@ def energy_balance(power, fs):
     """
     samples = as_samples(power, 'power', min_length=2)
     dt = 1.0 / check_rate(fs)
-    start, end = samples[:-1], samples[1:]
-    same_sign = start * end >= 0.0
-    span = np.where(same_sign, 1.0, np.abs(start) + np.abs(end))
-    high = np.maximum(np.maximum(start, end), 0.0)
-    low = np.maximum(-np.minimum(start, end), 0.0)
-    delivered = np.where(same_sign, np.maximum(start, 0.0) + np.maximum(end, 0.0),
-                         high ** 2 / span)
-    absorbed = np.where(same_sign, np.maximum(-start, 0.0) + np.maximum(-end, 0.0),
-                        low ** 2 / span)
+    delivered, absorbed = interval_energies(samples[:-1], samples[1:])
     delivered = 0.5 * dt * float(np.sum(delivered))
     absorbed = 0.5 * dt * float(np.sum(absorbed))
     return EnergyBalance(delivered, absorbed, delivered - absorbed)

@@ -330,6 +330,22 @@ class RoadHold:
         return found
 
 
+def breakpoint_step(distance, speed, dt, tolerance):
+    """
+    Return the step ``k`` a breakpoint ``distance`` ahead of a wheel's start falls in.
+
+    And its time into the step ``sigma``; one within ``tolerance`` [s] of the step's end is
+    at the start of the next one (``sigma`` 0).
+
+    """
+    tau = distance / speed
+    k = int(np.floor(tau / dt))
+    sigma = tau - k * dt
+    if sigma > dt - tolerance:
+        k, sigma = k + 1, 0.0
+    return k, sigma
+
+
 def road_input(plant, profile, speed, wheelbase, initial_distance, duration, first=0,
                stop=None):
     """
@@ -413,11 +429,7 @@ def road_input(plant, profile, speed, wheelbase, initial_distance, duration, fir
         high = starts[axle] + min(speed * dt * last, span)
         positions, jumps = profile.breakpoints(low, high)
         for position, jump in zip(positions, jumps):
-            tau = (position - starts[axle]) / speed
-            k = int(np.floor(tau / dt))
-            sigma = tau - k * dt
-            if sigma > dt - tolerance:
-                k, sigma = k + 1, 0.0
+            k, sigma = breakpoint_step(position - starts[axle], speed, dt, tolerance)
             if sigma < tolerance:
                 if not force_mode and jump != 0.0 and 1 <= k < steps and first < k < last:
                     end_jumps[k - 1 - first, axle] += jump          # at the end of step k-1

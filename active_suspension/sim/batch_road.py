@@ -20,8 +20,9 @@ import math
 import os
 import threading
 
-from active_suspension.model.road_input import (_VANDERMONDE_INVERSE, HOLD_DEGREE,
-                                                HOLD_NODES, road_input, RoadHold, RoadInput)
+from active_suspension.model.road_input import (_VANDERMONDE_INVERSE, breakpoint_step,
+                                                HOLD_DEGREE, HOLD_NODES, road_input, RoadHold,
+                                                RoadInput)
 from active_suspension.road import profile_from_params
 from active_suspension.road.iso8608 import (ANCHOR_PHASE, anchor_phases, anchor_turns,
                                             FINE_ANCHORS, Iso8608Road, MAX_ANGLE)
@@ -149,11 +150,7 @@ def whole_steps(plant, profile, speed, wheelbase, initial_distance, duration):
     for axle in range(2):
         positions, jumps = profile.breakpoints(starts[axle], starts[axle] + span)
         for position, jump in zip(positions, jumps):
-            tau = (position - starts[axle]) / speed
-            k = int(np.floor(tau / dt))
-            sigma = tau - k * dt
-            if sigma > dt - tolerance:
-                k, sigma = k + 1, 0.0
+            k, sigma = breakpoint_step(position - starts[axle], speed, dt, tolerance)
             if sigma < tolerance:
                 if not force_mode and jump != 0.0 and 1 <= k < steps:
                     return False
