@@ -14,13 +14,21 @@ The paper's scenario in lockstep at 1 kHz (shortened to ``--duration``), three w
 * ``composed``: the four nodes of this tree in one process (``composed``, ``bringup
   --composed``), messages between them handed over in the process;
 * with ``--dds-composed`` also ``composed-dds``: the same process with every message through
-  DDS (``ACTIVE_SUSPENSION_INTRA_PROCESS=off``), what intra-process delivery saves.
+  DDS (``ACTIVE_SUSPENSION_INTRA_PROCESS=off``), what intra-process delivery saves;
+* with ``--realtime``, ``floor``: the machine's own floor, no ROS at all: one thread of one
+  process at the same policy stepping at 1 kHz on the wall clock as the plant does (a step's
+  deadline a period after the last's, late if it starts more than a period after it, late
+  steps run at once), each step spinning the CPU a step of the round's composed graph (or
+  ``--floor-work`` ms). Its late steps are what the machine and its scheduler alone cost a
+  loop of that weight: a graph can come near them, not below.
 
 CPU: the user + system time of every process of the graph (``/proc/<pid>/stat``) from the
 plant's "graph connected" line to its "scenario finished" line (start-up, imports and
 discovery not counted), over the steps of the run: milliseconds of CPU per step. The
 real-time factor is the plant's own (simulated time over its wall time). Medians and ranges
-over ``--repeat`` rounds.
+over ``--repeat`` rounds. Host steal: the time the virtual machine's host ran other work on
+this machine's CPUs during the round (``/proc/stat``, all CPUs), which no policy in the guest
+can win back.
 
 ``--realtime``: the same graphs on the wall clock (the plant's ``clock_mode realtime``,
 ``command_timeout`` 0.2 s), with the plant's counts: steps started more than a period late,
@@ -34,11 +42,13 @@ estimator and controller poll without sleeping, and at the realtime policy two p
 took both cores from the plant for good (the normal policy's time slices let it step).
 
 ``python bench/bench_composed.py [--duration S] [--repeat N] [--baseline REV] [--realtime]
-[--busy] [--realtime-priority N] [--dds-composed]`` prints the table.
+[--busy] [--realtime-priority N] [--dds-composed] [--graphs KIND...] [--floor-work MS]``
+prints the table.
 
 """
 
 import argparse
+import ctypes
 import os
 from pathlib import Path
 import re
@@ -52,7 +62,8 @@ import time
 from active_suspension.cli.bringup import find_executable, Graph, node_commands
 from active_suspension.contract import REALTIME_PRIORITY_VARIABLE
 from active_suspension.nodes.composed import INTRA_PROCESS_VARIABLE
-from bench_graph import cpu_seconds, environment_with, lockstep_factor, median_range, scenario
+from bench_graph import (cpu_seconds, environment_with, lockstep_factor, median_range,
+                         scenario, TICKS)
 
 ROOT = Path(__file__).resolve().parents[1]
 #: main when issue 16 was measured (stop 21): separate processes, no composed executable.
@@ -72,12 +83,81 @@ def baseline_commands(commands, tree):
     return result
 
 
+def end_with_parent():
+    """Have the kernel kill this (child) process when its parent ends (Linux; else nothing)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)   # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def steal_seconds():
+    """Return the time the host has run other work on this machine's CPUs [s], or 0.0."""
+    try:
+        with open('/proc/stat') as stat:
+            fields = stat.readline().split()
+        return int(fields[8]) / TICKS if fields[0] == 'cpu' and len(fields) > 8 else 0.0
+    except OSError:
+        return 0.0
+
+
+def floor_run(work, duration, priority):
+    """
+    Step a loop at 1 kHz as the realtime plant does; return (steps, late steps, lag [s]).
+
+    ``work`` [s] of CPU spun each step; ``priority``: ``SCHED_FIFO`` at it (None: the
+    normal policy). Each step's deadline is a period after the last's; a step that starts
+    more than a period after its deadline is late, and late steps follow at once.
+
+    """
+    if priority:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    period = 1e-3
+    steps = int(round(duration / period)) + 1
+    late, lag = 0, 0.0
+    start = time.monotonic() + period
+    for step in range(steps):
+        deadline = start + step * period
+        now = time.monotonic()
+        if now < deadline:
+            time.sleep(deadline - now)
+            now = time.monotonic()
+        if now - deadline > period:
+            late += 1
+        lag = max(lag, now - deadline)
+        end = now + work
+        while time.monotonic() < end:
+            pass
+    return steps, late, lag
+
+
+def run_floor(work, duration, priority, timeout):
+    """Run :func:`floor_run` in its own process; return what :func:`run` returns."""
+    code = ('import sys; sys.path.insert(0, sys.argv[1]); from bench_composed import floor_run; '
+            'import time; t = time.monotonic(); c = time.process_time(); '
+            'steps, late, lag = floor_run(*map(float, sys.argv[2:4]), int(sys.argv[4]) or None); '
+            'print(steps, late, lag, time.monotonic() - t, time.process_time() - c)')
+    steal = steal_seconds()
+    done = subprocess.run([sys.executable, '-c', code, str(Path(__file__).parent), str(work),
+                           str(duration), str(priority or 0)], capture_output=True, text=True,
+                          timeout=timeout, check=True)
+    steps, late, lag, wall, cpu = done.stdout.split()
+    log = (f'0 without a command, {late} late, 0 resends, largest lag {1e3 * float(lag):.1f} ms, '
+           'the first command at step -')
+    return int(steps), float(wall), float(cpu), log, steal_seconds() - steal
+
+
 def run(commands, environment, log_dir, timeout):
-    """Run a graph to its end (within ``timeout`` [s]); return (steps, plant wall [s], CPU)."""
+    """
+    Run a graph to its end (within ``timeout`` [s]).
+
+    Return (steps, the plant's wall time [s], CPU [s], the plant's log, host steal [s]).
+
+    """
     log_dir.mkdir(parents=True, exist_ok=True)
     graph = Graph(commands, environment, log_dir)
     graph.start()
-    cpu, start = {}, None
+    cpu, start, steal = {}, None, 0.0
     deadline = time.monotonic() + timeout
     try:
         while graph.processes[graph.plant].poll() is None:
@@ -91,8 +171,9 @@ def run(commands, environment, log_dir, timeout):
                 except OSError:
                     pass
             if start is None and connected:
-                start = dict(cpu)
+                start, steal = dict(cpu), steal_seconds()
             if 'scenario finished' in graph.output(graph.plant):
+                steal = steal_seconds() - steal
                 break
             time.sleep(0.02)
     finally:
@@ -100,7 +181,7 @@ def run(commands, environment, log_dir, timeout):
     plant_log = graph.output(graph.plant)
     steps, wall = lockstep_factor(plant_log)
     start = start or {}
-    return steps, wall, sum(cpu[name] - start.get(name, 0.0) for name in cpu), plant_log
+    return steps, wall, sum(cpu[name] - start.get(name, 0.0) for name in cpu), plant_log, steal
 
 
 def realtime_counts(plant_log):
@@ -136,7 +217,10 @@ def main(argv=None):
                              '--realtime-priority; the baseline as it was)')
     parser.add_argument('--graphs', nargs='+', default=None, metavar='KIND',
                         help='run only these graphs (baseline, separate, composed, '
-                             'composed-dds)')
+                             'composed-dds, floor)')
+    parser.add_argument('--floor-work', type=float, default=0.85, metavar='MS',
+                        help="the floor's CPU a step [ms] when no composed graph ran before "
+                             'it in the round (default 0.85)')
     parser.add_argument('--dds-composed', action='store_true',
                         help='also the composed process with every message through DDS')
     args = parser.parse_args(argv)
@@ -147,13 +231,16 @@ def main(argv=None):
     mode = 'realtime' if args.realtime else 'lockstep'
     plant = ('command_timeout: 0.2', 'realtime_max_lag: 30.0') if args.realtime else ()
     names = ('baseline', 'separate', 'composed') + (('composed-dds',) if args.dds_composed
-                                                    else ())
+                                                    else ()) \
+        + (('floor',) if args.realtime else ())
     if args.graphs:
         unknown = set(args.graphs) - set(names)
         assert not unknown, f'--graphs: not among {", ".join(names)}: {", ".join(unknown)}'
         names = tuple(name for name in names if name in args.graphs)
     results = {kind: [] for kind in names}
-    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if args.busy else None
+    # the busy process ends with the bench, however the bench ends (PR_SET_PDEATHSIG)
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                            preexec_fn=end_with_parent) if args.busy else None
     with tempfile.TemporaryDirectory() as directory:
         directory = Path(directory)
         tree = directory / 'baseline'
@@ -166,7 +253,8 @@ def main(argv=None):
             composed = node_commands(file, lockstep, composed=True)
             kinds = {'baseline': (baseline_commands(separate, tree), tree),
                      'separate': (separate, None),
-                     'composed': (composed, None), 'composed-dds': (composed, None)}
+                     'composed': (composed, None), 'composed-dds': (composed, None),
+                     'floor': (None, None)}
             for repeat in range(args.repeat):
                 for kind in names:
                     commands, path = kinds[kind]
@@ -178,10 +266,18 @@ def main(argv=None):
                     if path is not None:
                         environment['PYTHONPATH'] = os.pathsep.join(
                             [str(path)] + [p for p in [environment.get('PYTHONPATH')] if p])
-                    steps, wall, cpu, plant_log = run(commands, environment,
-                                                      directory / f'{kind}_{repeat}',
-                                                      60.0 + 10.0 * args.duration)
-                    result = {'factor': steps / wall / 1000.0, 'cpu': 1000.0 * cpu / steps}
+                    if kind == 'floor':
+                        composed_cpu = [run['cpu'] for run in results.get('composed', ())]
+                        work = composed_cpu[-1] if composed_cpu else args.floor_work
+                        steps, wall, cpu, plant_log, steal = run_floor(
+                            work * 1e-3, args.duration, args.realtime_priority,
+                            60.0 + 10.0 * args.duration)
+                    else:
+                        steps, wall, cpu, plant_log, steal = run(
+                            commands, environment, directory / f'{kind}_{repeat}',
+                            60.0 + 10.0 * args.duration)
+                    result = {'factor': steps / wall / 1000.0, 'cpu': 1000.0 * cpu / steps,
+                              'steal': 1000.0 * steal}
                     extra = ''
                     if args.realtime:
                         stale, late, lag, first, timeouts = realtime_counts(plant_log)
@@ -189,7 +285,8 @@ def main(argv=None):
                                       lag=lag, first=first, timeouts=timeouts)
                         extra = (f', {late} late, {stale} without a command, largest lag '
                                  f'{lag:.1f} ms, the first command at step {first}, '
-                                 f'{timeouts} without one for longer than command_timeout')
+                                 f'{timeouts} without one for longer than command_timeout, '
+                                 f'host steal {1000.0 * steal:.0f} ms')
                     results[kind].append(result)
                     print(f'{kind} {repeat}: real-time factor {steps / wall / 1000.0:.2f}, '
                           f'{1000.0 * cpu / steps:.3f} ms CPU per step{extra}',
@@ -208,15 +305,16 @@ def main(argv=None):
     if args.realtime:
         print('| graph | CPU per step [ms] | of the baseline | late steps [%] | steps '
               'without a command [%] | largest lag [ms] | the first command at step | '
-              'steps without a command for longer than command_timeout |')
-        print('|---|---|---|---|---|---|---|---|')
+              'steps without a command for longer than command_timeout | host steal [ms] |')
+        print('|---|---|---|---|---|---|---|---|---|')
     else:
         print('| graph | CPU per step [ms] | of the baseline | real-time factor |')
         print('|---|---|---|---|')
     base = statistics.median(result['cpu'] for result in results['baseline']) \
         if results.get('baseline') else None
     columns = (('late', '{:.1f}'), ('stale', '{:.1f}'), ('lag', '{:.0f}'), ('first', '{:.0f}'),
-               ('timeouts', '{:.0f}')) if args.realtime else (('factor', '{:.2f}'),)
+               ('timeouts', '{:.0f}'), ('steal', '{:.0f}')) if args.realtime \
+        else (('factor', '{:.2f}'),)
     for kind, runs in results.items():
         cpu = [run['cpu'] for run in runs]
         cells = []
