@@ -20,7 +20,9 @@ The paper's scenario in lockstep at 1 kHz (shortened to ``--duration``), three w
   deadline a period after the last's, late if it starts more than a period after it, late
   steps run at once), each step spinning the CPU a step of the round's composed graph (or
   ``--floor-work`` ms). Its late steps are what the machine and its scheduler alone cost a
-  loop of that weight: a graph can come near them, not below.
+  loop of that weight: a graph can come near them, not below; ``floor-separate``: the
+  same with the round's separate graph's CPU a step, spun by two such processes at once
+  (half each), as the separate processes share out a step.
 
 CPU: the user + system time of every process of the graph (``/proc/<pid>/stat``) from the
 plant's "graph connected" line to its "scenario finished" line (start-up, imports and
@@ -131,20 +133,30 @@ def floor_run(work, duration, priority):
     return steps, late, lag
 
 
-def run_floor(work, duration, priority, timeout):
-    """Run :func:`floor_run` in its own process; return what :func:`run` returns."""
+def run_floor(work, duration, priority, timeout, processes=1):
+    """
+    Run :func:`floor_run` in ``processes`` processes at once, ``work / processes`` each.
+
+    Return what :func:`run` returns: the steps, the wall time and late steps of the
+    process with the most late steps, the CPU of all, the host steal.
+
+    """
     code = ('import sys; sys.path.insert(0, sys.argv[1]); from bench_composed import floor_run; '
             'import time; t = time.monotonic(); c = time.process_time(); '
             'steps, late, lag = floor_run(*map(float, sys.argv[2:4]), int(sys.argv[4]) or None); '
             'print(steps, late, lag, time.monotonic() - t, time.process_time() - c)')
     steal = steal_seconds()
-    done = subprocess.run([sys.executable, '-c', code, str(Path(__file__).parent), str(work),
-                           str(duration), str(priority or 0)], capture_output=True, text=True,
-                          timeout=timeout, check=True)
-    steps, late, lag, wall, cpu = done.stdout.split()
+    children = [subprocess.Popen([sys.executable, '-c', code, str(Path(__file__).parent),
+                                  str(work / processes), str(duration), str(priority or 0)],
+                                 stdout=subprocess.PIPE, text=True)
+                for _ in range(processes)]
+    outputs = [child.communicate(timeout=timeout)[0].split() for child in children]
+    assert all(child.returncode == 0 for child in children), 'a floor process failed'
+    steps, late, lag, wall, _ = max(outputs, key=lambda output: int(output[1]))
+    cpu = sum(float(output[4]) for output in outputs)
     log = (f'0 without a command, {late} late, 0 resends, largest lag {1e3 * float(lag):.1f} ms, '
            'the first command at step -')
-    return int(steps), float(wall), float(cpu), log, steal_seconds() - steal
+    return int(steps), float(wall), cpu, log, steal_seconds() - steal
 
 
 def run(commands, environment, log_dir, timeout):
@@ -217,10 +229,10 @@ def main(argv=None):
                              '--realtime-priority; the baseline as it was)')
     parser.add_argument('--graphs', nargs='+', default=None, metavar='KIND',
                         help='run only these graphs (baseline, separate, composed, '
-                             'composed-dds, floor)')
+                             'composed-dds, floor, floor-separate)')
     parser.add_argument('--floor-work', type=float, default=0.85, metavar='MS',
-                        help="the floor's CPU a step [ms] when no composed graph ran before "
-                             'it in the round (default 0.85)')
+                        help="the floors' CPU a step [ms] when no composed (separate) graph "
+                             'ran before them in the round (default 0.85)')
     parser.add_argument('--dds-composed', action='store_true',
                         help='also the composed process with every message through DDS')
     args = parser.parse_args(argv)
@@ -232,7 +244,7 @@ def main(argv=None):
     plant = ('command_timeout: 0.2', 'realtime_max_lag: 30.0') if args.realtime else ()
     names = ('baseline', 'separate', 'composed') + (('composed-dds',) if args.dds_composed
                                                     else ()) \
-        + (('floor',) if args.realtime else ())
+        + (('floor', 'floor-separate') if args.realtime else ())
     if args.graphs:
         unknown = set(args.graphs) - set(names)
         assert not unknown, f'--graphs: not among {", ".join(names)}: {", ".join(unknown)}'
@@ -254,7 +266,7 @@ def main(argv=None):
             kinds = {'baseline': (baseline_commands(separate, tree), tree),
                      'separate': (separate, None),
                      'composed': (composed, None), 'composed-dds': (composed, None),
-                     'floor': (None, None)}
+                     'floor': (None, None), 'floor-separate': (None, None)}
             for repeat in range(args.repeat):
                 for kind in names:
                     commands, path = kinds[kind]
@@ -266,12 +278,13 @@ def main(argv=None):
                     if path is not None:
                         environment['PYTHONPATH'] = os.pathsep.join(
                             [str(path)] + [p for p in [environment.get('PYTHONPATH')] if p])
-                    if kind == 'floor':
-                        composed_cpu = [run['cpu'] for run in results.get('composed', ())]
-                        work = composed_cpu[-1] if composed_cpu else args.floor_work
+                    if kind.startswith('floor'):
+                        graph = 'separate' if kind == 'floor-separate' else 'composed'
+                        graph_cpu = [run['cpu'] for run in results.get(graph, ())]
+                        work = graph_cpu[-1] if graph_cpu else args.floor_work
                         steps, wall, cpu, plant_log, steal = run_floor(
                             work * 1e-3, args.duration, args.realtime_priority,
-                            60.0 + 10.0 * args.duration)
+                            60.0 + 10.0 * args.duration, 2 if graph == 'separate' else 1)
                     else:
                         steps, wall, cpu, plant_log, steal = run(
                             commands, environment, directory / f'{kind}_{repeat}',
