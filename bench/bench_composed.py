@@ -300,6 +300,8 @@ def main(argv=None):
                                  f'{lag:.1f} ms, the first command at step {first}, '
                                  f'{timeouts} without one for longer than command_timeout, '
                                  f'host steal {1000.0 * steal:.0f} ms')
+                        at = re.search(r'the largest lag at step (\d+)', plant_log)
+                        extra += f', the largest lag at step {at.group(1)}' if at else ''
                     results[kind].append(result)
                     print(f'{kind} {repeat}: real-time factor {steps / wall / 1000.0:.2f}, '
                           f'{1000.0 * cpu / steps:.3f} ms CPU per step{extra}',

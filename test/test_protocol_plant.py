@@ -17,6 +17,7 @@ from active_suspension.protocol.stamps import InputError, StampWindow, step_time
 from active_suspension.protocol.status import ERROR, OK, WARN
 from active_suspension.sim.closed_loop import LoopConfig, PlantCore
 import numpy as np
+import pytest
 
 MS = 1_000_000      # one step at 1 kHz [ns]
 
@@ -299,6 +300,12 @@ def test_a_realtime_run_with_more_late_steps_than_realtime_max_late_is_untrusted
         plant.realtime_step(k * 1e-3 + late, clock + k * MS)
         plant.command(clock + k * MS, np.ones(2), k * 1e-3 + late, clock + k * MS)
     assert plant.phase is Phase.FINISHED and plant.late_steps == 2
+    # the largest lag, and when (the lag: how far a step started behind its period)
+    assert plant.lag == pytest.approx(0.5e-3) and plant.lag_step == 10
+    assert plant.summary(0.1).endswith('largest lag 0.5 ms, the first command at step 0, 0 '
+                                       'steps without a command for longer than '
+                                       'command_timeout, the largest lag at step 10')
+    assert plant.status(0.1, 'realtime')[2]['step of the largest lag'] == 10
     reasons = plant.untrusted()
     assert len(reasons) == 1 and reasons[0].startswith(
         '2 of 100 steps (2.0 %) started more than a period late (realtime_max_late 0.01)')

@@ -185,6 +185,7 @@ class PlantProtocol:
         self.max_lag = float(max_lag)   # realtime: how far behind the wall clock [s]
         self.max_late = float(max_late)  # realtime: largest share of late steps
         self.lag = 0.0                  # realtime: the largest lag seen [s]
+        self.lag_step = None            # realtime: the step it was seen at
         self.behind = False             # realtime: stopped for falling behind
         self.inputs = {ROAD: InputStatistics(self.dt), COMMAND: InputStatistics(self.dt)}
         self.rate_window = (now, 0)
@@ -603,7 +604,8 @@ class PlantProtocol:
             self.first_command_step = self.step
         self._finish_step(command, stale, now)
         lag = now - self.deadline()
-        self.lag = max(self.lag, lag)
+        if lag > self.lag:              # the step just run (0-based, as first_command_step)
+            self.lag, self.lag_step = lag, self.step - 1
         if lag > self.max_lag and self.phase is not Phase.FINISHED:
             self.behind = True
             self.log.error(
@@ -645,7 +647,9 @@ class PlantProtocol:
                 + ('' if self.lockstep else
                    f', largest lag {self.lag * 1e3:.1f} ms, the first command at step '
                    f'{first}, {self.timeout_steps} steps without a command for longer '
-                   'than command_timeout'))
+                   'than command_timeout'
+                   + ('' if self.lag_step is None else
+                      f', the largest lag at step {self.lag_step}')))
 
     def status(self, now, clock_mode):
         """
@@ -725,6 +729,8 @@ class PlantProtocol:
         if not self.lockstep:
             values['steps at zero force for a command conflict'] = self.conflict_steps
             values['largest lag behind the wall clock [s]'] = self.lag
+            if self.lag_step is not None:
+                values['step of the largest lag'] = self.lag_step
         values.update(limit_values(self.core.limit_counts()))
         return level, message, values
 
