@@ -24,8 +24,8 @@ from active_suspension.nodes import executor as executor_module
 from active_suspension.nodes.composed import (
     ComposedExecutor, intra_process_choice, INTRA_PROCESS_VARIABLE)
 from active_suspension.nodes.executor import (
-    DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor, realtime_priority,
-    REALTIME_PRIORITY_VARIABLE, take_polled)
+    DRAIN, EXECUTOR_VARIABLE, LeanExecutor, make_executor, middleware_priority,
+    realtime_priority, REALTIME_PRIORITY_VARIABLE, take_polled)
 import numpy as np
 import pytest
 import rclpy
@@ -259,10 +259,18 @@ def scheduling_of_threads(pid):
     return result
 
 
-def test_a_node_asked_for_realtime_priority_runs_every_thread_with_it(tmp_path):
+def test_the_middleware_threads_run_one_priority_below_the_loop_and_never_below_one():
+    assert [middleware_priority(n) for n in (1, 2, 50, 99)] == [1, 1, 49, 98]
+
+
+@pytest.mark.parametrize('command', [['road_profile'], ['composed', '--nodes', 'road_profile']],
+                         ids=['node', 'composed'])
+def test_a_node_asked_for_realtime_priority_runs_its_executor_at_it_the_rest_one_below(
+        tmp_path, command):
     environment = ros_environment(private_domain_id(), tmp_path / 'ros_log')
     environment[REALTIME_PRIORITY_VARIABLE] = '7'
-    process = subprocess.Popen([find_executable('road_profile')], stdout=subprocess.PIPE,
+    process = subprocess.Popen([find_executable(command[0])] + command[1:],
+                               stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, text=True, env=environment,
                                cwd=tmp_path, stdin=subprocess.DEVNULL)
     try:
@@ -271,11 +279,18 @@ def test_a_node_asked_for_realtime_priority_runs_every_thread_with_it(tmp_path):
             line = process.stdout.readline()
             assert line, output
             output += line
-        # the node made (its DDS participant's threads), they inherited the policy
-        assert wait_for(lambda: len(scheduling_of_threads(process.pid)) > 8, 30.0), output
+        # the node made (its DDS participant's threads), they inherited the policy one
+        # below the priority asked for; the thread that spins the executor (the main
+        # thread, its id the process's) was raised to it then
+        assert wait_for(lambda: len(scheduling_of_threads(process.pid)) > 8
+                        and scheduling_of_threads(process.pid).get(process.pid)
+                        == (os.SCHED_FIFO, 7), 30.0), (output, scheduling_of_threads(
+                            process.pid))
         threads = scheduling_of_threads(process.pid)
-        assert set(threads.values()) == {(os.SCHED_FIFO, 7)}, threads
-        assert f'SCHED_FIFO priority 7 ({REALTIME_PRIORITY_VARIABLE})' in output
+        assert threads.pop(process.pid) == (os.SCHED_FIFO, 7)
+        assert set(threads.values()) == {(os.SCHED_FIFO, 6)}, threads
+        assert f'SCHED_FIFO priority 7 ({REALTIME_PRIORITY_VARIABLE}) for the executor, 6 ' \
+            'for the middleware threads' in output
     finally:
         process.send_signal(signal.SIGINT)
         rest, _ = process.communicate(timeout=30.0)

@@ -37,7 +37,8 @@ import time
 
 from active_suspension.contract import NODES, PACKAGE
 from active_suspension.nodes.executor import (
-    make_executor, realtime_priority, REALTIME_PRIORITY_VARIABLE, use_realtime_priority)
+    make_executor, middleware_priority, realtime_priority, REALTIME_PRIORITY_VARIABLE,
+    use_loop_priority, use_realtime_priority)
 from active_suspension.params import Param, ParameterError, ParamTable
 from active_suspension.scenario import (
     load_scenario, looked_for, merge_keys, read_keys, ScenarioError, TABLES)
@@ -546,6 +547,10 @@ def scheduling(name):
     that priority (see :func:`~active_suspension.nodes.executor.use_realtime_priority`),
     logged by the logger ``name``.
 
+    Return the priority (None: the normal policy); the thread that spins the executor is
+    raised to it by :func:`~active_suspension.nodes.executor.use_loop_priority` once the
+    process's nodes exist, the other threads stay one below.
+
     Raises
     ------
     ValueError
@@ -558,7 +563,9 @@ def scheduling(name):
     if priority is not None:
         use_realtime_priority(priority)
         rclpy.logging.get_logger(name).info(
-            f'realtime scheduling: SCHED_FIFO priority {priority} ({REALTIME_PRIORITY_VARIABLE})')
+            f'realtime scheduling: SCHED_FIFO priority {priority} ({REALTIME_PRIORITY_VARIABLE})'
+            f' for the executor, {middleware_priority(priority)} for the middleware threads')
+    return priority
 
 
 def _stopping():
@@ -878,7 +885,7 @@ def run_node(node_class, args=None, node_name=None):
         return 0
     stop = _StopRequest()
     try:
-        scheduling(node_name or getattr(node_class, '__name__', 'node'))
+        priority = scheduling(node_name or getattr(node_class, '__name__', 'node'))
     except (ValueError, OSError) as error:
         rclpy.logging.get_logger(node_name or getattr(node_class, '__name__', 'node')).error(
             f'invalid environment, not starting: {error.args[-1]}')
@@ -909,6 +916,8 @@ def run_node(node_class, args=None, node_name=None):
         finished = getattr(node, 'finished', None)
         executor.add_node(node)
         settle_memory()
+        if priority is not None:
+            use_loop_priority(priority)     # the node and its DDS threads made
         stop.spinning = True
         while not stop.requested and executor.context.ok() and \
                 not (finished is not None and finished.done()):

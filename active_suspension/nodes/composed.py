@@ -50,7 +50,7 @@ from active_suspension.contract import NODES
 from active_suspension.nodes.common import (
     _interrupt_after, _StopRequest, diagnostic_array, EXIT_PARAMETER_ERROR, help_requested,
     init, rcl_reason, scheduling, settle_memory, SPIN_PERIOD, TEARDOWN_TIMEOUT)
-from active_suspension.nodes.executor import LeanExecutor, make_executor
+from active_suspension.nodes.executor import LeanExecutor, make_executor, use_loop_priority
 from active_suspension.nodes.intra import IntraProcess
 from active_suspension.params import ParameterError
 from active_suspension.protocol.status import ERROR
@@ -350,7 +350,7 @@ def run_nodes(classes, args=None):
     stop = _StopRequest()
     logger = rclpy.logging.get_logger(LOGGER)
     try:
-        scheduling(LOGGER)
+        priority = scheduling(LOGGER)
     except (ValueError, OSError) as error:
         logger.error(f'invalid environment, not starting: {error.args[-1]}')
         return EXIT_PARAMETER_ERROR
@@ -403,6 +403,8 @@ def run_nodes(classes, args=None):
                 continue
             if not settled and not builder.is_alive():
                 settle_memory()             # every node built
+                if priority is not None:
+                    use_loop_priority(priority)     # above the builder's and DDS's threads
                 settled = True
             try:
                 executor.spin_once(timeout_sec=SPIN_PERIOD)

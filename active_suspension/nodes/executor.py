@@ -371,17 +371,29 @@ def realtime_priority(environment=None):
     return priority or None
 
 
+def middleware_priority(priority):
+    """Return the ``SCHED_FIFO`` priority of a process's other threads: one below its loop's."""
+    return max(1, priority - 1)
+
+
 def use_realtime_priority(priority):
     """
-    Run this process with ``SCHED_FIFO`` at ``priority``: its threads, and those it starts.
+    Run this process with ``SCHED_FIFO``: every thread, and those it starts, below ``priority``.
 
     As ros2_control's controller manager runs its loop (``thread_priority``): a thread of
     the realtime policy runs before any thread of the normal one as soon as it is ready,
     so a step's wake-up does not wait for another process's time slice (beside a busy
     core, the normal policy starts a wake-up several milliseconds late now and then).
-    Called before ``rclpy.init``, so that the threads rclpy and DDS start inherit it. The
-    kernel still keeps 5 % of each second for the normal policy
-    (``/proc/sys/kernel/sched_rt_runtime_us``): a runaway loop cannot take a core for good.
+    Called before ``rclpy.init``, so that the threads rclpy and DDS start inherit it.
+    Every thread is set to :func:`middleware_priority` (``priority - 1``, at least 1): the
+    middleware's threads stay there, and :func:`use_loop_priority` raises the executor's
+    thread to ``priority`` once the process's nodes exist. The loop's threads then preempt
+    the middleware's work, of every node process: at one priority, the discovery of a
+    graph's endpoints (DDS threads computing for tens of milliseconds, in two processes at
+    once) held a realtime plant's step back for 56-85 ms in every run of four processes
+    here. The kernel still keeps 5 % of each second for the normal policy (the fair
+    server, ``/proc/sys/kernel/sched_rt_runtime_us`` before Linux 6.12): a runaway loop
+    cannot take a core for good.
 
     Raises
     ------
@@ -400,7 +412,8 @@ def use_realtime_priority(priority):
     try:
         for thread in threads:
             try:
-                os.sched_setscheduler(thread, os.SCHED_FIFO, os.sched_param(priority))
+                os.sched_setscheduler(thread, os.SCHED_FIFO,
+                                      os.sched_param(middleware_priority(priority)))
             except ProcessLookupError:     # it ended
                 pass
     except OSError as error:
@@ -408,3 +421,14 @@ def use_realtime_priority(priority):
                       f'priority {priority} not allowed ({error.strerror}); it needs '
                       'CAP_SYS_NICE or an rtprio limit (ulimit -r, '
                       '/etc/security/limits.conf)') from None
+
+
+def use_loop_priority(priority):
+    """
+    Raise the calling thread, the one that spins the executor, to ``SCHED_FIFO`` ``priority``.
+
+    After :func:`use_realtime_priority` (the process may have it), once the process's nodes
+    and their DDS threads exist; threads it starts from then on inherit ``priority``.
+
+    """
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
