@@ -100,6 +100,7 @@ def run(plant, road, lockstep):
             plant.road(step_time_ns(k, 1000.0), road.height[k], road.rate[k], 1.0)
             plant.command(step_time_ns(k, 1000.0), force, 1.0)
     else:
+        assert not plant.start_realtime(-protocol.DISCOVERY_SETTLE)
         assert plant.start_realtime(0.0)
         clock = 10 ** 12
         for k in range(plant.steps):

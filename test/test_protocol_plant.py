@@ -239,9 +239,19 @@ def test_the_run_ends_after_its_steps_and_reports_it():
     assert level == OK and message == 'finished'
 
 
+def started(plant, now=0.0):
+    """Start a realtime plant at ``now``, its peers matched DISCOVERY_SETTLE before."""
+    assert not plant.start_realtime(now - protocol.DISCOVERY_SETTLE)
+    return plant.start_realtime(now)
+
+
 def test_realtime_steps_with_the_newest_inputs_and_goes_passive_on_stale_commands():
     plant, outbox, log = make_plant(lockstep=False, command_timeout=0.05, steps=100)
-    assert plant.start_realtime(0.0) and plant.phase is Phase.RUNNING
+    # its peers matched at -DISCOVERY_SETTLE: it waits for the rest of discovery, then runs
+    assert not plant.start_realtime(-protocol.DISCOVERY_SETTLE)
+    assert plant.phase is Phase.STARTING
+    assert not plant.start_realtime(-0.001) and plant.phase is Phase.STARTING
+    assert plant.start_realtime(0.0) and plant.phase is Phase.RUNNING and plant.started_at == 0
     clock = 10 ** 9
     plant.command(clock, np.array([5.0, 5.0]), 0.0, clock)
     plant.realtime_step(0.0, clock)
@@ -263,7 +273,7 @@ def test_realtime_steps_before_the_first_command_are_told_from_commands_timed_ou
     # steps of the start, before the first command and within command_timeout of the first
     # step, are without a command but not timed out; a gap past the timeout is
     plant, _, _ = make_plant(lockstep=False, command_timeout=0.05, steps=200)
-    assert plant.start_realtime(0.0)
+    assert started(plant)
     clock = 10 ** 9
     for k in range(3):                              # no command yet: the start
         plant.realtime_step(k * 1e-3, clock + k * MS)
@@ -279,7 +289,7 @@ def test_realtime_steps_before_the_first_command_are_told_from_commands_timed_ou
         'command_timeout')
     # with no command at all, the steps past command_timeout of the start are timed out
     plant, _, _ = make_plant(lockstep=False, command_timeout=0.05, steps=200)
-    assert plant.start_realtime(0.0)
+    assert started(plant)
     for k in range(60):
         plant.realtime_step(k * 1e-3, clock + k * MS)
     assert plant.stale_steps == 60 and plant.timeout_steps == 60 - 51
@@ -291,7 +301,7 @@ def test_a_realtime_run_with_more_late_steps_than_realtime_max_late_is_untrusted
     plant, _, _ = make_plant(lockstep=False, steps=100)
     plant.max_late = PLANT_PARAMS.validate({})['realtime_max_late']      # the default, 1 %
     assert plant.max_late == 0.01
-    assert plant.start_realtime(0.0)
+    assert started(plant)
     clock = 10 ** 9
     plant.command(clock, np.ones(2), 0.0, clock)
     for k in range(100):
@@ -377,7 +387,7 @@ def test_realtime_commands_from_two_live_publishers_are_not_applied():
     real_actuate = plant.core.actuate
     plant.core.actuate = lambda command: applied.append(np.array(command)) or \
         real_actuate(command)
-    assert plant.start_realtime(0.0)
+    assert started(plant)
     clock = 10 ** 9
     plant.command(clock, np.array([5.0, 5.0]), 0.0, clock)
     plant.realtime_step(0.0, clock)
@@ -398,7 +408,7 @@ def test_realtime_commands_from_two_live_publishers_are_not_applied():
 def test_a_realtime_plant_that_falls_behind_stops_with_an_error():
     plant, outbox, log = make_plant(lockstep=False, steps=10_000)
     plant.max_lag = 0.5
-    assert plant.start_realtime(0.0)
+    assert started(plant)
     clock = 10 ** 9
     now = 0.0
     while plant.phase is Phase.RUNNING:     # each step takes 2 ms: half of real time

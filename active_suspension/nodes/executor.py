@@ -388,10 +388,10 @@ def use_realtime_priority(priority):
     Every thread is set to :func:`middleware_priority` (``priority - 1``, at least 1): the
     middleware's threads stay there, and :func:`use_loop_priority` raises the executor's
     thread to ``priority`` once the process's nodes exist. The loop's threads then preempt
-    the middleware's work, of every node process: at one priority, the discovery of a
-    graph's endpoints (DDS threads computing for tens of milliseconds, in two processes at
-    once) held a realtime plant's step back for 56-85 ms in every run of four processes
-    here. The kernel still keeps 5 % of each second for the normal policy (the fair
+    the middleware's work, of every node process: at one priority, middleware threads
+    (not the executors': none was in a callback that long) held a realtime plant's step
+    back for 56-85 ms at the start of every run of four processes here, at its first
+    command or just before (the endpoints' discovery, most likely). The kernel still keeps 5 % of each second for the normal policy (the fair
     server, ``/proc/sys/kernel/sched_rt_runtime_us`` before Linux 6.12): a runaway loop
     cannot take a core for good.
 

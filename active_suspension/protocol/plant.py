@@ -299,12 +299,14 @@ class PlantProtocol:
         if self.missing_peers(now):
             self.peers_since = None
             return False
-        if self.lockstep:
-            # Peers matched: a moment more for the rest of the graph to be discovered (a
-            # recorder, whose recorder/progress makes the first step wait for it).
-            self.peers_since = self.peers_since if self.peers_since is not None else now
-            if now - self.peers_since < DISCOVERY_SETTLE:
-                return False
+        # Peers matched: a moment more for the rest of the graph to be discovered (a
+        # recorder, whose recorder/progress makes the first lockstep step wait for it; in
+        # realtime, the other ends of the plant's endpoints and the loop's own between the
+        # estimator and the controller: started at once, the first command of the four
+        # processes at the realtime policy came 79-216 steps late, past command_timeout).
+        self.peers_since = self.peers_since if self.peers_since is not None else now
+        if now - self.peers_since < DISCOVERY_SETTLE:
+            return False
         self.started_at = now
         if self.lockstep and self.wait_for_recorder and self.recorder_heard is None:
             self.log.warning(
