@@ -410,6 +410,9 @@ def use_realtime_priority(priority):
     except OSError:
         threads = [0]
     try:
+        # the loop's priority first: refused here, not later by use_loop_priority (an
+        # rtprio limit of priority - 1 allows the middleware's but not the loop's)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
         for thread in threads:
             try:
                 os.sched_setscheduler(thread, os.SCHED_FIFO,
