@@ -391,9 +391,10 @@ def use_realtime_priority(priority):
     the middleware's work, of every node process: at one priority, middleware threads
     (not the executors': none was in a callback that long) held a realtime plant's step
     back for 56-85 ms at the start of every run of four processes here, at its first
-    command or just before (the endpoints' discovery, most likely). The kernel still keeps 5 % of each second for the normal policy (the fair
-    server, ``/proc/sys/kernel/sched_rt_runtime_us`` before Linux 6.12): a runaway loop
-    cannot take a core for good.
+    command or just before (the endpoints' discovery, most likely). The kernel still keeps
+    5 % of each second for the normal policy (the fair server,
+    ``/proc/sys/kernel/sched_rt_runtime_us`` before Linux 6.12): a runaway loop cannot take
+    a core for good.
 
     Raises
     ------
