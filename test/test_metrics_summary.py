@@ -288,12 +288,14 @@ def _rows(run, factor=1.3):
             for name, values in run.columns.items()}
 
 
-def test_summaries_of_stacked_runs_equal_each_run_summarized(active_run):
+@pytest.mark.parametrize('compiled', [False, True])
+def test_summaries_of_stacked_runs_equal_each_run_summarized(active_run, compiled):
     """
     summarize_rows: every block and measure of each row as summarize gives it, to 1e-12.
 
     With and without wheels (tire load), limit columns (the lift-off run), static loads
-    and counts; the comfort block of a record shorter than the MTVV's second too.
+    and counts; the comfort block of a record shorter than the MTVV's second too; the Wk
+    filter in numpy and compiled.
 
     """
     from active_suspension.metrics.batch_summary import summarize_rows
@@ -302,13 +304,13 @@ def test_summaries_of_stacked_runs_equal_each_run_summarized(active_run):
     loads = {'front': 5000.0, 'rear': 6000.0}
     counts = [{'steps': 1001, 'actuator': {'front': {'saturated_steps': 3}}}, {'steps': 1001}]
     for static, counted in ((loads, counts), (None, None)):
-        got = summarize_rows(rows, static, counted)
+        got = summarize_rows(rows, static, counted, compiled=compiled)
         for p in range(2):
             expected = summarize({key: values[p] for key, values in rows.items()}, static,
                                  None if counted is None else counted[p])
             _assert_same_summary(got[p], expected)
     short = {key: values[:, :600] for key, values in rows.items()}
-    got = summarize_rows(short, loads)
+    got = summarize_rows(short, loads, compiled=compiled)
     assert got[0]['comfort']['mtvv'] is None
     _assert_same_summary(got[1], summarize({key: values[1] for key, values in short.items()},
                                            loads))
@@ -318,7 +320,8 @@ def test_summaries_of_stacked_runs_equal_each_run_summarized(active_run):
                                     'tire_load_front', 'F_act_rear', 'P_act_front',
                                     'W_act_front', 'P_rear', 'E_stored', 'W_road',
                                     'saturated_front'])
-def test_a_tenth_of_a_percent_in_any_measured_column_is_caught(column):
+@pytest.mark.parametrize('compiled', [False, True])
+def test_a_tenth_of_a_percent_in_any_measured_column_is_caught(column, compiled):
     """The comparison above fails when one column of one row is 0.1 % off (its measures)."""
     from active_suspension.metrics.batch_summary import summarize_rows
     run = simulate(REPO / 'config' / 'sedan_bump.yaml', 'active',
@@ -329,7 +332,7 @@ def test_a_tenth_of_a_percent_in_any_measured_column_is_caught(column):
     if column == 'saturated_front':
         rows[column][1, :10] = 1.0 - rows[column][1, :10]
     with pytest.raises(AssertionError):
-        _assert_same_summary(summarize_rows(rows)[1], expected)
+        _assert_same_summary(summarize_rows(rows, compiled=compiled)[1], expected)
 
 
 def test_stacked_runs_with_a_non_finite_sample_or_limit_counts_are_summarized_one_by_one():

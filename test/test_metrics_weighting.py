@@ -170,3 +170,20 @@ def test_signals_weighted_together_equal_each_weighted_alone(oversample):
                                    rtol=0, atol=1e-14 * np.max(np.abs(got[0])))
     with pytest.raises(ValueError, match='2-D'):
         weighting.weight_signals('Wk', rows[0], 1000.0)
+
+
+@pytest.mark.parametrize('oversample, fs, length', [(8, 1000.0, 2500), (2, 1000.0, 777),
+                                                    (8, 50.0, 400)])
+def test_the_compiled_filter_of_rows_gives_the_numpy_numbers(oversample, fs, length):
+    """weight_signals(compiled=True): sosfilt's operations in its order, the same numbers."""
+    if weighting.rows_kernel() is None:
+        pytest.skip('numba does not import')
+    rng = np.random.default_rng(length)
+    rows = rng.standard_normal((5, length)) * np.array([[1.0], [1e-3], [50.0], [2.0], [7.0]])
+    rows[3] += np.sin(np.arange(length) * 0.01)
+    for name in ('Wk', 'Wd'):
+        expected = weighting.weight_signals(name, rows, fs, oversample)
+        got = weighting.weight_signals(name, rows, fs, oversample, compiled=True)
+        np.testing.assert_array_equal(got, expected)
+        single = weighting.weight_signals(name, rows[1:2], fs, oversample, compiled=True)
+        np.testing.assert_array_equal(single[0], expected[1])

@@ -24,7 +24,7 @@ from active_suspension.vehicle import AXLES
 import numpy as np
 
 
-def summarize_rows(columns, static_loads=None, counts=None):
+def summarize_rows(columns, static_loads=None, counts=None, compiled=False):
     """
     Return ``summarize`` of each run of ``columns`` (name -> (P, T), one run a row).
 
@@ -36,6 +36,9 @@ def summarize_rows(columns, static_loads=None, counts=None):
         As for ``summarize``, the same for every run.
     counts : list of dict, optional
         Each run's counters (``summarize``'s ``counts``), or None.
+    compiled : bool
+        Whether the Wk weighting's SOS filter runs compiled
+        (:func:`~active_suspension.metrics.weighting.weight_signals`: the same numbers).
 
     Returns
     -------
@@ -58,7 +61,7 @@ def summarize_rows(columns, static_loads=None, counts=None):
             _put(summaries, ('peak_abs', name), _peak(columns[name]))
             _put(summaries, ('rms', name), _rms(columns[name]))
     if 'v_center' in columns or 'a_center' in columns:
-        _comfort(summaries, columns, steps)
+        _comfort(summaries, columns, steps, compiled)
     if _have(columns, 'deflection_{}'):
         for summary in summaries:
             summary['travel'] = {axle: {} for axle in AXLES}
@@ -112,7 +115,7 @@ def _rms(values):
     return np.sqrt(np.mean(values ** 2, axis=1))
 
 
-def _comfort(summaries, columns, steps):
+def _comfort(summaries, columns, steps, compiled=False):
     """Add the ``comfort`` block: ISO 2631-1 measures of each run's Wk-weighted accel."""
     if 'v_center' in columns:
         velocity = columns['v_center']
@@ -123,11 +126,11 @@ def _comfort(summaries, columns, steps):
         accel, signal = columns['a_center'], 'a_center samples'
     rates = {1.0 / dt for dt in steps}
     if len(rates) != 1:             # runs of other rates: each weighted on its own
-        weighted = [weight_signals('Wk', accel[p:p + 1], 1.0 / dt, DEFAULT_OVERSAMPLE)[0]
-                    for p, dt in enumerate(steps)]
+        weighted = [weight_signals('Wk', accel[p:p + 1], 1.0 / dt, DEFAULT_OVERSAMPLE,
+                                   compiled)[0] for p, dt in enumerate(steps)]
         weighted = np.array(weighted)
     else:
-        weighted = weight_signals('Wk', accel, rates.pop(), DEFAULT_OVERSAMPLE)
+        weighted = weight_signals('Wk', accel, rates.pop(), DEFAULT_OVERSAMPLE, compiled)
     a_w = _rms(weighted).tolist()
     dose = (np.sum(weighted ** 4, axis=1) / (1.0 / np.array(steps))).tolist()
     peaks = _peak(weighted).tolist()

@@ -406,7 +406,7 @@ def _decimation_phases(factor, fir):
     return low, high, phases
 
 
-def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE):
+def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE, compiled=False):
     """
     Return :func:`weight_signal` of each row of ``signals`` (P, T), at once.
 
@@ -415,6 +415,12 @@ def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE):
     row, the same sums of the same products as the single signal's (equal to it to their
     rounding, test_metrics_weighting.py; the resampling's products of a few rows at once
     took longer here than a row's at a time). Rows of finite samples (the caller checks).
+
+    With ``compiled`` (``oversample`` above 1, numba importable: :func:`rows_kernel`),
+    the SOS filter is a compiled pass over the rows together (:func:`_filter_rows`), its
+    operations in ``sosfilt``'s order: the same numbers. (Its low corners at 8 kHz turn a
+    last-bit change of its input into 3e-11 of its output's peak, so the interpolation
+    before it stays numpy's own; the decimation compiled took longer than its product.)
 
     """
     samples = np.asarray(signals, dtype=float)
@@ -428,5 +434,62 @@ def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE):
         return signal.sosfilt(weighting_sos(name, fs), samples, axis=-1)
     fir = _interpolation_fir(oversample)
     fast = np.array([interpolate(row, oversample, fir) for row in samples])
-    fast = signal.sosfilt(weighting_sos(name, fs * oversample), fast, axis=-1)
+    kernel = rows_kernel() if compiled else None
+    if kernel is not None:
+        kernel(fast, _weighting_sos(name, fs * oversample), fast)
+    else:
+        fast = signal.sosfilt(weighting_sos(name, fs * oversample), fast, axis=-1)
     return np.array([decimate(row, oversample, fir) for row in fast])
+
+
+_kernels = {}
+
+
+def rows_kernel():
+    """
+    Return :func:`_filter_rows` compiled (numba, cached on disk where it can), or None.
+
+    None where numba does not import; without a cache where numba finds no writable
+    cache location (it raises RuntimeError at the decoration).
+
+    """
+    if 'rows' not in _kernels:
+        try:
+            import numba
+        except ImportError:
+            _kernels['rows'] = None
+        else:
+            try:
+                _kernels['rows'] = numba.njit(cache=True)(_filter_rows)
+            except RuntimeError:
+                _kernels['rows'] = numba.njit(_filter_rows)
+    return _kernels['rows']
+
+
+def _filter_rows(fast, sos, out):
+    """
+    Filter the rows of ``fast`` (R, N) with ``sos`` into ``out`` (compiled by :func:`rows_kernel`).
+
+    ``scipy.signal.sosfilt``'s direct form II transposed steps (a0 = 1), its operations in
+    its order, so the same numbers; a sample of every row at a time, the rows innermost
+    (independent: vectorised, where ``sosfilt`` steps one row after the other).
+
+    """
+    rows, total = fast.shape
+    sections = sos.shape[0]
+    state = np.zeros((sections, 2, rows))
+    current = np.empty(rows)
+    for sample in range(total):
+        for i in range(rows):
+            current[i] = fast[i, sample]
+        for s in range(sections):
+            b0, b1, b2 = sos[s, 0], sos[s, 1], sos[s, 2]
+            a1, a2 = sos[s, 4], sos[s, 5]
+            for i in range(rows):
+                x = current[i]
+                y = b0 * x + state[s, 0, i]
+                state[s, 0, i] = b1 * x - a1 * y + state[s, 1, i]
+                state[s, 1, i] = b2 * x - a2 * y
+                current[i] = y
+        for i in range(rows):
+            out[i, sample] = current[i]
