@@ -317,6 +317,7 @@ def _active_runs(points, workspace, keep_columns=True):
     saturated_steps = np.moveaxis(saturated, 0, 1).sum(axis=0)        # (P, 2)
     rate_limited_steps = np.moveaxis(rate_limited, 0, 1).sum(axis=0)
     runs = [None] * len(points)
+    compiled = batch_kernel.enabled()       # the summaries' Wk filter (the same numbers)
     by_plant = {}
     for p, point in enumerate(points):
         by_plant.setdefault(id(point.plant), []).append(p)
@@ -344,8 +345,8 @@ def _active_runs(points, workspace, keep_columns=True):
                             group[f'{name}_{axle}'] = flags[which, :, k].astype(float)
                 counts = [_counts(steps, saturated_steps[chosen[r]],
                                   rate_limited_steps[chosen[r]]) for r in kept]
-                for r, column_row, summary in zip(kept, range(len(kept)),
-                                                  summarize_rows(group, loads, counts)):
+                summaries = summarize_rows(group, loads, counts, compiled=compiled)
+                for r, column_row, summary in zip(kept, range(len(kept)), summaries):
                     p = chosen[r]
                     point = points[p]
                     summary['loop_delay'] = point.loop.loop_steps * plant.dt
@@ -523,12 +524,12 @@ def _closed_loop(points, workspace):
     z = np.zeros((count, n + 2))
     state, force = z[:, :n], z[:, n:]
     target, wanted, change, unlimited = (np.empty((count, 2)) for _ in range(4))
-    draws = np.zeros((NOISE_BLOCK, count, len(MEASUREMENTS)))
+    # each point's draws of a block contiguous: the generator fills them in place
+    draws = np.zeros((count, NOISE_BLOCK, len(MEASUREMENTS)))
     for start in range(0, steps, NOISE_BLOCK):
         stop = min(start + NOISE_BLOCK, steps)
         for p in noisy:
-            draws[:stop - start, p] = generators[p].standard_normal((stop - start,
-                                                                     len(MEASUREMENTS)))
+            generators[p].standard_normal(out=draws[p, :stop - start])
         # what the sensors read of the road (now and over the previous step) and their
         # noise, for the block at once; the previous step's force is added step by step
         before = road_inputs[start - 1:stop - 1] if start else np.concatenate(
@@ -542,7 +543,7 @@ def _closed_loop(points, workspace):
                          workspace['x'], workspace['force'], workspace['saturated'],
                          workspace['rate_limited'])
             continue
-        known = road_read + draws[:stop - start] * noise + AT_REST
+        known = road_read + np.moveaxis(draws[:, :stop - start], 0, 1) * noise + AT_REST
         for k in range(start, stop):
             x_history[k] = state
             sample = reading @ z

@@ -252,7 +252,7 @@ class CompiledLoop:
         """
         Step every point over steps ``start`` to ``stop`` (the next block).
 
-        ``draws`` (>= stop - start, P, measurements): the block's standard normal draws of
+        ``draws`` (P, >= stop - start, measurements): the block's standard normal draws of
         the sensor noise (times each point's ``noise``); ``road_read`` (stop - start, P,
         measurements): what the sensors read of the road, ``H_now u[k] + H_prev u[k-1]``;
         ``forcing`` (T, >= P, n): the road's part of each step; the histories (T, >= P,
@@ -321,7 +321,7 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
             slot = k % sensor_length
             for i in range(measurements):
                 sensor[p, slot, i] = sample[i] + (road_read[k - start, p, i]
-                                                  + draws[k - start, p, i] * noise[p, i]
+                                                  + draws[p, k - start, i] * noise[p, i]
                                                   + at_rest[i])
             slot = (k + 1) % sensor_length          # the sample of sensor_steps ago
             # the Kalman step: [v_head; xi'] = [M_xi M_y] [xi; y - AT_REST]
