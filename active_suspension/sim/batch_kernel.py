@@ -389,7 +389,8 @@ def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain
     the samples (row ``2 k + axle`` of the grid, its coarse anchor ``row_anchor`` (-1: no
     sample on the road), ``t`` its samples' positions on the anchor, ``on`` whether each
     is on the road), ``T_m`` and ``T_m'`` by the numpy path's recurrence and the sums
-    over ``m`` in order, the roads innermost (independent: vectorised); then
+    over ``m`` in order, the roads innermost (independent: vectorised), at the hold's
+    nodes only the series the hold reads (the height in force mode, else the slope); then
     :func:`~active_suspension.model.road_input.road_input`'s rows of a run without
     breakpoints inside a step: the height and rate at the sample, the hold's coefficients
     ``values @ vandermonde_inverse.T`` of the model's road input at the hold's nodes (the
@@ -416,24 +417,35 @@ def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain
                 if c < 0 or not on[row, s]:
                     continue
                 x = t[row, s]
-                for p in range(count):
-                    value[s, p] += coefficients[c, 0, p]
-                if order > 1:
-                    for p in range(count):
-                        value[s, p] += x * coefficients[c, 1, p]
-                        slope[s, p] += coefficients[c, 1, p]
+                # at the hold's nodes only what the hold reads: the height in force mode,
+                # else the slope (the sample itself, shift 0: both)
+                heights = s == 0 or force_mode
+                slopes = s == 0 or not force_mode
                 before, current = 1.0, x                    # T_0, T_1
                 u_before, u = 1.0, 2.0 * x                  # U_0, U_1
-                for m in range(2, order):
-                    before, current = current, 2.0 * x * current - before
-                    derivative = m * u
-                    u_before, u = u, 2.0 * x * u - u_before
+                if heights:
                     for p in range(count):
-                        value[s, p] += current * coefficients[c, m, p]
-                        slope[s, p] += derivative * coefficients[c, m, p]
-                for p in range(count):
-                    value[s, p] -= at_start[p]
-                    slope[s, p] /= half
+                        value[s, p] += coefficients[c, 0, p]
+                    if order > 1:
+                        for p in range(count):
+                            value[s, p] += x * coefficients[c, 1, p]
+                    for m in range(2, order):
+                        before, current = current, 2.0 * x * current - before
+                        for p in range(count):
+                            value[s, p] += current * coefficients[c, m, p]
+                    for p in range(count):
+                        value[s, p] -= at_start[p]
+                if slopes:
+                    if order > 1:
+                        for p in range(count):
+                            slope[s, p] += coefficients[c, 1, p]
+                    for m in range(2, order):
+                        derivative = m * u
+                        u_before, u = u, 2.0 * x * u - u_before
+                        for p in range(count):
+                            slope[s, p] += derivative * coefficients[c, m, p]
+                    for p in range(count):
+                        slope[s, p] /= half
             for p in range(count):
                 height[p, k, axle] = value[0, p]
                 rate[p, k, axle] = slope[0, p] * speed
