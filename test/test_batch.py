@@ -355,6 +355,38 @@ def test_runs_without_their_columns_keep_their_summaries():
                 assert run.columns == {}
 
 
+@pytest.mark.parametrize('scenario_file', ['sedan_iso_c.yaml', 'paper_bump.yaml'])
+def test_chunks_without_kept_columns_make_only_the_summarys_and_the_same_summaries(
+        monkeypatch, scenario_file):
+    """
+    A chunk of points none of whose columns are kept: SUMMARY_COLUMNS, the same summaries.
+
+    The sedan (wheels, displacement input) and the paper's car (no wheels, force input).
+
+    """
+    from active_suspension.metrics.summary import SATURATION_COLUMNS
+    from active_suspension.sim import batch_columns
+    scenario = load_scenario(CONFIG / scenario_file)
+    points = [_short(0.5, suspension_controller={'law': law},
+                     suspension_plant={'sensors.seed': k})
+              for k, law in enumerate(('skyhook', 'lqr', 'passive'))]
+    full = simulate_batch(scenario, points)
+    monkeypatch.setattr(batch_columns, 'COLUMN_POINTS', 1)      # a chunk a point
+    made = []
+    columns = batch_columns._columns
+    monkeypatch.setattr(batch_columns, '_columns', lambda *args: made.append(
+        columns(*args)[1]) or columns(*args))
+    runs = simulate_batch(scenario, points, keep_columns=[2])
+    # the chunks in the batch's order (by law): the kept point's every column
+    summary_only = [set(names) <= batch_columns.SUMMARY_COLUMNS for names in made]
+    assert sorted(summary_only) == [False, True, True]
+    assert set(made[summary_only.index(False)]) == (set(full[2].columns)
+                                                    - set(SATURATION_COLUMNS))
+    for run, reference in zip(runs, full):
+        assert run.summary == reference.summary
+    assert_same_run(runs[2], full[2])
+
+
 def test_a_smaller_batch_reuses_the_workspace_of_a_larger_one():
     """The closed loop's buffers of more points serve fewer: views of their first points."""
     scenario = load_scenario(SEDAN)

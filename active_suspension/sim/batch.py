@@ -325,8 +325,10 @@ def _active_runs(points, workspace, keep_columns=True):
         plant = points[members[0]].plant
         loads = static_axle_loads(plant.vehicle)
         chunk = slice(members[0], members[-1] + 1) if _contiguous(members) else members
+        # the chunks of points none of whose columns are kept: only the summary's columns
+        kept = [_kept(keep_columns, points[p].index) for p in members]
         for first, rows, names in iter_column_rows(plant, x[chunk], u[chunk],
-                                                   [points[p].road for p in members]):
+                                                   [points[p].road for p in members], kept):
             chosen = members[first:first + len(rows['t'])]
             # the points with actuator limits have their flags' columns (finish_run's)
             flagged = {}
@@ -356,6 +358,13 @@ def _active_runs(points, workspace, keep_columns=True):
                                        point.index)[0]
             del rows, group
     return runs
+
+
+def _kept(keep_columns, index):
+    """Return whether the run of ``index`` keeps its columns (:func:`simulate_batch`'s)."""
+    if keep_columns is True or keep_columns is False:
+        return keep_columns
+    return index in keep_columns
 
 
 def _counts(steps, saturated_steps, rate_limited_steps):

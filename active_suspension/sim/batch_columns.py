@@ -12,7 +12,8 @@ Linear runs only (no physical limits: those points leave the batch).
 
 """
 
-from active_suspension.metrics.summary import COLUMNS, TIRE_COLUMNS, WHEEL_COLUMNS
+from active_suspension.metrics.summary import (COLUMNS, ENERGY_COLUMNS, SIGNALS, TIRE_COLUMNS,
+                                               WHEEL_COLUMNS)
 from active_suspension.model.road_input import _work_matrices, road_work, RoadHold
 from active_suspension.vehicle import AXLES
 import numpy as np
@@ -24,6 +25,13 @@ COLUMN_POINTS = 8
 
 #: Steps of the points' histories transposed at a time (the step work's entries first).
 TRANSPOSE_STEPS = 256
+
+#: The columns ``summarize_rows`` reads of a batched run (``t``, the signals, the travel,
+#: tire load, actuator, road power and energy blocks' columns; ``a_center`` only without
+#: ``v_center``, which these runs have): all a run whose columns are not kept needs.
+SUMMARY_COLUMNS = frozenset(('t',) + SIGNALS + ENERGY_COLUMNS + tuple(
+    f'{kind}_{axle}' for axle in ('front', 'rear')
+    for kind in ('deflection', 'tire_load', 'F_act', 'P_act', 'W_act', 'P')))
 
 
 def batch_state_columns(plant, x, u, roads):
@@ -61,25 +69,33 @@ def iter_state_columns(plant, x, u, roads):
         yield from ({name: rows[name][p] for name in names} for p in range(len(rows['t'])))
 
 
-def iter_column_rows(plant, x, u, roads):
+def iter_column_rows(plant, x, u, roads, kept=None):
     """
     Yield the columns of :data:`COLUMN_POINTS` points at a time, stacked.
 
     Yields ``(first, rows, names)``: the index of the chunk's first point, each column's
     (points, T) array (row ``p`` the column of point ``first + p``) and the columns' names
-    in ``state_columns``' order.
+    in ``state_columns``' order. ``kept`` (a bool per point, optional): a chunk none of
+    whose points is kept has only :data:`SUMMARY_COLUMNS` (the same numbers), the others
+    every column.
 
     """
     if plant.limits is not None:
         raise ValueError('batch_state_columns: a plant with physical limits')
     for first in range(0, len(x), COLUMN_POINTS):
         chunk = slice(first, first + COLUMN_POINTS)
-        rows, names = _columns(plant, x[chunk], u[chunk], roads[chunk])
+        summary = kept is not None and not any(kept[chunk])
+        rows, names = _columns(plant, x[chunk], u[chunk], roads[chunk], summary)
         yield first, rows, names
 
 
-def _columns(plant, x, u, roads):
-    """Return the columns of a few points, (points, T) each, and their names in order."""
+def _columns(plant, x, u, roads, summary=False):
+    """
+    Return the columns of a few points, (points, T) each, and their names in order.
+
+    ``summary``: only :data:`SUMMARY_COLUMNS` (and only the rows they are made of).
+
+    """
     vehicle, model = plant.vehicle, plant.model
     count, steps, n = x.shape
     l_, a_f, a_r = vehicle.wheelbase, vehicle.a_front, vehicle.a_rear
@@ -89,9 +105,10 @@ def _columns(plant, x, u, roads):
     for axle in AXLES:
         for name in (f'z_{axle}', f'v_{axle}'):
             rows.name(name)
-    v_center = (a_r * model.C[model.output_index('v_front')]
-                + a_f * model.C[model.output_index('v_rear')]) / l_
-    rows.add('a_center', np.concatenate([model.A.T @ v_center, model.B.T @ v_center]))
+    if not summary:
+        v_center = (a_r * model.C[model.output_index('v_front')]
+                    + a_f * model.C[model.output_index('v_rear')]) / l_
+        rows.add('a_center', np.concatenate([model.A.T @ v_center, model.B.T @ v_center]))
     force_mode = plant.config.road_input == 'force'
     wheels = all(vehicle.has_wheel(axle) for axle in AXLES)
     for axle in AXLES:
@@ -99,11 +116,13 @@ def _columns(plant, x, u, roads):
         rows.power(f'actuator_{axle}')
         if vehicle.has_wheel(axle):
             rows.name(f'z_wheel_{axle}')
-            rows.name(f'v_wheel_{axle}')
+            if not summary:
+                rows.name(f'v_wheel_{axle}')
         elif not force_mode:
             rows.name(f'z_road_{axle}')
         rows.name(f'F_act_{axle}')
-        rows.name(f'F_spring_{axle}')
+        if not summary:
+            rows.name(f'F_spring_{axle}')
         if wheels:
             through = model.signals[f'tire_{axle}'].through[0]
             if f'tire_damper_{axle}' in model.signals:
@@ -125,8 +144,9 @@ def _columns(plant, x, u, roads):
     col['z_center'] = (a_r * col['z_front'] + a_f * col['z_rear']) / l_
     col['v_center'] = (a_r * col['v_front'] + a_f * col['v_rear']) / l_
     col['pitch'] = (col['z_rear'] - col['z_front']) / l_
-    col['pitch_rate'] = (col['v_rear'] - col['v_front']) / l_
-    col['a_center'] = get('a_center')
+    if not summary:
+        col['pitch_rate'] = (col['v_rear'] - col['v_front']) / l_
+        col['a_center'] = get('a_center')
     work = _batch_work(plant, x, u, roads, entries)
     height = np.stack([road.height for road in roads])          # (P, T, 2)
     for k, axle in enumerate(AXLES):
@@ -135,7 +155,8 @@ def _columns(plant, x, u, roads):
         col[f'P_{axle}'] = -rows.power_of(f'road_{axle}', get)
         if vehicle.has_wheel(axle):
             lower = col[f'z_wheel_{axle}'] = get(f'z_wheel_{axle}')
-            col[f'v_wheel_{axle}'] = get(f'v_wheel_{axle}')
+            if not summary:
+                col[f'v_wheel_{axle}'] = get(f'v_wheel_{axle}')
         elif force_mode:
             lower = height[:, :, k]
         else:
@@ -145,7 +166,8 @@ def _columns(plant, x, u, roads):
         col[f'W_act_{axle}'] = -work[f'actuator_{axle}']
     for axle in AXLES:
         col[f'F_act_{axle}'] = get(f'F_act_{axle}')
-        col[f'F_spring_{axle}'] = get(f'F_spring_{axle}')
+        if not summary:
+            col[f'F_spring_{axle}'] = get(f'F_spring_{axle}')
     energy = 0
     for name, s in storage:
         if len(s.matrix) == 1:      # one port: the same product, without a stack of (P, T, 1)
@@ -166,6 +188,8 @@ def _columns(plant, x, u, roads):
                 tension = tension - col[f'F_road_{axle}']
             col[f'tire_load_{axle}'] = -tension
         names += list(TIRE_COLUMNS)
+    if summary:
+        names = [name for name in names if name in SUMMARY_COLUMNS]
     for name in names:          # + 0.0: no '-0.0' in the CSV (in place: rows of new arrays)
         col[name] = np.add(col[name], 0.0, out=col[name] if col[name].base is None
                            or col[name].base is values else None)
