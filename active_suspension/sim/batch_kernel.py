@@ -301,14 +301,20 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
     out = np.empty(rows)
     command = np.empty(2)
     advanced = np.empty(n)
+    # each delay line's slot of step k (k modulo its length), carried from step to step
+    # (an integer division each a point-step cost more than the rest of its bookkeeping)
+    sensor_slot = np.empty(count, dtype=np.int64)
+    ahead_slot = np.empty(count, dtype=np.int64)
+    command_slot = np.empty(count, dtype=np.int64)
+    for p in range(count):
+        sensor_slot[p] = start % (sensor_steps[p] + 1)
+        ahead_slot[p] = start % (ahead_steps[p] + 1)
+        command_slot[p] = start % (command_steps[p] + 1)
     for k in range(start, stop):
         for p in range(count):
             state_step = step[step_of[p]]
             sensors = reading[reading_of[p]]
             law = gain[gain_of[p]]
-            sensor_length = sensor_steps[p] + 1
-            ahead_length = ahead_steps[p] + 1
-            command_length = command_steps[p] + 1
             for i in range(n):
                 x_history[k, p, i] = z[p, i]
             # the sensors read [x[k]; F[k-1]], the road and noise known; the sensor delay
@@ -318,12 +324,13 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
                 for i in range(measurements):
                     sample[i] += sensors[j, i] * value
             # what they read of the road (now and over the previous step), their noise
-            slot = k % sensor_length
+            slot = sensor_slot[p]
             for i in range(measurements):
                 sensor[p, slot, i] = sample[i] + (road_read[k - start, p, i]
                                                   + draws[p, k - start, i] * noise[p, i]
                                                   + at_rest[i])
-            slot = (k + 1) % sensor_length          # the sample of sensor_steps ago
+            slot = 0 if slot == sensor_steps[p] else slot + 1   # sensor_steps ago
+            sensor_slot[p] = slot
             # the Kalman step: [v_head; xi'] = [M_xi M_y] [xi; y - AT_REST]
             for i in range(inner):
                 q[i] = xi[p, i]
@@ -338,9 +345,11 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
             for i in range(inner):
                 xi[p, i] = out[10 + i]
             # the law on v = out[:entries]
-            slot = k % ahead_length
+            slot = ahead_slot[p]
             ahead[p, slot, 0] = out[ahead_entry[p]]
-            earlier = ahead[p, (k + 1) % ahead_length, 0]
+            slot = 0 if slot == ahead_steps[p] else slot + 1
+            ahead_slot[p] = slot
+            earlier = ahead[p, slot, 0]
             front, rear = 0.0, 0.0
             for j in range(entries):
                 front += law[0, j] * out[j]
@@ -355,10 +364,11 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
                     tracked_force[p, i] = (law_lag[p] * tracked_force[p, i]
                                            + (1.0 - law_lag[p]) * command[i])
             # the commands' delay line, then the actuator: lag, rate limit, saturation
-            slot = k % command_length
+            slot = command_slot[p]
             command_line[p, slot, 0] = command[0]
             command_line[p, slot, 1] = command[1]
-            slot = (k + 1) % command_length
+            slot = 0 if slot == command_steps[p] else slot + 1
+            command_slot[p] = slot
             for i in range(2):
                 force = z[p, n + i]
                 wanted = lag[p] * force + follow[p] * command_line[p, slot, i] - force
