@@ -398,3 +398,25 @@ def test_a_smaller_batch_reuses_the_workspace_of_a_larger_one():
     assert all(batch_module._workspace()[name] is array for name, array in stored.items())
     for run, point in zip(runs, points[1:]):
         assert_same_run(run, simulate(scenario, 'active', point))
+
+
+def test_the_compiled_entries_are_the_numpy_copies(monkeypatch):
+    """batch_columns._entries: the histories' compiled copies equal numpy's, entry by entry."""
+    from types import SimpleNamespace
+
+    from active_suspension.sim import batch_columns
+    if batch_kernel.entries_kernel() is None:
+        pytest.skip('numba does not import')
+    plant = run_setup(load_scenario(SEDAN), {}, {}).plant
+    n, m, steps, count, stored = plant.model.nstates, plant.model.ninputs, 700, 3, 5
+    rng = np.random.default_rng(7)
+    # views of histories stored time first, of more points than the chunk's
+    x = np.moveaxis(rng.standard_normal((steps, stored, n)), 1, 0)[1:1 + count]
+    u = np.moveaxis(rng.standard_normal((steps, stored, m)), 1, 0)[1:1 + count]
+    roads = [SimpleNamespace(coefficients=rng.standard_normal((steps, 2, 4)))
+             for _ in range(count)]
+    compiled = batch_columns._entries(plant, x, u, roads)
+    monkeypatch.setenv(batch_kernel.SWITCH, 'off')
+    reference = batch_columns._entries(plant, x, u, roads)
+    np.testing.assert_array_equal(compiled, reference)
+    assert len(set(compiled[:m + n, :, 5].ravel().tolist())) == (m + n) * count

@@ -15,6 +15,7 @@ Linear runs only (no physical limits: those points leave the batch).
 from active_suspension.metrics.summary import (COLUMNS, ENERGY_COLUMNS, SIGNALS, TIRE_COLUMNS,
                                                WHEEL_COLUMNS)
 from active_suspension.model.road_input import _work_matrices, road_work, RoadHold
+from active_suspension.sim import batch_kernel
 from active_suspension.vehicle import AXLES
 import numpy as np
 
@@ -261,7 +262,8 @@ def _entries(plant, x, u, roads):
     ``u_other`` the inputs but the actuators', ``c`` each road's hold coefficients (8):
     so ``w = [x; u]`` (permuted, :func:`_w_order`) is the first ``n + m`` entries and the
     step work's ``z = [x; F_act; c]`` the last ``n + 10``, each step's entries of every
-    point contiguous rows.
+    point contiguous rows. The histories' copies compiled
+    (:func:`~active_suspension.sim.batch_kernel.entries_kernel`) under the kernel's switch.
 
     """
     count, steps, n = x.shape
@@ -271,15 +273,20 @@ def _entries(plant, x, u, roads):
     hold = roads[0].coefficients.shape[1] * roads[0].coefficients.shape[2]
     entries = np.empty((m + n + hold, count, steps))
     low = len(others)
-    for first in range(0, steps, TRANSPOSE_STEPS):
-        # a block of steps at a time: the histories are stored time first (a step's
-        # points together), and a whole run's transpose would read a new cache line for
-        # every entry
-        block = slice(first, min(first + TRANSPOSE_STEPS, steps))
-        inputs = u[:, block]
-        entries[:low, :, block] = inputs[..., others].transpose(2, 0, 1)
-        entries[low:low + n, :, block] = x[:, block].transpose(2, 0, 1)
-        entries[low + n:m + n, :, block] = inputs[..., actuators].transpose(2, 0, 1)
+    kernel = batch_kernel.entries_kernel() if batch_kernel.enabled() else None
+    if kernel is not None:          # the same copies, compiled
+        kernel(x, u, np.array(others, dtype=np.int64), np.array(actuators, dtype=np.int64),
+               entries)
+    else:
+        for first in range(0, steps, TRANSPOSE_STEPS):
+            # a block of steps at a time: the histories are stored time first (a step's
+            # points together), and a whole run's transpose would read a new cache line
+            # for every entry
+            block = slice(first, min(first + TRANSPOSE_STEPS, steps))
+            inputs = u[:, block]
+            entries[:low, :, block] = inputs[..., others].transpose(2, 0, 1)
+            entries[low:low + n, :, block] = x[:, block].transpose(2, 0, 1)
+            entries[low + n:m + n, :, block] = inputs[..., actuators].transpose(2, 0, 1)
     for p, road in enumerate(roads):
         entries[m + n:, p] = road.coefficients.reshape(steps, hold).T
     return entries

@@ -70,6 +70,11 @@ def anchor_kernel():
     return _compile('anchors', _anchor_rotations)
 
 
+def entries_kernel():
+    """Return the compiled copy of the columns' entries (:func:`_entries_block`), or None."""
+    return _compile('entries', _entries_block)
+
+
 def _compile(name, function):
     """Return ``function`` compiled (cached by ``name``), as :func:`kernel` says."""
     if name not in _compiled:
@@ -501,3 +506,26 @@ def _anchor_rotations(cos_h, sin_h, cos_t, sin_t, cos_a, sin_a):
                                   - sin_h[p, b, i] * sin_t[p, turn, i])
                 sin_a[p, c, i] = (sin_h[p, b, i] * cos_t[p, turn, i]
                                   + cos_h[p, b, i] * sin_t[p, turn, i])
+
+
+def _entries_block(x, u, others, actuators, entries):
+    """
+    Copy the points' histories into the columns' entries, ``[u_other; x; F_act]`` first.
+
+    ``x`` (P, T, n) and ``u`` (P, T, m), any strides (views of the closed loop's histories,
+    stored time first); ``entries`` (>= m + n, P, T): rows ``u[..., others]``, then ``x``,
+    then ``u[..., actuators]`` (``batch_columns._entries``' numpy copies): a step at a
+    time, its points' entries read together (contiguous in the histories), each written
+    to its row (0.83 against numpy's 1.05 ms a point; a point at a time took 1.3).
+
+    """
+    count, steps, n = x.shape
+    low = others.shape[0]
+    for k in range(steps):
+        for p in range(count):
+            for j in range(low):
+                entries[j, p, k] = u[p, k, others[j]]
+            for i in range(n):
+                entries[low + i, p, k] = x[p, k, i]
+            for j in range(actuators.shape[0]):
+                entries[low + n + j, p, k] = u[p, k, actuators[j]]
