@@ -323,9 +323,7 @@ class IsoGrid:
         low, high = float(np.min(shift)), FINE_ANCHORS * spacing + float(np.max(shift))
         self._mid, self._half = 0.5 * (low + high), 0.5 * (high - low)
         self._order = chebyshev_order(fastest * self._half)
-        values, derivatives = _chebyshev((x - self._mid).ravel() / self._half, self._order)
-        pair_anchor = np.repeat(coarse_index, shift.size)
-        self._basis, self._where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
+        self._basis = None          # the numpy path's, made by its first sample()
         self._coarse = (first, len(coarse), spacing)
         self._x, self._coarse_index = x, coarse_index
 
@@ -379,6 +377,14 @@ class IsoGrid:
         rows = self._rows
         if rows.size:
             coefficients = self.coefficients(profiles)                   # (C, M, P)
+            if self._basis is None:
+                # T_m and T_m' of every sample by anchor (the compiled roads make them at
+                # each sample: 0.5 ms a point of a batch's grid they did not use)
+                values, derivatives = _chebyshev(
+                    (self._x - self._mid).ravel() / self._half, self._order)
+                pair_anchor = np.repeat(self._coarse_index, self._shape[1])
+                self._basis, self._where = _by_anchor(pair_anchor, self._coarse[1], values,
+                                                      derivatives)
             series = np.matmul(self._basis, coefficients)                # (C, 2 slots, P)
             slots = self._basis.shape[1] // 2
             at_start = np.array([p._height_at_start for p in profiles])
