@@ -346,6 +346,7 @@ def test_stacked_runs_with_a_non_finite_sample_or_limit_counts_are_summarized_on
         _assert_same_summary(got[p], summarize({k: v[p] for k, v in rows.items()}, None,
                                                counts[p]))
     assert got[0]['limits']['hybrid_steps'] == 4
-    rows['z_front'][1, 5] = np.nan
-    with pytest.raises(ValueError, match='non-finite'):
-        summarize_rows(rows)
+    for bad in (np.nan, np.inf, -np.inf):
+        rows['z_front'][1, 5] = bad
+        with pytest.raises(ValueError, match='non-finite'):
+            summarize_rows(rows)
