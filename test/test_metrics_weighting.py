@@ -175,7 +175,12 @@ def test_signals_weighted_together_equal_each_weighted_alone(oversample):
 @pytest.mark.parametrize('oversample, fs, length', [(8, 1000.0, 2500), (2, 1000.0, 777),
                                                     (8, 50.0, 400)])
 def test_the_compiled_filter_of_rows_gives_the_numpy_numbers(oversample, fs, length):
-    """weight_signals(compiled=True): sosfilt's operations in its order, the same numbers."""
+    """
+    weight_signals(compiled=True): the numpy path's numbers, to 1e-14 of each row's peak.
+
+    The compiled SOS filter is sosfilt's operations in its order: the same numbers.
+
+    """
     if weighting.rows_kernel() is None:
         pytest.skip('numba does not import')
     rng = np.random.default_rng(length)
@@ -184,6 +189,10 @@ def test_the_compiled_filter_of_rows_gives_the_numpy_numbers(oversample, fs, len
     for name in ('Wk', 'Wd'):
         expected = weighting.weight_signals(name, rows, fs, oversample)
         got = weighting.weight_signals(name, rows, fs, oversample, compiled=True)
-        np.testing.assert_array_equal(got, expected)
         single = weighting.weight_signals(name, rows[1:2], fs, oversample, compiled=True)
-        np.testing.assert_array_equal(single[0], expected[1])
+        for row, value in list(zip(got, expected)) + [(single[0], expected[1])]:
+            np.testing.assert_allclose(row, value, rtol=0, atol=1e-14 * np.max(np.abs(value)))
+        sos = weighting.weighting_sos(name, fs * oversample)
+        filtered = np.empty_like(rows)
+        weighting.rows_kernel()(rows, sos, filtered)
+        np.testing.assert_array_equal(filtered, signal.sosfilt(sos, rows, axis=-1))

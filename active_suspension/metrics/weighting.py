@@ -339,7 +339,7 @@ def interpolate(samples, factor, fir):
     return (np.ascontiguousarray(windows) @ phases).ravel()
 
 
-def decimate(samples, factor, fir):
+def decimate(samples, factor, fir, bands=None):
     """
     Return ``scipy.signal.resample_poly(samples, 1, factor, window=fir)``, by polyphase.
 
@@ -348,6 +348,7 @@ def decimate(samples, factor, fir):
     product of the blocks with the filter's phases, ``T[b, c] = sum_r s[factor b + r]
     fir[H - factor c - r]``, and output ``k`` the sum of ``T[k + c, c]`` over ``c``, equal
     to ``resample_poly`` to the rounding of the sums (test_metrics_weighting.py).
+    ``bands``: a compiled :func:`_band_sums` for the last sums (equal to rounding).
 
     """
     s = np.asarray(samples, dtype=float)
@@ -357,6 +358,10 @@ def decimate(samples, factor, fir):
     blocks = np.zeros((count + width, factor))
     blocks.ravel()[-low * factor:-low * factor + len(s)] = s
     products = blocks @ phases                                    # (count + width, width)
+    if bands is not None:
+        out = np.empty(count)
+        bands(products, out)
+        return out
     step = products.strides
     band = np.lib.stride_tricks.as_strided(products, (count, width),
                                            (step[0], step[0] + step[1]), writeable=False)
@@ -420,7 +425,10 @@ def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE, compiled=Fa
     the SOS filter is a compiled pass over the rows together (:func:`_filter_rows`), its
     operations in ``sosfilt``'s order: the same numbers. (Its low corners at 8 kHz turn a
     last-bit change of its input into 3e-11 of its output's peak, so the interpolation
-    before it stays numpy's own; the decimation compiled took longer than its product.)
+    before it stays numpy's own.) The decimation's band sums are compiled too
+    (:func:`_band_sums`, after its product, in order: numpy 2.4's reduction gave the same
+    numbers; at most their rounding apart. The whole decimation compiled took longer than
+    its product.)
 
     """
     samples = np.asarray(signals, dtype=float)
@@ -435,11 +443,12 @@ def weight_signals(name, signals, fs, oversample=DEFAULT_OVERSAMPLE, compiled=Fa
     fir = _interpolation_fir(oversample)
     fast = np.array([interpolate(row, oversample, fir) for row in samples])
     kernel = rows_kernel() if compiled else None
-    if kernel is not None:
-        kernel(fast, _weighting_sos(name, fs * oversample), fast)
-    else:
+    if kernel is None:
         fast = signal.sosfilt(weighting_sos(name, fs * oversample), fast, axis=-1)
-    return np.array([decimate(row, oversample, fir) for row in fast])
+        return np.array([decimate(row, oversample, fir) for row in fast])
+    kernel(fast, _weighting_sos(name, fs * oversample), fast)
+    bands = _compiled('bands', _band_sums)
+    return np.array([decimate(row, oversample, fir, bands) for row in fast])
 
 
 _kernels = {}
@@ -453,17 +462,38 @@ def rows_kernel():
     cache location (it raises RuntimeError at the decoration).
 
     """
-    if 'rows' not in _kernels:
+    return _compiled('rows', _filter_rows)
+
+
+def _compiled(name, function):
+    """Return ``function`` compiled by numba (cached by ``name``), as :func:`rows_kernel`."""
+    if name not in _kernels:
         try:
             import numba
         except ImportError:
-            _kernels['rows'] = None
+            _kernels[name] = None
         else:
             try:
-                _kernels['rows'] = numba.njit(cache=True)(_filter_rows)
+                _kernels[name] = numba.njit(cache=True)(function)
             except RuntimeError:
-                _kernels['rows'] = numba.njit(_filter_rows)
-    return _kernels['rows']
+                _kernels[name] = numba.njit(function)
+    return _kernels[name]
+
+
+def _band_sums(products, out):
+    """
+    Set ``out[k]`` to ``sum_c products[k + c, c]``, ``c`` in order (compiled).
+
+    :func:`decimate`'s last sums (numpy's reduction of the strided band took longer than
+    the product before it; its pairwise sums and these differ by their rounding).
+
+    """
+    width = products.shape[1]
+    for k in range(out.shape[0]):
+        total = 0.0
+        for c in range(width):
+            total += products[k + c, c]
+        out[k] = total
 
 
 def _filter_rows(fast, sos, out):
