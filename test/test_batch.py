@@ -167,6 +167,17 @@ def test_bessel_functions_against_scipy():
                                rtol=0, atol=4e-16)
 
 
+def test_the_compiled_bessel_recurrence_gives_the_numpy_numbers():
+    """bessel_j(compiled=True): the same operations on each value, the same numbers."""
+    if batch_kernel.bessel_kernel() is None:
+        pytest.skip('numba does not import')
+    x = np.concatenate([[1e-4, 1e-3, 0.05, 300.0],
+                        np.random.default_rng(2).uniform(0.01, 40.0, 500)])
+    for count in (1, 48, 60):
+        np.testing.assert_array_equal(batch_road.bessel_j(count, x, compiled=True),
+                                      batch_road.bessel_j(count, x))
+
+
 def test_iso_roads_sampled_together_against_their_sinusoids():
     """
     Every road of a batch, against its sinusoids summed directly and its own sample_offsets.

@@ -28,6 +28,7 @@ if set); where no location is writable, compiled without a cache (:func:`kernel`
 
 """
 
+import math
 import os
 
 from active_suspension.control.estimators import KalmanEstimator
@@ -68,6 +69,11 @@ def road_kernel():
 def anchor_kernel():
     """Return the compiled anchors' rotation (:func:`_anchor_rotations`), or None."""
     return _compile('anchors', _anchor_rotations)
+
+
+def bessel_kernel():
+    """Return the compiled Bessel recurrence (:func:`_bessel_block`), or None."""
+    return _compile('bessel', _bessel_block)
 
 
 def entries_kernel():
@@ -554,3 +560,48 @@ def _entries_block(x, u, others, actuators, entries):
                 entries[low + i, p, k] = x[p, k, i]
             for j in range(actuators.shape[0]):
                 entries[low + n + j, p, k] = u[p, k, actuators[j]]
+
+
+def _bessel_block(x, start, every, result):
+    """
+    Set ``result`` (count, len(x)) to ``batch_road.bessel_j``'s ``J_m(x)`` (compiled).
+
+    Its operations on each value, in its order: Miller's recurrence from ``start``, the
+    normalising sum, the rescaling by a power of two of a value above 1e100 (checked every
+    ``every`` orders and at the last), the division by the sum: the same numbers (the
+    values independent, innermost).
+
+    """
+    count, size = result.shape
+    above = np.zeros(size)
+    current = np.full(size, 1e-30)
+    total = 2.0 * current
+    filled = count
+    for k in range(start, 0, -1):
+        factor = 2.0 * k
+        for i in range(size):
+            value = (factor / x[i]) * current[i] - above[i]
+            above[i] = current[i]
+            current[i] = value
+        if k - 1 < count:
+            for i in range(size):
+                result[k - 1, i] = current[i]
+            filled = k - 1
+        if k - 1 == 0:
+            for i in range(size):
+                total[i] += current[i]
+        elif (k - 1) % 2 == 0:
+            for i in range(size):
+                total[i] += 2.0 * current[i]
+        if k % every == 0 or k == 1:
+            for i in range(size):
+                if abs(current[i]) > 1e100:
+                    scale = math.ldexp(1.0, -math.frexp(current[i])[1])
+                    current[i] *= scale
+                    above[i] *= scale
+                    total[i] *= scale
+                    for m in range(filled, count):
+                        result[m, i] *= scale
+    for m in range(count):
+        for i in range(size):
+            result[m, i] /= total[i]

@@ -461,7 +461,7 @@ def _coefficients(profiles, coarse, mid, half, order, compiled=False):
     else:
         cos_a, sin_a = anchor_phases(w, phases, first, count, spacing)  # (P, C, N) each
     m = np.arange(order)
-    weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
+    weight = bessel_j(order, (w * half).ravel(), compiled).reshape((order,) + w.shape)
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
     weight[:, 1:] *= 2.0                                            # (P, M, N)
     turn = w * mid
@@ -476,7 +476,7 @@ def _coefficients(profiles, coarse, mid, half, order, compiled=False):
     return coefficients.transpose(1, 2, 0)
 
 
-def bessel_j(count, x):
+def bessel_j(count, x, compiled=False):
     """
     Return the Bessel functions ``J_m(x)``, ``m = 0 .. count - 1``, shape (count, len(x)).
 
@@ -484,7 +484,9 @@ def bessel_j(count, x):
     above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``. The
     values are rescaled to about 1 by powers of two (exactly) where they pass 1e100,
     checked every few orders: as many as the fastest growth, ``2 k / x`` an order, keeps
-    below 1e250.
+    below 1e250. ``compiled``: the same operations on each value compiled
+    (:func:`~active_suspension.sim.batch_kernel.bessel_kernel`: the same numbers, without
+    the recurrence's numpy passes).
 
     """
     x = np.asarray(x, dtype=float)
@@ -492,6 +494,11 @@ def bessel_j(count, x):
     start += start % 2
     growth = 2.0 * start / float(np.min(x)) + 2.0
     every = max(1, int(150.0 / math.log10(growth)))
+    kernel = batch_kernel.bessel_kernel() if compiled else None
+    if kernel is not None:
+        result = np.zeros((count, x.size))
+        kernel(np.ascontiguousarray(x), start, every, result)
+        return result
     result = np.zeros((count, x.size))
     above = np.zeros(x.size)
     current = np.full(x.size, 1e-30)
