@@ -167,6 +167,17 @@ def test_bessel_functions_against_scipy():
                                rtol=0, atol=4e-16)
 
 
+def test_the_compiled_bessel_recurrence_gives_the_numpy_numbers():
+    """bessel_j(compiled=True): the same operations on each value, the same numbers."""
+    if batch_kernel.bessel_kernel() is None:
+        pytest.skip('numba does not import')
+    x = np.concatenate([[1e-4, 1e-3, 0.05, 300.0],
+                        np.random.default_rng(2).uniform(0.01, 40.0, 500)])
+    for count in (1, 48, 60):
+        np.testing.assert_array_equal(batch_road.bessel_j(count, x, compiled=True),
+                                      batch_road.bessel_j(count, x))
+
+
 def test_iso_roads_sampled_together_against_their_sinusoids():
     """
     Every road of a batch, against its sinusoids summed directly and its own sample_offsets.
@@ -355,6 +366,38 @@ def test_runs_without_their_columns_keep_their_summaries():
                 assert run.columns == {}
 
 
+@pytest.mark.parametrize('scenario_file', ['sedan_iso_c.yaml', 'paper_bump.yaml'])
+def test_chunks_without_kept_columns_make_only_the_summarys_and_the_same_summaries(
+        monkeypatch, scenario_file):
+    """
+    A chunk of points none of whose columns are kept: SUMMARY_COLUMNS, the same summaries.
+
+    The sedan (wheels, displacement input) and the paper's car (no wheels, force input).
+
+    """
+    from active_suspension.metrics.summary import SATURATION_COLUMNS
+    from active_suspension.sim import batch_columns
+    scenario = load_scenario(CONFIG / scenario_file)
+    points = [_short(0.5, suspension_controller={'law': law},
+                     suspension_plant={'sensors.seed': k})
+              for k, law in enumerate(('skyhook', 'lqr', 'passive'))]
+    full = simulate_batch(scenario, points)
+    monkeypatch.setattr(batch_columns, 'COLUMN_POINTS', 1)      # a chunk a point
+    made = []
+    columns = batch_columns._columns
+    monkeypatch.setattr(batch_columns, '_columns', lambda *args: made.append(
+        columns(*args)[1]) or columns(*args))
+    runs = simulate_batch(scenario, points, keep_columns=[2])
+    # the chunks in the batch's order (by law): the kept point's every column
+    summary_only = [set(names) <= batch_columns.SUMMARY_COLUMNS for names in made]
+    assert sorted(summary_only) == [False, True, True]
+    assert set(made[summary_only.index(False)]) == (set(full[2].columns)
+                                                    - set(SATURATION_COLUMNS))
+    for run, reference in zip(runs, full):
+        assert run.summary == reference.summary
+    assert_same_run(runs[2], full[2])
+
+
 def test_a_smaller_batch_reuses_the_workspace_of_a_larger_one():
     """The closed loop's buffers of more points serve fewer: views of their first points."""
     scenario = load_scenario(SEDAN)
@@ -366,3 +409,25 @@ def test_a_smaller_batch_reuses_the_workspace_of_a_larger_one():
     assert all(batch_module._workspace()[name] is array for name, array in stored.items())
     for run, point in zip(runs, points[1:]):
         assert_same_run(run, simulate(scenario, 'active', point))
+
+
+def test_the_compiled_entries_are_the_numpy_copies(monkeypatch):
+    """batch_columns._entries: the histories' compiled copies equal numpy's, entry by entry."""
+    from types import SimpleNamespace
+
+    from active_suspension.sim import batch_columns
+    if batch_kernel.entries_kernel() is None:
+        pytest.skip('numba does not import')
+    plant = run_setup(load_scenario(SEDAN), {}, {}).plant
+    n, m, steps, count, stored = plant.model.nstates, plant.model.ninputs, 700, 3, 5
+    rng = np.random.default_rng(7)
+    # views of histories stored time first, of more points than the chunk's
+    x = np.moveaxis(rng.standard_normal((steps, stored, n)), 1, 0)[1:1 + count]
+    u = np.moveaxis(rng.standard_normal((steps, stored, m)), 1, 0)[1:1 + count]
+    roads = [SimpleNamespace(coefficients=rng.standard_normal((steps, 2, 4)))
+             for _ in range(count)]
+    compiled = batch_columns._entries(plant, x, u, roads)
+    monkeypatch.setenv(batch_kernel.SWITCH, 'off')
+    reference = batch_columns._entries(plant, x, u, roads)
+    np.testing.assert_array_equal(compiled, reference)
+    assert len(set(compiled[:m + n, :, 5].ravel().tolist())) == (m + n) * count

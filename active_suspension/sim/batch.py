@@ -317,6 +317,7 @@ def _active_runs(points, workspace, keep_columns=True):
     saturated_steps = np.moveaxis(saturated, 0, 1).sum(axis=0)        # (P, 2)
     rate_limited_steps = np.moveaxis(rate_limited, 0, 1).sum(axis=0)
     runs = [None] * len(points)
+    compiled = batch_kernel.enabled()       # the summaries' Wk filter (the same numbers)
     by_plant = {}
     for p, point in enumerate(points):
         by_plant.setdefault(id(point.plant), []).append(p)
@@ -324,8 +325,10 @@ def _active_runs(points, workspace, keep_columns=True):
         plant = points[members[0]].plant
         loads = static_axle_loads(plant.vehicle)
         chunk = slice(members[0], members[-1] + 1) if _contiguous(members) else members
+        # the chunks of points none of whose columns are kept: only the summary's columns
+        kept = [_kept(keep_columns, points[p].index) for p in members]
         for first, rows, names in iter_column_rows(plant, x[chunk], u[chunk],
-                                                   [points[p].road for p in members]):
+                                                   [points[p].road for p in members], kept):
             chosen = members[first:first + len(rows['t'])]
             # the points with actuator limits have their flags' columns (finish_run's)
             flagged = {}
@@ -344,8 +347,8 @@ def _active_runs(points, workspace, keep_columns=True):
                             group[f'{name}_{axle}'] = flags[which, :, k].astype(float)
                 counts = [_counts(steps, saturated_steps[chosen[r]],
                                   rate_limited_steps[chosen[r]]) for r in kept]
-                for r, column_row, summary in zip(kept, range(len(kept)),
-                                                  summarize_rows(group, loads, counts)):
+                summaries = summarize_rows(group, loads, counts, compiled=compiled)
+                for r, column_row, summary in zip(kept, range(len(kept)), summaries):
                     p = chosen[r]
                     point = points[p]
                     summary['loop_delay'] = point.loop.loop_steps * plant.dt
@@ -355,6 +358,13 @@ def _active_runs(points, workspace, keep_columns=True):
                                        point.index)[0]
             del rows, group
     return runs
+
+
+def _kept(keep_columns, index):
+    """Return whether the run of ``index`` keeps its columns (:func:`simulate_batch`'s)."""
+    if keep_columns is True or keep_columns is False:
+        return keep_columns
+    return index in keep_columns
 
 
 def _counts(steps, saturated_steps, rate_limited_steps):
@@ -523,12 +533,12 @@ def _closed_loop(points, workspace):
     z = np.zeros((count, n + 2))
     state, force = z[:, :n], z[:, n:]
     target, wanted, change, unlimited = (np.empty((count, 2)) for _ in range(4))
-    draws = np.zeros((NOISE_BLOCK, count, len(MEASUREMENTS)))
+    # each point's draws of a block contiguous: the generator fills them in place
+    draws = np.zeros((count, NOISE_BLOCK, len(MEASUREMENTS)))
     for start in range(0, steps, NOISE_BLOCK):
         stop = min(start + NOISE_BLOCK, steps)
         for p in noisy:
-            draws[:stop - start, p] = generators[p].standard_normal((stop - start,
-                                                                     len(MEASUREMENTS)))
+            generators[p].standard_normal(out=draws[p, :stop - start])
         # what the sensors read of the road (now and over the previous step) and their
         # noise, for the block at once; the previous step's force is added step by step
         before = road_inputs[start - 1:stop - 1] if start else np.concatenate(
@@ -542,7 +552,7 @@ def _closed_loop(points, workspace):
                          workspace['x'], workspace['force'], workspace['saturated'],
                          workspace['rate_limited'])
             continue
-        known = road_read + draws[:stop - start] * noise + AT_REST
+        known = road_read + np.moveaxis(draws[:, :stop - start], 0, 1) * noise + AT_REST
         for k in range(start, stop):
             x_history[k] = state
             sample = reading @ z

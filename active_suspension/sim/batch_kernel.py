@@ -28,6 +28,7 @@ if set); where no location is writable, compiled without a cache (:func:`kernel`
 
 """
 
+import math
 import os
 
 from active_suspension.control.estimators import KalmanEstimator
@@ -68,6 +69,16 @@ def road_kernel():
 def anchor_kernel():
     """Return the compiled anchors' rotation (:func:`_anchor_rotations`), or None."""
     return _compile('anchors', _anchor_rotations)
+
+
+def bessel_kernel():
+    """Return the compiled Bessel recurrence (:func:`_bessel_block`), or None."""
+    return _compile('bessel', _bessel_block)
+
+
+def entries_kernel():
+    """Return the compiled copy of the columns' entries (:func:`_entries_block`), or None."""
+    return _compile('entries', _entries_block)
 
 
 def _compile(name, function):
@@ -181,6 +192,15 @@ def _distinct(stack, transposed=False):
             np.ascontiguousarray(which.ravel(), dtype=np.int64))
 
 
+def _nonzero(lists, dtype=np.int64):
+    """Return ``lists`` as the rows of one array (zero padded) and each one's length."""
+    counts = np.array([len(values) for values in lists], dtype=np.int64)
+    rows = np.zeros((len(lists), max(1, int(counts.max(initial=0)))), dtype=dtype)
+    for row, values in zip(rows, lists):
+        row[:len(values)] = values
+    return rows, counts
+
+
 def _ring(steps, width, initial=0.0):
     """Return delay lines of ``steps[p]`` samples (their buffers, ``max + 1`` deep)."""
     steps = np.asarray(steps, dtype=np.int64)
@@ -229,6 +249,15 @@ class CompiledLoop:
         width = 10 + estimator._n
         forms = [law_form(law, width) for law in laws]
         self._gain, self._gain_of = _distinct([form[0] for form in forms])
+        # each law's entries of v its gains read (the others' products are exact zeros)
+        self._gain_entries, self._gain_count = _nonzero(
+            [np.flatnonzero(np.any(gain != 0.0, axis=0)) for gain in self._gain])
+        # each reading's nonzero entries, by column of z then row (the dense sums' order)
+        nonzero = [np.nonzero(matrix) for matrix in self._reading]      # (width, rows)
+        self._read_column, self._read_count = _nonzero([j for j, _ in nonzero])
+        self._read_row, _ = _nonzero([i for _, i in nonzero])
+        self._read_value, _ = _nonzero([matrix[j, i] for matrix, (j, i) in
+                                        zip(self._reading, nonzero)], dtype=float)
         self._force_gain = np.array([form[1] for form in forms])
         self._tracked = np.array([form[2] is not None for form in forms])
         self._law_lag = np.array([0.0 if form[2] is None else form[2] for form in forms])
@@ -252,7 +281,7 @@ class CompiledLoop:
         """
         Step every point over steps ``start`` to ``stop`` (the next block).
 
-        ``draws`` (>= stop - start, P, measurements): the block's standard normal draws of
+        ``draws`` (P, >= stop - start, measurements): the block's standard normal draws of
         the sensor noise (times each point's ``noise``); ``road_read`` (stop - start, P,
         measurements): what the sensors read of the road, ``H_now u[k] + H_prev u[k-1]``;
         ``forcing`` (T, >= P, n): the road's part of each step; the histories (T, >= P,
@@ -261,10 +290,12 @@ class CompiledLoop:
         """
         kernel()(start, stop, draws, self._noise, np.ascontiguousarray(road_read),
                  self._z, self._xi,
-                 self._step, self._step_of, self._reading, self._reading_of,
+                 self._step, self._step_of, self._read_column, self._read_row,
+                 self._read_value, self._read_count, self._reading_of,
                  self._first, self._steady, self._filter_of, self._at_rest,
                  self._sensor, self._sensor_steps,
-                 self._gain, self._gain_of, self._force_gain, self._tracked,
+                 self._gain, self._gain_of, self._gain_entries, self._gain_count,
+                 self._force_gain, self._tracked,
                  self._law_lag, self._tracked_force,
                  self._ahead, self._ahead_steps, self._ahead_entry, self._ahead_weight,
                  self._command, self._command_steps,
@@ -272,10 +303,11 @@ class CompiledLoop:
                  forcing, x_history, forces, saturated, rate_limited)
 
 
-def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, reading,
-                reading_of,
+def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read_column,
+                read_row, read_value, read_count, reading_of,
                 first, steady, filter_of, at_rest, sensor, sensor_steps,
-                gain, gain_of, force_gain, tracked, law_lag, tracked_force,
+                gain, gain_of, gain_entries, gain_count, force_gain, tracked, law_lag,
+                tracked_force,
                 ahead, ahead_steps, ahead_entry, ahead_weight, command_line, command_steps,
                 lag, follow, max_step, max_force, forcing, x_history, forces, saturated,
                 rate_limited):
@@ -285,45 +317,54 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
     The matrices come transposed (``M.T``, C order): a product ``M v`` is summed a column
     at a time, ``out += v[j] M[:, j]``, every entry's sum in the order of ``j`` as a dot
     product's, and the entries independent, so the compiler vectorises them (a dot
-    product's one chain of additions it may not reorder without fastmath). What the
-    sensors read of the road (``road_read``), plus their noise and ``at_rest`` is added to
-    their reading of ``[x; F]`` (the numpy loop's ``known``, summed as it is).
+    product's one chain of additions it may not reorder without fastmath). The sensors'
+    reading of ``[x; F]`` (86 % zeros for the sedan) and the laws' gains (67-100 % zero
+    columns) are summed over their nonzero entries only (``read_*``, ``gain_entries``), in
+    the dense sums' order: the terms left out are exact zeros, so the same numbers
+    (the kernel 17 % faster). What the sensors read of the road (``road_read``), plus
+    their noise and ``at_rest`` is added to their reading of ``[x; F]`` (the numpy loop's
+    ``known``, summed as it is).
 
     """
     count = z.shape[0]
     width, n = step.shape[1], step.shape[2]
-    measurements = reading.shape[2]
+    measurements = sensor.shape[2]
     inputs, rows = first.shape[1], first.shape[2]
     inner = xi.shape[1]
-    entries = gain.shape[2]
     sample = np.empty(measurements)
     q = np.empty(inputs)
     out = np.empty(rows)
     command = np.empty(2)
     advanced = np.empty(n)
+    # each delay line's slot of step k (k modulo its length), carried from step to step
+    # (an integer division each a point-step cost more than the rest of its bookkeeping)
+    sensor_slot = np.empty(count, dtype=np.int64)
+    ahead_slot = np.empty(count, dtype=np.int64)
+    command_slot = np.empty(count, dtype=np.int64)
+    for p in range(count):
+        sensor_slot[p] = start % (sensor_steps[p] + 1)
+        ahead_slot[p] = start % (ahead_steps[p] + 1)
+        command_slot[p] = start % (command_steps[p] + 1)
     for k in range(start, stop):
         for p in range(count):
             state_step = step[step_of[p]]
-            sensors = reading[reading_of[p]]
+            sensors = reading_of[p]
             law = gain[gain_of[p]]
-            sensor_length = sensor_steps[p] + 1
-            ahead_length = ahead_steps[p] + 1
-            command_length = command_steps[p] + 1
             for i in range(n):
                 x_history[k, p, i] = z[p, i]
             # the sensors read [x[k]; F[k-1]], the road and noise known; the sensor delay
             sample[:] = 0.0
-            for j in range(width):
-                value = z[p, j]
-                for i in range(measurements):
-                    sample[i] += sensors[j, i] * value
+            for e in range(read_count[sensors]):
+                sample[read_row[sensors, e]] += (read_value[sensors, e]
+                                                 * z[p, read_column[sensors, e]])
             # what they read of the road (now and over the previous step), their noise
-            slot = k % sensor_length
+            slot = sensor_slot[p]
             for i in range(measurements):
                 sensor[p, slot, i] = sample[i] + (road_read[k - start, p, i]
-                                                  + draws[k - start, p, i] * noise[p, i]
+                                                  + draws[p, k - start, i] * noise[p, i]
                                                   + at_rest[i])
-            slot = (k + 1) % sensor_length          # the sample of sensor_steps ago
+            slot = 0 if slot == sensor_steps[p] else slot + 1   # sensor_steps ago
+            sensor_slot[p] = slot
             # the Kalman step: [v_head; xi'] = [M_xi M_y] [xi; y - AT_REST]
             for i in range(inner):
                 q[i] = xi[p, i]
@@ -338,11 +379,15 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
             for i in range(inner):
                 xi[p, i] = out[10 + i]
             # the law on v = out[:entries]
-            slot = k % ahead_length
+            slot = ahead_slot[p]
             ahead[p, slot, 0] = out[ahead_entry[p]]
-            earlier = ahead[p, (k + 1) % ahead_length, 0]
+            slot = 0 if slot == ahead_steps[p] else slot + 1
+            ahead_slot[p] = slot
+            earlier = ahead[p, slot, 0]
             front, rear = 0.0, 0.0
-            for j in range(entries):
+            read = gain_of[p]
+            for e in range(gain_count[read]):
+                j = gain_entries[read, e]
                 front += law[0, j] * out[j]
                 rear += law[1, j] * out[j]
             command[0], command[1] = front, rear
@@ -355,10 +400,11 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
                     tracked_force[p, i] = (law_lag[p] * tracked_force[p, i]
                                            + (1.0 - law_lag[p]) * command[i])
             # the commands' delay line, then the actuator: lag, rate limit, saturation
-            slot = k % command_length
+            slot = command_slot[p]
             command_line[p, slot, 0] = command[0]
             command_line[p, slot, 1] = command[1]
-            slot = (k + 1) % command_length
+            slot = 0 if slot == command_steps[p] else slot + 1
+            command_slot[p] = slot
             for i in range(2):
                 force = z[p, n + i]
                 wanted = lag[p] * force + follow[p] * command_line[p, slot, i] - force
@@ -389,7 +435,8 @@ def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain
     the samples (row ``2 k + axle`` of the grid, its coarse anchor ``row_anchor`` (-1: no
     sample on the road), ``t`` its samples' positions on the anchor, ``on`` whether each
     is on the road), ``T_m`` and ``T_m'`` by the numpy path's recurrence and the sums
-    over ``m`` in order, the roads innermost (independent: vectorised); then
+    over ``m`` in order, the roads innermost (independent: vectorised), at the hold's
+    nodes only the series the hold reads (the height in force mode, else the slope); then
     :func:`~active_suspension.model.road_input.road_input`'s rows of a run without
     breakpoints inside a step: the height and rate at the sample, the hold's coefficients
     ``values @ vandermonde_inverse.T`` of the model's road input at the hold's nodes (the
@@ -416,24 +463,35 @@ def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain
                 if c < 0 or not on[row, s]:
                     continue
                 x = t[row, s]
-                for p in range(count):
-                    value[s, p] += coefficients[c, 0, p]
-                if order > 1:
-                    for p in range(count):
-                        value[s, p] += x * coefficients[c, 1, p]
-                        slope[s, p] += coefficients[c, 1, p]
+                # at the hold's nodes only what the hold reads: the height in force mode,
+                # else the slope (the sample itself, shift 0: both)
+                heights = s == 0 or force_mode
+                slopes = s == 0 or not force_mode
                 before, current = 1.0, x                    # T_0, T_1
                 u_before, u = 1.0, 2.0 * x                  # U_0, U_1
-                for m in range(2, order):
-                    before, current = current, 2.0 * x * current - before
-                    derivative = m * u
-                    u_before, u = u, 2.0 * x * u - u_before
+                if heights:
                     for p in range(count):
-                        value[s, p] += current * coefficients[c, m, p]
-                        slope[s, p] += derivative * coefficients[c, m, p]
-                for p in range(count):
-                    value[s, p] -= at_start[p]
-                    slope[s, p] /= half
+                        value[s, p] += coefficients[c, 0, p]
+                    if order > 1:
+                        for p in range(count):
+                            value[s, p] += x * coefficients[c, 1, p]
+                    for m in range(2, order):
+                        before, current = current, 2.0 * x * current - before
+                        for p in range(count):
+                            value[s, p] += current * coefficients[c, m, p]
+                    for p in range(count):
+                        value[s, p] -= at_start[p]
+                if slopes:
+                    if order > 1:
+                        for p in range(count):
+                            slope[s, p] += coefficients[c, 1, p]
+                    for m in range(2, order):
+                        derivative = m * u
+                        u_before, u = u, 2.0 * x * u - u_before
+                        for p in range(count):
+                            slope[s, p] += derivative * coefficients[c, m, p]
+                    for p in range(count):
+                        slope[s, p] /= half
             for p in range(count):
                 height[p, k, axle] = value[0, p]
                 rate[p, k, axle] = slope[0, p] * speed
@@ -479,3 +537,71 @@ def _anchor_rotations(cos_h, sin_h, cos_t, sin_t, cos_a, sin_a):
                                   - sin_h[p, b, i] * sin_t[p, turn, i])
                 sin_a[p, c, i] = (sin_h[p, b, i] * cos_t[p, turn, i]
                                   + cos_h[p, b, i] * sin_t[p, turn, i])
+
+
+def _entries_block(x, u, others, actuators, entries):
+    """
+    Copy the points' histories into the columns' entries, ``[u_other; x; F_act]`` first.
+
+    ``x`` (P, T, n) and ``u`` (P, T, m), any strides (views of the closed loop's histories,
+    stored time first); ``entries`` (>= m + n, P, T): rows ``u[..., others]``, then ``x``,
+    then ``u[..., actuators]`` (``batch_columns._entries``' numpy copies): a step at a
+    time, its points' entries read together (contiguous in the histories), each written
+    to its row (0.83 against numpy's 1.05 ms a point; a point at a time took 1.3).
+
+    """
+    count, steps, n = x.shape
+    low = others.shape[0]
+    for k in range(steps):
+        for p in range(count):
+            for j in range(low):
+                entries[j, p, k] = u[p, k, others[j]]
+            for i in range(n):
+                entries[low + i, p, k] = x[p, k, i]
+            for j in range(actuators.shape[0]):
+                entries[low + n + j, p, k] = u[p, k, actuators[j]]
+
+
+def _bessel_block(x, start, every, result):
+    """
+    Set ``result`` (count, len(x)) to ``batch_road.bessel_j``'s ``J_m(x)`` (compiled).
+
+    Its operations on each value, in its order: Miller's recurrence from ``start``, the
+    normalising sum, the rescaling by a power of two of a value above 1e100 (checked every
+    ``every`` orders and at the last), the division by the sum: the same numbers (the
+    values independent, innermost).
+
+    """
+    count, size = result.shape
+    above = np.zeros(size)
+    current = np.full(size, 1e-30)
+    total = 2.0 * current
+    filled = count
+    for k in range(start, 0, -1):
+        factor = 2.0 * k
+        for i in range(size):
+            value = (factor / x[i]) * current[i] - above[i]
+            above[i] = current[i]
+            current[i] = value
+        if k - 1 < count:
+            for i in range(size):
+                result[k - 1, i] = current[i]
+            filled = k - 1
+        if k - 1 == 0:
+            for i in range(size):
+                total[i] += current[i]
+        elif (k - 1) % 2 == 0:
+            for i in range(size):
+                total[i] += 2.0 * current[i]
+        if k % every == 0 or k == 1:
+            for i in range(size):
+                if abs(current[i]) > 1e100:
+                    scale = math.ldexp(1.0, -math.frexp(current[i])[1])
+                    current[i] *= scale
+                    above[i] *= scale
+                    total[i] *= scale
+                    for m in range(filled, count):
+                        result[m, i] *= scale
+    for m in range(count):
+        for i in range(size):
+            result[m, i] /= total[i]

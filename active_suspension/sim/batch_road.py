@@ -323,9 +323,7 @@ class IsoGrid:
         low, high = float(np.min(shift)), FINE_ANCHORS * spacing + float(np.max(shift))
         self._mid, self._half = 0.5 * (low + high), 0.5 * (high - low)
         self._order = chebyshev_order(fastest * self._half)
-        values, derivatives = _chebyshev((x - self._mid).ravel() / self._half, self._order)
-        pair_anchor = np.repeat(coarse_index, shift.size)
-        self._basis, self._where = _by_anchor(pair_anchor, len(coarse), values, derivatives)
+        self._basis = None          # the numpy path's, made by its first sample()
         self._coarse = (first, len(coarse), spacing)
         self._x, self._coarse_index = x, coarse_index
 
@@ -379,6 +377,14 @@ class IsoGrid:
         rows = self._rows
         if rows.size:
             coefficients = self.coefficients(profiles)                   # (C, M, P)
+            if self._basis is None:
+                # T_m and T_m' of every sample by anchor (the compiled roads make them at
+                # each sample: 0.5 ms a point of a batch's grid they did not use)
+                values, derivatives = _chebyshev(
+                    (self._x - self._mid).ravel() / self._half, self._order)
+                pair_anchor = np.repeat(self._coarse_index, self._shape[1])
+                self._basis, self._where = _by_anchor(pair_anchor, self._coarse[1], values,
+                                                      derivatives)
             series = np.matmul(self._basis, coefficients)                # (C, 2 slots, P)
             slots = self._basis.shape[1] // 2
             at_start = np.array([p._height_at_start for p in profiles])
@@ -455,7 +461,7 @@ def _coefficients(profiles, coarse, mid, half, order, compiled=False):
     else:
         cos_a, sin_a = anchor_phases(w, phases, first, count, spacing)  # (P, C, N) each
     m = np.arange(order)
-    weight = bessel_j(order, (w * half).ravel()).reshape((order,) + w.shape)
+    weight = bessel_j(order, (w * half).ravel(), compiled).reshape((order,) + w.shape)
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
     weight[:, 1:] *= 2.0                                            # (P, M, N)
     turn = w * mid
@@ -470,7 +476,7 @@ def _coefficients(profiles, coarse, mid, half, order, compiled=False):
     return coefficients.transpose(1, 2, 0)
 
 
-def bessel_j(count, x):
+def bessel_j(count, x, compiled=False):
     """
     Return the Bessel functions ``J_m(x)``, ``m = 0 .. count - 1``, shape (count, len(x)).
 
@@ -478,7 +484,9 @@ def bessel_j(count, x):
     above ``count`` and ``x``, normalised by ``J_0 + 2 sum J_2k = 1``; ``x > 0``. The
     values are rescaled to about 1 by powers of two (exactly) where they pass 1e100,
     checked every few orders: as many as the fastest growth, ``2 k / x`` an order, keeps
-    below 1e250.
+    below 1e250. ``compiled``: the same operations on each value compiled
+    (:func:`~active_suspension.sim.batch_kernel.bessel_kernel`: the same numbers, without
+    the recurrence's numpy passes).
 
     """
     x = np.asarray(x, dtype=float)
@@ -486,6 +494,11 @@ def bessel_j(count, x):
     start += start % 2
     growth = 2.0 * start / float(np.min(x)) + 2.0
     every = max(1, int(150.0 / math.log10(growth)))
+    kernel = batch_kernel.bessel_kernel() if compiled else None
+    if kernel is not None:
+        result = np.zeros((count, x.size))
+        kernel(np.ascontiguousarray(x), start, every, result)
+        return result
     result = np.zeros((count, x.size))
     above = np.zeros(x.size)
     current = np.full(x.size, 1e-30)
