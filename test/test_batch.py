@@ -169,8 +169,7 @@ def test_bessel_functions_against_scipy():
 
 def test_the_compiled_bessel_recurrence_gives_the_numpy_numbers():
     """bessel_j(compiled=True): the same operations on each value, the same numbers."""
-    if batch_kernel.bessel_kernel() is None:
-        pytest.skip('numba does not import')
+    assert batch_kernel.bessel_kernel() is not None, 'numba (requirements.txt) must compile it'
     x = np.concatenate([[1e-4, 1e-3, 0.05, 300.0],
                         np.random.default_rng(2).uniform(0.01, 40.0, 500)])
     for count in (1, 48, 60):
@@ -416,8 +415,7 @@ def test_the_compiled_entries_are_the_numpy_copies(monkeypatch):
     from types import SimpleNamespace
 
     from active_suspension.sim import batch_columns
-    if batch_kernel.entries_kernel() is None:
-        pytest.skip('numba does not import')
+    assert batch_kernel.entries_kernel() is not None, 'numba (requirements.txt) must compile it'
     plant = run_setup(load_scenario(SEDAN), {}, {}).plant
     n, m, steps, count, stored = plant.model.nstates, plant.model.ninputs, 700, 3, 5
     rng = np.random.default_rng(7)

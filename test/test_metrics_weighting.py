@@ -181,8 +181,7 @@ def test_the_compiled_filter_of_rows_gives_the_numpy_numbers(oversample, fs, len
     The compiled SOS filter is sosfilt's operations in its order: the same numbers.
 
     """
-    if weighting.rows_kernel() is None:
-        pytest.skip('numba does not import')
+    assert weighting.rows_kernel() is not None, 'numba (requirements.txt) must compile it'
     rng = np.random.default_rng(length)
     rows = rng.standard_normal((5, length)) * np.array([[1.0], [1e-3], [50.0], [2.0], [7.0]])
     rows[3] += np.sin(np.arange(length) * 0.01)
