@@ -190,9 +190,8 @@ def _dropped(runs, keep_columns, first=0):
     """Return ``runs`` (from index ``first``), the columns of those not kept emptied."""
     if keep_columns is True:
         return runs
-    kept = set() if keep_columns is False else {int(index) for index in keep_columns}
     for index, run in enumerate(runs, first):
-        if run is not None and index not in kept and run.columns:
+        if run is not None and run.columns and not _kept(keep_columns, index):
             run.columns = {}
     return runs
 
@@ -336,19 +335,19 @@ def _active_runs(points, workspace, keep_columns=True):
                 loop = points[p].loop
                 limited = bool(np.isfinite(loop.max_force) or np.isfinite(loop.max_rate))
                 flagged.setdefault(limited, []).append(r)
-            for limited, kept in flagged.items():
-                select = slice(None) if len(kept) == len(chosen) else kept
+            for limited, group_rows in flagged.items():
+                select = slice(None) if len(group_rows) == len(chosen) else group_rows
                 group = {name: rows[name][select] for name in names}
                 if limited:
-                    which = [chosen[r] for r in kept]
+                    which = [chosen[r] for r in group_rows]
                     for k, axle in enumerate(AXLES):
                         for name, flags in (('saturated', saturated),
                                             ('rate_limited', rate_limited)):
                             group[f'{name}_{axle}'] = flags[which, :, k].astype(float)
                 counts = [_counts(steps, saturated_steps[chosen[r]],
-                                  rate_limited_steps[chosen[r]]) for r in kept]
+                                  rate_limited_steps[chosen[r]]) for r in group_rows]
                 summaries = summarize_rows(group, loads, counts, compiled=compiled)
-                for r, column_row, summary in zip(kept, range(len(kept)), summaries):
+                for column_row, (r, summary) in enumerate(zip(group_rows, summaries)):
                     p = chosen[r]
                     point = points[p]
                     summary['loop_delay'] = point.loop.loop_steps * plant.dt
@@ -364,7 +363,7 @@ def _kept(keep_columns, index):
     """Return whether the run of ``index`` keeps its columns (:func:`simulate_batch`'s)."""
     if keep_columns is True or keep_columns is False:
         return keep_columns
-    return index in keep_columns
+    return any(int(kept) == index for kept in keep_columns)
 
 
 def _counts(steps, saturated_steps, rate_limited_steps):
