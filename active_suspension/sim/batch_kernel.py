@@ -7,9 +7,10 @@ The batch's closed loop compiled with numba: every point's steps of a block in o
 reading ``reading @ z + known``, the sensor delay, the fused Kalman step of
 :class:`~active_suspension.sim.batch_laws.BatchKalman`, the law, the estimator's,
 controller's and actuator's delays as one line of commands, the actuator's lag, rate limit
-and saturation, its flags and the state step), point after point, each point's steps of a
-block of steps in turn (the points are independent). The same operations on the same
-numbers, the products summed in another order: equal to rounding (test_batch_kernel.py).
+and saturation, its flags and the state step), a step of every point at a time: the fused
+Kalman step and the state step of the points that share their matrices one matrix product
+(BLAS's), the rest point by point. The same operations on the same numbers, the products
+summed in another order: equal to rounding (test_batch_kernel.py).
 
 It covers the batches whose estimators are all :class:`KalmanEstimator` (every registered
 method) and whose laws all have a form here (:func:`law_form`: counter force, skyhook,
@@ -192,6 +193,21 @@ def _distinct(stack, transposed=False):
             np.ascontiguousarray(which.ravel(), dtype=np.int64))
 
 
+def _segments(which):
+    """
+    Return the runs of consecutive points of one matrix: rows ``(first, stop, matrix)``.
+
+    The kernel's products go a run at a time (points sorted by law, then by plant, as
+    ``simulate_batch`` orders a batch, share their matrices in runs).
+
+    """
+    which = np.asarray(which, dtype=np.int64)
+    starts = np.flatnonzero(np.concatenate([[True], which[1:] != which[:-1]]))
+    stops = np.concatenate([starts[1:], [len(which)]])
+    return np.ascontiguousarray(np.stack([starts, stops, which[starts]], axis=1),
+                                dtype=np.int64)
+
+
 def _nonzero(lists, dtype=np.int64):
     """Return ``lists`` as the rows of one array (zero padded) and each one's length."""
     counts = np.array([len(values) for values in lists], dtype=np.int64)
@@ -232,18 +248,24 @@ class CompiledLoop:
                  noise):
         count = len(laws)
         self._n = step.stack.shape[1]
-        self._step, self._step_of = _distinct(step.stack, transposed=True)
+        self._step, step_of = _distinct(step.stack, transposed=True)
+        self._step_segments = _segments(step_of)
         self._reading, self._reading_of = _distinct(reading.stack, transposed=True)
         self._noise = np.ascontiguousarray(noise, dtype=float)
         # the first step's and the steady step's matrices, one index for both
-        both, self._filter_of = _distinct(np.concatenate(
+        both, filter_of = _distinct(np.concatenate(
             [estimator._first.stack, estimator._steady.stack], axis=1), transposed=True)
+        self._filter_segments = _segments(filter_of)
         rows = estimator._first.stack.shape[1]
         self._first = np.ascontiguousarray(both[:, :, :rows])
         self._steady = np.ascontiguousarray(both[:, :, rows:])
-        self._xi = np.zeros((count, estimator._n + 2))
         self._z = np.zeros((count, self._n + 2))
         measurements = self._reading.shape[2]
+        # the Kalman step's input [xi; y - AT_REST] (xi carried from step to step), its
+        # output [v_head; xi'] and the state step's, every point's a row
+        self._q = np.zeros((count, self._first.shape[1]))
+        self._out = np.empty((count, self._first.shape[2]))
+        self._advanced = np.empty((count, self._n))
         self._sensor, self._sensor_steps = _ring([loop.sensor_steps for loop in loops],
                                                  measurements, AT_REST)
         width = 10 + estimator._n
@@ -289,10 +311,10 @@ class CompiledLoop:
 
         """
         kernel()(start, stop, draws, self._noise, np.ascontiguousarray(road_read),
-                 self._z, self._xi,
-                 self._step, self._step_of, self._read_column, self._read_row,
+                 self._z, self._q, self._out, self._advanced,
+                 self._step, self._step_segments, self._read_column, self._read_row,
                  self._read_value, self._read_count, self._reading_of,
-                 self._first, self._steady, self._filter_of, self._at_rest,
+                 self._first, self._steady, self._filter_segments, self._at_rest,
                  self._sensor, self._sensor_steps,
                  self._gain, self._gain_of, self._gain_entries, self._gain_count,
                  self._force_gain, self._tracked,
@@ -303,9 +325,9 @@ class CompiledLoop:
                  forcing, x_history, forces, saturated, rate_limited)
 
 
-def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read_column,
-                read_row, read_value, read_count, reading_of,
-                first, steady, filter_of, at_rest, sensor, sensor_steps,
+def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, step,
+                step_segments, read_column, read_row, read_value, read_count, reading_of,
+                first, steady, filter_segments, at_rest, sensor, sensor_steps,
                 gain, gain_of, gain_entries, gain_count, force_gain, tracked, law_lag,
                 tracked_force,
                 ahead, ahead_steps, ahead_entry, ahead_weight, command_line, command_steps,
@@ -314,28 +336,28 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
     """
     Step the points' closed loops over ``start`` to ``stop`` (compiled by :func:`kernel`).
 
-    The matrices come transposed (``M.T``, C order): a product ``M v`` is summed a column
-    at a time, ``out += v[j] M[:, j]``, every entry's sum in the order of ``j`` as a dot
-    product's, and the entries independent, so the compiler vectorises them (a dot
-    product's one chain of additions it may not reorder without fastmath). The sensors'
-    reading of ``[x; F]`` (86 % zeros for the sedan) and the laws' gains (67-100 % zero
-    columns) are summed over their nonzero entries only (``read_*``, ``gain_entries``), in
-    the dense sums' order: the terms left out are exact zeros, so the same numbers
-    (the kernel 17 % faster). What the sensors read of the road (``road_read``), plus
-    their noise and ``at_rest`` is added to their reading of ``[x; F]`` (the numpy loop's
-    ``known``, summed as it is).
+    Each step in phases over the points: the sensors' reading, its delay and the Kalman
+    step's input ``q = [xi; y - at_rest]`` of every point; the fused Kalman step of every
+    point as one matrix product a segment (``filter_segments``: rows ``a:b`` of points
+    sharing matrix ``f``, ``out = q @ M_f.T``, BLAS's dgemm); the laws, delays and
+    actuators point by point; the state step ``[A_d B_act] [x; F]`` again one product a
+    segment (``step_segments``), plus the road's forcing. The matrices come transposed
+    (``M.T``, C order). The sensors' reading of ``[x; F]`` (86 % zeros for the sedan) and
+    the laws' gains (67-100 % zero columns) are summed over their nonzero entries only
+    (``read_*``, ``gain_entries``), in the dense sums' order: the terms left out are
+    exact zeros. What the sensors read of the road (``road_read``), plus their noise and
+    ``at_rest``, is added to their reading of ``[x; F]`` (the numpy loop's ``known``,
+    summed as it is). The products a segment at a time were 4-5 times faster than each
+    point's own sums (the points' rows one matrix product: dgemm's blocking and fused
+    multiply-adds); their sums' order is BLAS's, equal to rounding.
 
     """
     count = z.shape[0]
-    width, n = step.shape[1], step.shape[2]
+    n = advanced.shape[1]
     measurements = sensor.shape[2]
-    inputs, rows = first.shape[1], first.shape[2]
-    inner = xi.shape[1]
+    inner = q.shape[1] - measurements
     sample = np.empty(measurements)
-    q = np.empty(inputs)
-    out = np.empty(rows)
     command = np.empty(2)
-    advanced = np.empty(n)
     # each delay line's slot of step k (k modulo its length), carried from step to step
     # (an integer division each a point-step cost more than the rest of its bookkeeping)
     sensor_slot = np.empty(count, dtype=np.int64)
@@ -347,9 +369,7 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
         command_slot[p] = start % (command_steps[p] + 1)
     for k in range(start, stop):
         for p in range(count):
-            state_step = step[step_of[p]]
             sensors = reading_of[p]
-            law = gain[gain_of[p]]
             for i in range(n):
                 x_history[k, p, i] = z[p, i]
             # the sensors read [x[k]; F[k-1]], the road and noise known; the sensor delay
@@ -365,31 +385,30 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
                                                   + at_rest[i])
             slot = 0 if slot == sensor_steps[p] else slot + 1   # sensor_steps ago
             sensor_slot[p] = slot
-            # the Kalman step: [v_head; xi'] = [M_xi M_y] [xi; y - AT_REST]
-            for i in range(inner):
-                q[i] = xi[p, i]
+            # the Kalman step's input: q = [xi; y - AT_REST] (xi kept in q's head)
             for i in range(measurements):
-                q[inner + i] = sensor[p, slot, i] - at_rest[i]
-            fused = first[filter_of[p]] if k == 0 else steady[filter_of[p]]
-            out[:] = 0.0
-            for j in range(inputs):
-                value = q[j]
-                for i in range(rows):
-                    out[i] += fused[j, i] * value
+                q[p, inner + i] = sensor[p, slot, i] - at_rest[i]
+        # the Kalman step of every point: [v_head; xi'] = [M_xi M_y] q, a segment a product
+        fused = first if k == 0 else steady
+        for s in range(filter_segments.shape[0]):
+            a, b = filter_segments[s, 0], filter_segments[s, 1]
+            np.dot(q[a:b], fused[filter_segments[s, 2]], out[a:b])
+        for p in range(count):
             for i in range(inner):
-                xi[p, i] = out[10 + i]
-            # the law on v = out[:entries]
+                q[p, i] = out[p, 10 + i]
+            # the law on v = out[p, :entries]
             slot = ahead_slot[p]
-            ahead[p, slot, 0] = out[ahead_entry[p]]
+            ahead[p, slot, 0] = out[p, ahead_entry[p]]
             slot = 0 if slot == ahead_steps[p] else slot + 1
             ahead_slot[p] = slot
             earlier = ahead[p, slot, 0]
             front, rear = 0.0, 0.0
             read = gain_of[p]
+            law = gain[read]
             for e in range(gain_count[read]):
                 j = gain_entries[read, e]
-                front += law[0, j] * out[j]
-                rear += law[1, j] * out[j]
+                front += law[0, j] * out[p, j]
+                rear += law[1, j] * out[p, j]
             command[0], command[1] = front, rear
             for i in range(2):
                 command[i] = (command[i] - (force_gain[p, i, 0] * tracked_force[p, 0]
@@ -415,105 +434,73 @@ def _step_block(start, stop, draws, noise, road_read, z, xi, step, step_of, read
                 saturated[k, p, i] = force != unlimited
                 forces[k, p, i] = force
                 z[p, n + i] = force
-            # x[k+1] = [A_d B_act] [x[k]; F[k]] + the road's forcing
+        # x[k+1] = [A_d B_act] [x[k]; F[k]] + the road's forcing, a segment a product
+        for s in range(step_segments.shape[0]):
+            a, b = step_segments[s, 0], step_segments[s, 1]
+            np.dot(z[a:b], step[step_segments[s, 2]], advanced[a:b])
+        for p in range(count):
             for i in range(n):
-                advanced[i] = forcing[k, p, i]
-            for j in range(width):
-                value = z[p, j]
-                for i in range(n):
-                    advanced[i] += state_step[j, i] * value
-            for i in range(n):
-                z[p, i] = advanced[i]
+                z[p, i] = advanced[p, i] + forcing[k, p, i]
 
 
-def _iso_road_block(row_anchor, t, on, coefficients, at_start, half, speed, gain, force_mode,
-                    vandermonde_inverse, hold, height, rate, hold_coefficients, forcing):
+def _iso_road_block(basis, offsets, where, coefficients, at_start, half, speed, gain,
+                    force_mode, vandermonde_inverse, hold, series, height, rate,
+                    hold_coefficients, forcing):
     """
     Sample ISO roads of one grid and make their ``road_input`` rows (compiled by numba).
 
     :class:`~active_suspension.sim.batch_road.IsoGrid`'s Chebyshev series of every road at
-    the samples (row ``2 k + axle`` of the grid, its coarse anchor ``row_anchor`` (-1: no
-    sample on the road), ``t`` its samples' positions on the anchor, ``on`` whether each
-    is on the road), ``T_m`` and ``T_m'`` by the numpy path's recurrence and the sums
-    over ``m`` in order, the roads innermost (independent: vectorised), at the hold's
-    nodes only the series the hold reads (the height in force mode, else the slope); then
+    the samples: ``series = basis @ coefficients[c]`` an anchor ``c`` at a time (its rows
+    ``offsets[c]:offsets[c + 1]`` of :meth:`IsoGrid.kernel_basis`: ``T_m`` or ``T_m'`` of
+    each series the hold reads, BLAS's dgemm over the roads of the group); ``where[row, s,
+    kind]`` is the series of grid row ``2 k + axle``, shift ``s``, the height (0) or slope
+    (1), -1 where none (off the road: zero). Then
     :func:`~active_suspension.model.road_input.road_input`'s rows of a run without
     breakpoints inside a step: the height and rate at the sample, the hold's coefficients
     ``values @ vandermonde_inverse.T`` of the model's road input at the hold's nodes (the
-    rate, or the height times ``gain`` in force mode) and the forcing
-    ``sum_j hold[j].T c_j`` (``hold[j]`` ``G_j.T``), the last row zero. Outputs (P, T, ...).
+    rate, or the height times ``gain`` in force mode) and the forcing ``sum_j G_j c_j``,
+    every road's and step's one product with ``hold`` (2 J, n), row ``axle J + j`` the
+    column ``axle`` of ``G_j`` (the coefficients' order), the last row zero (summed a
+    step at a time, the forcing took 1.5 ms a road, most of the road's rows). Outputs
+    (P, T, ...).
 
     """
+    for c in range(offsets.shape[0] - 1):
+        a, b = offsets[c], offsets[c + 1]
+        if b > a:
+            np.dot(basis[a:b], coefficients[c], series[a:b])
     steps = height.shape[1]
     count = at_start.shape[0]
-    order = coefficients.shape[1]
-    shifts = t.shape[1]
-    n = forcing.shape[2]
     nodes = vandermonde_inverse.shape[0]
-    value = np.zeros((shifts, count))
-    slope = np.zeros((shifts, count))
+    entries = np.zeros((nodes, count))
     for k in range(steps):
         for axle in range(2):
             row = 2 * k + axle
-            c = row_anchor[row]
-            for s in range(shifts):
-                for p in range(count):
-                    value[s, p] = 0.0
-                    slope[s, p] = 0.0
-                if c < 0 or not on[row, s]:
-                    continue
-                x = t[row, s]
-                # at the hold's nodes only what the hold reads: the height in force mode,
-                # else the slope (the sample itself, shift 0: both)
-                heights = s == 0 or force_mode
-                slopes = s == 0 or not force_mode
-                before, current = 1.0, x                    # T_0, T_1
-                u_before, u = 1.0, 2.0 * x                  # U_0, U_1
-                if heights:
-                    for p in range(count):
-                        value[s, p] += coefficients[c, 0, p]
-                    if order > 1:
-                        for p in range(count):
-                            value[s, p] += x * coefficients[c, 1, p]
-                    for m in range(2, order):
-                        before, current = current, 2.0 * x * current - before
-                        for p in range(count):
-                            value[s, p] += current * coefficients[c, m, p]
-                    for p in range(count):
-                        value[s, p] -= at_start[p]
-                if slopes:
-                    if order > 1:
-                        for p in range(count):
-                            slope[s, p] += coefficients[c, 1, p]
-                    for m in range(2, order):
-                        derivative = m * u
-                        u_before, u = u, 2.0 * x * u - u_before
-                        for p in range(count):
-                            slope[s, p] += derivative * coefficients[c, m, p]
-                    for p in range(count):
-                        slope[s, p] /= half
+            value, slope = where[row, 0, 0], where[row, 0, 1]
             for p in range(count):
-                height[p, k, axle] = value[0, p]
-                rate[p, k, axle] = slope[0, p] * speed
+                height[p, k, axle] = 0.0 if value < 0 else series[value, p] - at_start[p]
+                rate[p, k, axle] = 0.0 if slope < 0 else (series[slope, p] / half) * speed
+            # the model's road input at the hold's nodes: the height times the tire's
+            # stiffness in force mode, else the rate
+            for node in range(nodes):
+                e = where[row, 1 + node, 0 if force_mode else 1]
+                for p in range(count):
+                    if e < 0:
+                        entries[node, p] = 0.0
+                    elif force_mode:
+                        entries[node, p] = (series[e, p] - at_start[p]) * gain[axle]
+                    else:
+                        entries[node, p] = (series[e, p] / half) * speed
+            for p in range(count):
                 for j in range(nodes):
                     total = 0.0
                     if k < steps - 1:
                         for node in range(nodes):
-                            if force_mode:
-                                entry = value[1 + node, p] * gain[axle]
-                            else:
-                                entry = slope[1 + node, p] * speed
-                            total += entry * vandermonde_inverse[j, node]
+                            total += entries[node, p] * vandermonde_inverse[j, node]
                     hold_coefficients[p, k, axle, j] = total
-        for p in range(count):
-            for i in range(n):
-                forcing[p, k, i] = 0.0
-            if k < steps - 1:
-                for j in range(nodes):
-                    front = hold_coefficients[p, k, 0, j]
-                    rear = hold_coefficients[p, k, 1, j]
-                    for i in range(n):
-                        forcing[p, k, i] += front * hold[j, 0, i] + rear * hold[j, 1, i]
+    # the forcing of every road and step, one product (the last row's coefficients zero)
+    np.dot(hold_coefficients.reshape((count * steps, 2 * nodes)), hold,
+           forcing.reshape((count * steps, forcing.shape[2])))
 
 
 def _anchor_rotations(cos_h, sin_h, cos_t, sin_t, cos_a, sin_a):

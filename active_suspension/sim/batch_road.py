@@ -174,18 +174,21 @@ def compiled_road_inputs(plant, grid, profiles, speed):
     n = plant.model.nstates
     coefficients = np.ascontiguousarray(grid.coefficients(profiles, compiled=True))
     at_start = np.array([p._height_at_start for p in profiles])
-    row_anchor, t, on = grid.kernel_rows()
     force_mode = plant.config.road_input == 'force'
+    basis, offsets, where = grid.kernel_basis(force_mode)
     gain = (np.array([plant.vehicle.road_stiffness(a) for a in ('front', 'rear')])
             if force_mode else np.zeros(2))
     _, _, G = RoadHold.of(plant).matrices(plant.dt)
-    hold = np.ascontiguousarray(np.stack([G_j.T for G_j in G]))             # (4, 2, n)
+    # row axle J + j: G_j's column of the axle (hold_coefficients' order), (2 J, n)
+    hold = np.ascontiguousarray(np.concatenate([np.stack([G_j[:, axle] for G_j in G])
+                                                for axle in range(2)]))
+    series = np.empty((basis.shape[0], count))
     height, rate = np.empty((count, steps, 2)), np.empty((count, steps, 2))
     hold_coefficients = np.empty((count, steps, 2, HOLD_DEGREE + 1))
     forcing = np.empty((count, steps, n))
-    batch_kernel.road_kernel()(row_anchor, t, on, coefficients, at_start, grid.half,
+    batch_kernel.road_kernel()(basis, offsets, where, coefficients, at_start, grid.half,
                                float(speed), gain, force_mode, _VANDERMONDE_INVERSE, hold,
-                               height, rate, hold_coefficients, forcing)
+                               series, height, rate, hold_coefficients, forcing)
     times = np.arange(steps) * plant.dt
     return [RoadInput(times, height[p], rate[p], forcing[p], hold_coefficients[p])
             for p in range(count)]
@@ -337,25 +340,49 @@ class IsoGrid:
         """Return the half width of the anchors' interval (``x = mid + half t``) [m]."""
         return self._half
 
-    def kernel_rows(self):
+    def kernel_basis(self, force_mode):
         """
-        Return each sample row's coarse anchor (-1 off the road), ``t`` and ``on``.
+        Return the compiled roads' basis: ``T_m`` or ``T_m'`` of each series the hold reads.
 
-        For the compiled roads: rows of ``distance.ravel()`` (all of them), ``t`` (rows, S)
-        the positions the numpy path's basis is of, ``(x - mid) / half``.
+        The series of sample row ``r`` (of ``distance.ravel()``) and shift ``s``: the height
+        (``kind`` 0) at the sample (``s = 0``) and, in force mode, at the hold's nodes; the
+        slope (``kind`` 1) at the sample and, in displacement mode, at the nodes; only
+        those on the road. Returns ``basis`` (E, M), its rows by coarse anchor, ``offsets``
+        (C + 1,) each anchor's first row, and ``where`` (rows, S, 2): each series' row of
+        ``basis`` (-1: off the road or not read). The same for every road of the grid: made
+        once, then each group of roads is one product an anchor
+        (:func:`~active_suspension.sim.batch_kernel._iso_road_block`).
 
         """
-        if getattr(self, '_kernel_rows', None) is None:
-            rows = self._rows
-            anchor = np.full(self._shape[0], -1, dtype=np.int64)
-            t = np.zeros(self._shape)
-            on = np.zeros(self._shape, dtype=np.bool_)
-            if rows.size:
-                anchor[rows] = self._coarse_index
-                t[rows] = (self._x - self._mid) / self._half
-                on[:] = self._on
-            self._kernel_rows = (anchor, t, on)
-        return self._kernel_rows
+        force_mode = bool(force_mode)
+        made = self.__dict__.setdefault('_kernel_basis', {})
+        found = made.get(force_mode)
+        if found is not None:
+            return found
+        shifts = self._shape[1]
+        anchors = self._coarse[1] if self._rows.size else 0
+        where = np.full(self._shape + (2,), -1, dtype=np.int64)
+        need = np.zeros((self._rows.size, shifts, 2), dtype=bool)
+        need[:, 0, :] = True
+        need[:, 1:, 0 if force_mode else 1] = True
+        if self._rows.size:
+            need &= self._on[self._rows][:, :, None]
+        row, shift, kind = np.nonzero(need)
+        anchor = self._coarse_index[row] if row.size else np.zeros(0, dtype=np.int64)
+        order = np.argsort(anchor, kind='stable')
+        basis = np.empty((row.size, self._order))
+        for which in (0, 1):
+            chosen = order[kind[order] == which]
+            t = (self._x[row[chosen], shift[chosen]] - self._mid) / self._half
+            values, derivatives = _chebyshev(t, self._order)
+            basis[np.flatnonzero(kind[order] == which)] = (values, derivatives)[which]
+        position = np.empty(row.size, dtype=np.int64)
+        position[order] = np.arange(row.size)
+        where[self._rows[row], shift, kind] = position
+        offsets = np.searchsorted(anchor[order], np.arange(anchors + 1)).astype(np.int64)
+        found = (np.ascontiguousarray(basis), offsets, where)
+        made[force_mode] = found
+        return found
 
     def coefficients(self, profiles, compiled=False):
         """
