@@ -177,6 +177,31 @@ def test_the_compiled_bessel_recurrence_gives_the_numpy_numbers():
                                       batch_road.bessel_j(count, x))
 
 
+def test_the_compiled_turns_and_order_weights_give_the_numpy_numbers():
+    """anchor_turns(turned=) and the compiled weights: numpy's operations, the same numbers."""
+    from active_suspension.road.iso8608 import anchor_turns
+    assert batch_kernel.turns_kernel() is not None, 'numba (requirements.txt) must compile it'
+    roads = [Iso8608Road('C', seed=seed) for seed in (3, 4, 5)]
+    w = np.array([road._wavenumbers for road in roads])
+    phases = np.array([road.phases for road in roads])
+    numpy_parts = anchor_turns(w, phases, 7, 70, 0.25)
+    compiled_parts = anchor_turns(w, phases, 7, 70, 0.25, turned=batch_kernel.turns_kernel())
+    for numpy_part, compiled_part in zip(numpy_parts, compiled_parts):
+        np.testing.assert_array_equal(compiled_part, numpy_part)
+    order = 49
+    weight = np.random.default_rng(6).standard_normal((3, order, w.shape[1]))
+    cos_t, sin_t = np.cos(w * 0.8), np.sin(w * 0.8)
+    quarter_cos = np.array([1.0, 0.0, -1.0, 0.0])[np.arange(order) % 4]
+    quarter_sin = np.array([0.0, 1.0, 0.0, -1.0])[np.arange(order) % 4]
+    on_cos, on_sin = np.empty((2,) + w.shape + (order,))
+    batch_kernel.weights_kernel()(weight, cos_t, sin_t, quarter_cos, quarter_sin, on_cos,
+                                  on_sin)
+    c, s = cos_t[:, None], sin_t[:, None]
+    qc, qs = quarter_cos[:, None], quarter_sin[:, None]
+    np.testing.assert_array_equal(on_cos, (weight * (c * qc - s * qs)).transpose(0, 2, 1))
+    np.testing.assert_array_equal(on_sin, (-weight * (s * qc + c * qs)).transpose(0, 2, 1))
+
+
 def test_iso_roads_sampled_together_against_their_sinusoids():
     """
     Every road of a batch, against its sinusoids summed directly and its own sample_offsets.

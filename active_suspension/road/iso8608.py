@@ -323,14 +323,16 @@ def anchor_phases(wavenumbers, phases, first, count, spacing):
     return cos_a.reshape(shape)[..., :count, :], sin_a.reshape(shape)[..., :count, :]
 
 
-def anchor_turns(wavenumbers, phases, first, count, spacing):
+def anchor_turns(wavenumbers, phases, first, count, spacing, turned=None):
     """
     Return :func:`anchor_phases`' parts: its blocks' first angles and the turns in a block.
 
     ``cos_h``, ``sin_h`` (..., blocks, N) of each block's first anchor's angle, evaluated;
     ``cos_t``, ``sin_t`` (..., BLOCK_ANCHORS, N) of the turns ``l theta_i`` by repeated
     multiplication. Anchor ``h + l`` is ``cos_h cos_t - sin_h sin_t`` and
-    ``sin_h cos_t + cos_h sin_t``.
+    ``sin_h cos_t + cos_h sin_t``. ``turned(cos_step, sin_step, cos_t, sin_t)``, where
+    given, makes the turns after the first with this function's operations (the batch's
+    compiled form: the same numbers), for ``wavenumbers`` of shape (P, N).
 
     """
     w = np.asarray(wavenumbers, dtype=float)
@@ -344,6 +346,9 @@ def anchor_turns(wavenumbers, phases, first, count, spacing):
     cos_step, sin_step = np.cos(step), np.sin(step)
     cos_t, sin_t = np.empty(lead + (BLOCK_ANCHORS, size)), np.empty(lead + (BLOCK_ANCHORS, size))
     cos_t[..., 0, :], sin_t[..., 0, :] = 1.0, 0.0
+    if turned is not None:
+        turned(cos_step, sin_step, cos_t, sin_t)
+        return cos_h, sin_h, cos_t, sin_t
     for turn in range(1, BLOCK_ANCHORS):
         before_cos, before_sin = cos_t[..., turn - 1, :], sin_t[..., turn - 1, :]
         cos_t[..., turn, :] = before_cos * cos_step - before_sin * sin_step

@@ -77,6 +77,16 @@ def bessel_kernel():
     return _compile('bessel', _bessel_block)
 
 
+def turns_kernel():
+    """Return the compiled turns of an anchor block (:func:`_anchor_turns`), or None."""
+    return _compile('turns', _anchor_turns)
+
+
+def weights_kernel():
+    """Return the compiled sinusoids' weights by order (:func:`_order_weights`), or None."""
+    return _compile('weights', _order_weights)
+
+
 def entries_kernel():
     """Return the compiled copy of the columns' entries (:func:`_entries_block`), or None."""
     return _compile('entries', _entries_block)
@@ -524,6 +534,44 @@ def _anchor_rotations(cos_h, sin_h, cos_t, sin_t, cos_a, sin_a):
                                   - sin_h[p, b, i] * sin_t[p, turn, i])
                 sin_a[p, c, i] = (sin_h[p, b, i] * cos_t[p, turn, i]
                                   + cos_h[p, b, i] * sin_t[p, turn, i])
+
+
+def _anchor_turns(cos_step, sin_step, cos_t, sin_t):
+    """
+    Make the turns ``l theta_i`` of an anchor block after the first (``anchor_turns``').
+
+    ``cos_t``, ``sin_t`` (P, L, N), row 0 given; row ``l`` is row ``l - 1`` turned by
+    ``cos_step``, ``sin_step`` (P, N): ``anchor_turns``' operations in its order (the same
+    numbers), in one pass rather than numpy's six an anchor.
+
+    """
+    roads, turns, size = cos_t.shape
+    for p in range(roads):
+        for turn in range(1, turns):
+            for i in range(size):
+                before_cos, before_sin = cos_t[p, turn - 1, i], sin_t[p, turn - 1, i]
+                cos_t[p, turn, i] = before_cos * cos_step[p, i] - before_sin * sin_step[p, i]
+                sin_t[p, turn, i] = before_sin * cos_step[p, i] + before_cos * sin_step[p, i]
+
+
+def _order_weights(weight, cos_t, sin_t, quarter_cos, quarter_sin, on_cos, on_sin):
+    """
+    Set ``batch_road._coefficients``' weights of each sinusoid by order, (P, N, M) each.
+
+    ``on_cos[p, i, m] = weight[p, m, i] (cos_t[p, i] quarter_cos[m] - sin_t[p, i]
+    quarter_sin[m])`` and ``on_sin[p, i, m] = -weight[p, m, i] (sin_t[p, i] quarter_cos[m]
+    + cos_t[p, i] quarter_sin[m])``: numpy's operations on each value (the same numbers),
+    in the layout the products read, in one pass.
+
+    """
+    roads, order, size = weight.shape
+    for p in range(roads):
+        for i in range(size):
+            c, s = cos_t[p, i], sin_t[p, i]
+            for m in range(order):
+                w = weight[p, m, i]
+                on_cos[p, i, m] = w * (c * quarter_cos[m] - s * quarter_sin[m])
+                on_sin[p, i, m] = -w * (s * quarter_cos[m] + c * quarter_sin[m])
 
 
 def _entries_block(x, u, others, actuators, entries):

@@ -36,7 +36,9 @@ class StackedMatrix:
     def rows(self, x):
         """Return ``M[p] @ x[k, p]`` for steps ``k`` of every point, shape (K, P, rows)."""
         if self._shared is not None:
-            return x @ self._shared
+            # one product of every step's rows (a (K, P, c) product is K of them)
+            x = np.ascontiguousarray(x)
+            return (x.reshape(-1, x.shape[-1]) @ self._shared).reshape(x.shape[:-1] + (-1,))
         return np.einsum('pij,kpj->kpi', self.stack, x)
 
 
@@ -108,7 +110,13 @@ class BatchKalman:
         select = np.zeros((2, count))
         select[[0, 1], ACTUATOR_ROWS] = 1.0
         steady, first = [], []
+        made = {}       # the points that share a filter object (simulate_batch's) share these
         for p, f in enumerate(filters):
+            if id(f) in made:
+                steady.append(steady[made[id(f)]])
+                first.append(first[made[id(f)]])
+                continue
+            made[id(f)] = p
             H = np.zeros((count, width))
             Ha = np.zeros((count, 2))
             K = np.zeros((width, count))

@@ -126,7 +126,9 @@ def road_path(plant, profile, speed, wheelbase, initial_distance, duration, grid
         return 'numpy', 'no sample on the road'
     if not whole_steps(plant, profile, speed, wheelbase, initial_distance, duration):
         return 'numpy', 'a breakpoint inside a step or a height jump'
-    if batch_kernel.road_kernel() is None or batch_kernel.anchor_kernel() is None:
+    if any(kernel() is None for kernel in (
+            batch_kernel.road_kernel, batch_kernel.anchor_kernel, batch_kernel.turns_kernel,
+            batch_kernel.weights_kernel)):
         return 'numpy', 'numba does not import'
     return 'compiled', None
 
@@ -474,15 +476,19 @@ def _coefficients(profiles, coarse, mid, half, order, compiled=False):
     """
     Return the Chebyshev coefficients (C, M, P) of roads about the coarse anchors.
 
-    ``compiled``: the anchors' ``cos`` and ``sin`` turned from their blocks' first
-    (``anchor_phases``' last products) by :func:`batch_kernel._anchor_rotations`.
+    ``compiled``: the turns within an anchor block (:func:`batch_kernel._anchor_turns`),
+    the anchors' ``cos`` and ``sin`` turned from their blocks' first (``anchor_phases``'
+    last products, :func:`batch_kernel._anchor_rotations`) and the sinusoids' weights by
+    order (:func:`batch_kernel._order_weights`) compiled: numpy's operations, the same
+    numbers.
 
     """
     w = np.array([p._wavenumbers for p in profiles])                # (P, N)
     first, count, spacing = coarse
     phases = np.array([p.phases for p in profiles])
     if compiled:
-        parts = anchor_turns(w, phases, first, count, spacing)
+        parts = anchor_turns(w, phases, first, count, spacing,
+                             turned=batch_kernel.turns_kernel())
         cos_a, sin_a = np.empty((2, len(profiles), count, w.shape[1]))
         batch_kernel.anchor_kernel()(*parts, cos_a, sin_a)
     else:
@@ -492,14 +498,21 @@ def _coefficients(profiles, coarse, mid, half, order, compiled=False):
     weight = weight.transpose(1, 0, 2) * np.array([p.amplitudes for p in profiles])[:, None]
     weight[:, 1:] *= 2.0                                            # (P, M, N)
     turn = w * mid
-    cos_t, sin_t = np.cos(turn)[:, None], np.sin(turn)[:, None]
-    quarter_cos = np.array([1.0, 0.0, -1.0, 0.0])[m % 4][:, None]
-    quarter_sin = np.array([0.0, 1.0, 0.0, -1.0])[m % 4][:, None]
+    cos_t, sin_t = np.cos(turn), np.sin(turn)
+    quarter_cos = np.array([1.0, 0.0, -1.0, 0.0])[m % 4]
+    quarter_sin = np.array([0.0, 1.0, 0.0, -1.0])[m % 4]
     # cos(A + t + m pi/2) = cos A cos(t + m pi/2) - sin A sin(t + m pi/2)
-    on_cos = weight * (cos_t * quarter_cos - sin_t * quarter_sin)
-    on_sin = -weight * (sin_t * quarter_cos + cos_t * quarter_sin)
-    coefficients = np.matmul(cos_a, on_cos.transpose(0, 2, 1))        # (P, C, M)
-    coefficients += np.matmul(sin_a, on_sin.transpose(0, 2, 1))
+    if compiled:        # the same numbers, in the (P, N, M) layout the products read
+        on_cos, on_sin = np.empty((2,) + w.shape + (order,))
+        batch_kernel.weights_kernel()(weight, cos_t, sin_t, quarter_cos, quarter_sin,
+                                      on_cos, on_sin)
+    else:
+        cos_t, sin_t = cos_t[:, None], sin_t[:, None]
+        quarter_cos, quarter_sin = quarter_cos[:, None], quarter_sin[:, None]
+        on_cos = (weight * (cos_t * quarter_cos - sin_t * quarter_sin)).transpose(0, 2, 1)
+        on_sin = (-weight * (sin_t * quarter_cos + cos_t * quarter_sin)).transpose(0, 2, 1)
+    coefficients = np.matmul(cos_a, on_cos)                         # (P, C, M)
+    coefficients += np.matmul(sin_a, on_sin)
     return coefficients.transpose(1, 2, 0)
 
 
