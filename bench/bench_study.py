@@ -17,7 +17,9 @@ sensor seed each. The same run times
   a batch of the largest size has made the thread's workspace (timed on its own line);
   ``--rounds N``: the paths timed in turn N times, the table's rows their means;
 * a loop of ``simulate()`` over the first ``--loop-points`` of those points, scaled to
-  ``--points`` (said so in the table);
+  ``--points`` (said so in the table), shared out over the rounds (each round's share
+  timed after its batches: the loop and the batch measured on the machine of the same
+  minutes);
 
 and checks that the looped points equal their batched runs of each path (largest column
 difference relative to the column's peak). Wall and CPU time; per point, throughput in points and
@@ -157,17 +159,24 @@ def main(argv=None):
     print(f'workspace made by a batch of {min(BATCH_POINTS, len(study))} points: '
           f'{warm_wall:.1f} s wall, {warm_cpu:.1f} s CPU')
     rounds = {path: [] for path in paths}
-    for _ in range(args.rounds):        # the paths in turn, round after round
+    references, loop_times = [], []
+    # the looped points shared out over the rounds: each round times the batch and then its
+    # share of the loop, so both see the machine of that round
+    shares = np.array_split(np.arange(looped), args.rounds)
+    for share in shares:        # the paths in turn, round after round
         for path in paths:
             os.environ[batch_kernel.SWITCH] = 'on' if path == 'compiled' else 'off'
             batches[path] = timed(lambda: simulate_batch(scenario, study, keep_columns=keep))
             taken = {taken for taken, _ in loop_paths()}
             assert taken == {path}, f'asked for the {path} loop, ran {taken}'
             rounds[path].append(batches[path][1:])
+        found, wall, cpu = timed(
+            lambda: [simulate(scenario, 'active', study[k]) for k in share])
+        references += found
+        loop_times.append((wall, cpu, len(share)))
     for path, times in rounds.items():      # the table's row: the rounds' means
         batches[path] = (batches[path][0],) + tuple(float(np.mean(t)) for t in zip(*times))
-    references, loop_wall, loop_cpu = timed(
-        lambda: [simulate(scenario, 'active', point) for point in study[:looped]])
+    loop_wall, loop_cpu = (sum(t[0] for t in loop_times), sum(t[1] for t in loop_times))
     scale = args.points / looped
     rows = [
         (f'loop of simulate() ({looped} points, scaled to {args.points})',
@@ -202,6 +211,8 @@ def main(argv=None):
     for path, times in rounds.items():
         per_point = ', '.join(f'{1e3 * cpu / args.points:.1f}' for _, cpu in times)
         print(f'{path} loop, CPU time a point in each round [ms]: {per_point}')
+    print('loop of simulate(), CPU time a point in each round [ms]: ' + ', '.join(
+        f'{1e3 * cpu / count:.1f}' for _, cpu, count in loop_times if count))
     for path, difference in worst.items():
         print(f'largest column difference batch ({path} loop) / simulate over the looped '
               f'points: {difference:.1e} of the column peak')

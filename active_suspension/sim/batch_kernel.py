@@ -453,26 +453,23 @@ def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, step,
                 z[p, i] = advanced[p, i] + forcing[k, p, i]
 
 
-def _iso_road_block(basis, offsets, where, coefficients, at_start, half, speed, gain,
-                    force_mode, vandermonde_inverse, hold, series, height, rate,
-                    hold_coefficients, forcing):
+def _iso_road_block(basis, offsets, where, offset, coefficients, at_start, half, speed, hold,
+                    series, height, rate, hold_coefficients, forcing):
     """
     Sample ISO roads of one grid and make their ``road_input`` rows (compiled by numba).
 
-    :class:`~active_suspension.sim.batch_road.IsoGrid`'s Chebyshev series of every road at
-    the samples: ``series = basis @ coefficients[c]`` an anchor ``c`` at a time (its rows
-    ``offsets[c]:offsets[c + 1]`` of :meth:`IsoGrid.kernel_basis`: ``T_m`` or ``T_m'`` of
-    each series the hold reads, BLAS's dgemm over the roads of the group); ``where[row, s,
-    kind]`` is the series of grid row ``2 k + axle``, shift ``s``, the height (0) or slope
-    (1), -1 where none (off the road: zero). Then
-    :func:`~active_suspension.model.road_input.road_input`'s rows of a run without
-    breakpoints inside a step: the height and rate at the sample, the hold's coefficients
-    ``values @ vandermonde_inverse.T`` of the model's road input at the hold's nodes (the
-    rate, or the height times ``gain`` in force mode) and the forcing ``sum_j G_j c_j``,
-    every road's and step's one product with ``hold`` (2 J, n), row ``axle J + j`` the
-    column ``axle`` of ``G_j`` (the coefficients' order), the last row zero (summed a
-    step at a time, the forcing took 1.5 ms a road, most of the road's rows). Outputs
-    (P, T, ...).
+    :class:`~active_suspension.sim.batch_road.IsoGrid`'s Chebyshev series of every road:
+    ``series = basis @ coefficients[c]`` an anchor ``c`` at a time (its rows
+    ``offsets[c]:offsets[c + 1]`` of :meth:`IsoGrid.kernel_basis`, BLAS's dgemm over the
+    roads of the group): of grid row ``2 k + axle``, ``where[row]`` the series of the
+    height and slope at the sample and of the hold's coefficients
+    (:func:`~active_suspension.model.road_input.road_input`'s ``values @
+    vandermonde_inverse.T`` of the model's road input at the hold's nodes, less
+    ``offset[row, j]`` times the height at the road's start), -1 where none (off the road,
+    the last step: zero). The height and rate at the sample, the coefficients, and the
+    forcing ``sum_j G_j c_j``, every road's and step's one product with ``hold`` (2 J, n),
+    row ``axle J + j`` the column ``axle`` of ``G_j`` (the coefficients' order; summed a
+    step at a time, the forcing took 1.5 ms a road). Outputs (P, T, ...).
 
     """
     for c in range(offsets.shape[0] - 1):
@@ -481,33 +478,19 @@ def _iso_road_block(basis, offsets, where, coefficients, at_start, half, speed, 
             np.dot(basis[a:b], coefficients[c], series[a:b])
     steps = height.shape[1]
     count = at_start.shape[0]
-    nodes = vandermonde_inverse.shape[0]
-    entries = np.zeros((nodes, count))
+    nodes = offset.shape[1]
     for k in range(steps):
         for axle in range(2):
             row = 2 * k + axle
-            value, slope = where[row, 0, 0], where[row, 0, 1]
+            value, slope = where[row, 0], where[row, 1]
             for p in range(count):
                 height[p, k, axle] = 0.0 if value < 0 else series[value, p] - at_start[p]
                 rate[p, k, axle] = 0.0 if slope < 0 else (series[slope, p] / half) * speed
-            # the model's road input at the hold's nodes: the height times the tire's
-            # stiffness in force mode, else the rate
-            for node in range(nodes):
-                e = where[row, 1 + node, 0 if force_mode else 1]
+            for j in range(nodes):
+                e = where[row, 2 + j]
                 for p in range(count):
-                    if e < 0:
-                        entries[node, p] = 0.0
-                    elif force_mode:
-                        entries[node, p] = (series[e, p] - at_start[p]) * gain[axle]
-                    else:
-                        entries[node, p] = (series[e, p] / half) * speed
-            for p in range(count):
-                for j in range(nodes):
-                    total = 0.0
-                    if k < steps - 1:
-                        for node in range(nodes):
-                            total += entries[node, p] * vandermonde_inverse[j, node]
-                    hold_coefficients[p, k, axle, j] = total
+                    hold_coefficients[p, k, axle, j] = (
+                        0.0 if e < 0 else series[e, p] - offset[row, j] * at_start[p])
     # the forcing of every road and step, one product (the last row's coefficients zero)
     np.dot(hold_coefficients.reshape((count * steps, 2 * nodes)), hold,
            forcing.reshape((count * steps, forcing.shape[2])))

@@ -177,9 +177,10 @@ def compiled_road_inputs(plant, grid, profiles, speed):
     coefficients = np.ascontiguousarray(grid.coefficients(profiles, compiled=True))
     at_start = np.array([p._height_at_start for p in profiles])
     force_mode = plant.config.road_input == 'force'
-    basis, offsets, where = grid.kernel_basis(force_mode)
-    gain = (np.array([plant.vehicle.road_stiffness(a) for a in ('front', 'rear')])
-            if force_mode else np.zeros(2))
+    # the model's road input: the height times the tire's stiffness, else the rate
+    scale = (np.array([plant.vehicle.road_stiffness(a) for a in ('front', 'rear')])
+             if force_mode else np.full(2, float(speed)))
+    basis, offsets, where, offset = grid.kernel_basis(force_mode, scale, _VANDERMONDE_INVERSE)
     _, _, G = RoadHold.of(plant).matrices(plant.dt)
     # row axle J + j: G_j's column of the axle (hold_coefficients' order), (2 J, n)
     hold = np.ascontiguousarray(np.concatenate([np.stack([G_j[:, axle] for G_j in G])
@@ -188,9 +189,9 @@ def compiled_road_inputs(plant, grid, profiles, speed):
     height, rate = np.empty((count, steps, 2)), np.empty((count, steps, 2))
     hold_coefficients = np.empty((count, steps, 2, HOLD_DEGREE + 1))
     forcing = np.empty((count, steps, n))
-    batch_kernel.road_kernel()(basis, offsets, where, coefficients, at_start, grid.half,
-                               float(speed), gain, force_mode, _VANDERMONDE_INVERSE, hold,
-                               series, height, rate, hold_coefficients, forcing)
+    batch_kernel.road_kernel()(basis, offsets, where, offset, coefficients, at_start,
+                               grid.half, float(speed), hold, series, height, rate,
+                               hold_coefficients, forcing)
     times = np.arange(steps) * plant.dt
     return [RoadInput(times, height[p], rate[p], forcing[p], hold_coefficients[p])
             for p in range(count)]
@@ -342,48 +343,60 @@ class IsoGrid:
         """Return the half width of the anchors' interval (``x = mid + half t``) [m]."""
         return self._half
 
-    def kernel_basis(self, force_mode):
+    def kernel_basis(self, force_mode, scale, vandermonde_inverse):
         """
-        Return the compiled roads' basis: ``T_m`` or ``T_m'`` of each series the hold reads.
+        Return the compiled roads' basis: a row for each series the road's rows read.
 
-        The series of sample row ``r`` (of ``distance.ravel()``) and shift ``s``: the height
-        (``kind`` 0) at the sample (``s = 0``) and, in force mode, at the hold's nodes; the
-        slope (``kind`` 1) at the sample and, in displacement mode, at the nodes; only
-        those on the road. Returns ``basis`` (E, M), its rows by coarse anchor, ``offsets``
-        (C + 1,) each anchor's first row, and ``where`` (rows, S, 2): each series' row of
-        ``basis`` (-1: off the road or not read). The same for every road of the grid: made
-        once, then each group of roads is one product an anchor
+        For sample row ``r`` (of ``distance.ravel()``, ``2 k + axle``) on the road: the
+        height's ``T_m`` and the slope's ``T_m'`` at the sample, and the hold's coefficients
+        ``c_j = sum_node vandermonde_inverse[j, node] u(node)`` of the model's road input at
+        the hold's nodes (``u = scale[axle] z`` in force mode, ``scale[axle] dz/dx``, the
+        speed, in displacement mode; the nodes off the road zero) as series of their own:
+        ``sum_node vandermonde_inverse[j, node] scale[axle] T_m(t_node)`` (``T_m' / half``),
+        less ``offset[r, j]`` times the road's height at its start (force mode), none for
+        the last step (no step follows it). Returns ``basis`` (E, M), its rows by coarse
+        anchor, ``offsets`` (C + 1,) each anchor's first row, ``where`` (rows, 2 + J):
+        row ``r``'s height, slope and coefficients' rows of ``basis`` (-1: none), and
+        ``offset`` (rows, J). The same for every road of the grid: made once, then each
+        group of roads is one product an anchor
         (:func:`~active_suspension.sim.batch_kernel._iso_road_block`).
 
         """
         force_mode = bool(force_mode)
+        scale = np.asarray(scale, dtype=float)
+        key = (force_mode, scale.tobytes(), np.asarray(vandermonde_inverse).tobytes())
         made = self.__dict__.setdefault('_kernel_basis', {})
-        found = made.get(force_mode)
-        if found is not None:
-            return found
-        shifts = self._shape[1]
-        anchors = self._coarse[1] if self._rows.size else 0
-        where = np.full(self._shape + (2,), -1, dtype=np.int64)
-        need = np.zeros((self._rows.size, shifts, 2), dtype=bool)
-        need[:, 0, :] = True
-        need[:, 1:, 0 if force_mode else 1] = True
-        if self._rows.size:
-            need &= self._on[self._rows][:, :, None]
-        row, shift, kind = np.nonzero(need)
-        anchor = self._coarse_index[row] if row.size else np.zeros(0, dtype=np.int64)
+        if key in made:
+            return made[key]
+        total = self._shape[0]
+        nodes = len(vandermonde_inverse)
+        where = np.full((total, 2 + nodes), -1, dtype=np.int64)
+        offset = np.zeros((total, nodes))
+        rows = self._rows
+        anchors = self._coarse[1] if rows.size else 0
+        on = self._on[rows]                                          # (R, S)
+        t = (self._x - self._mid) / self._half if rows.size else np.zeros((0,) + on.shape[1:])
+        values, derivatives = _chebyshev(t[:, 0], self._order)      # at the samples (R, M)
+        node_values, node_derivatives = _chebyshev(t[:, 1:].ravel(), self._order)
+        at_nodes = (node_values if force_mode else node_derivatives / self._half).reshape(
+            rows.size, nodes, self._order) * on[:, 1:, None]
+        factor = scale[rows % 2][:, None, None] * np.asarray(vandermonde_inverse)  # (R, J, N)
+        hold = np.matmul(factor, at_nodes)                           # (R, J, M)
+        if force_mode:
+            offset[rows] = np.sum(factor * on[:, None, 1:], axis=2)
+        sampled = on[:, 0]
+        held = rows < total - 2                                      # the last step's rows
+        pieces = [(values[sampled], rows[sampled], 0), (derivatives[sampled], rows[sampled], 1)]
+        pieces += [(hold[held, j], rows[held], 2 + j) for j in range(nodes)]
+        basis = np.concatenate([piece for piece, _, _ in pieces])
+        row = np.concatenate([which for _, which, _ in pieces])
+        column = np.concatenate([np.full(len(which), c) for _, which, c in pieces])
+        position = np.searchsorted(rows, row)
+        anchor = self._coarse_index[position] if row.size else np.zeros(0, dtype=np.int64)
         order = np.argsort(anchor, kind='stable')
-        basis = np.empty((row.size, self._order))
-        for which in (0, 1):
-            chosen = order[kind[order] == which]
-            t = (self._x[row[chosen], shift[chosen]] - self._mid) / self._half
-            values, derivatives = _chebyshev(t, self._order)
-            basis[np.flatnonzero(kind[order] == which)] = (values, derivatives)[which]
-        position = np.empty(row.size, dtype=np.int64)
-        position[order] = np.arange(row.size)
-        where[self._rows[row], shift, kind] = position
+        where[row[order], column[order]] = np.arange(row.size)
         offsets = np.searchsorted(anchor[order], np.arange(anchors + 1)).astype(np.int64)
-        found = (np.ascontiguousarray(basis), offsets, where)
-        made[force_mode] = found
+        found = made[key] = (np.ascontiguousarray(basis[order]), offsets, where, offset)
         return found
 
     def coefficients(self, profiles, compiled=False):
