@@ -260,7 +260,8 @@ class CompiledLoop:
         self._n = step.stack.shape[1]
         self._step, step_of = _distinct(step.stack, transposed=True)
         self._step_segments = _segments(step_of)
-        self._reading, self._reading_of = _distinct(reading.stack, transposed=True)
+        self._reading, reading_of = _distinct(reading.stack, transposed=True)
+        self._reading_segments = _segments(reading_of)
         self._noise = np.ascontiguousarray(noise, dtype=float)
         # the first step's and the steady step's matrices, one index for both
         both, filter_of = _distinct(np.concatenate(
@@ -276,6 +277,7 @@ class CompiledLoop:
         self._q = np.zeros((count, self._first.shape[1]))
         self._out = np.empty((count, self._first.shape[2]))
         self._advanced = np.empty((count, self._n))
+        self._samples = np.empty((count, measurements))
         self._sensor, self._sensor_steps = _ring([loop.sensor_steps for loop in loops],
                                                  measurements, AT_REST)
         width = 10 + estimator._n
@@ -284,12 +286,6 @@ class CompiledLoop:
         # each law's entries of v its gains read (the others' products are exact zeros)
         self._gain_entries, self._gain_count = _nonzero(
             [np.flatnonzero(np.any(gain != 0.0, axis=0)) for gain in self._gain])
-        # each reading's nonzero entries, by column of z then row (the dense sums' order)
-        nonzero = [np.nonzero(matrix) for matrix in self._reading]      # (width, rows)
-        self._read_column, self._read_count = _nonzero([j for j, _ in nonzero])
-        self._read_row, _ = _nonzero([i for _, i in nonzero])
-        self._read_value, _ = _nonzero([matrix[j, i] for matrix, (j, i) in
-                                        zip(self._reading, nonzero)], dtype=float)
         self._force_gain = np.array([form[1] for form in forms])
         self._tracked = np.array([form[2] is not None for form in forms])
         self._law_lag = np.array([0.0 if form[2] is None else form[2] for form in forms])
@@ -321,9 +317,8 @@ class CompiledLoop:
 
         """
         kernel()(start, stop, draws, self._noise, np.ascontiguousarray(road_read),
-                 self._z, self._q, self._out, self._advanced,
-                 self._step, self._step_segments, self._read_column, self._read_row,
-                 self._read_value, self._read_count, self._reading_of,
+                 self._z, self._q, self._out, self._advanced, self._samples,
+                 self._step, self._step_segments, self._reading, self._reading_segments,
                  self._first, self._steady, self._filter_segments, self._at_rest,
                  self._sensor, self._sensor_steps,
                  self._gain, self._gain_of, self._gain_entries, self._gain_count,
@@ -335,8 +330,8 @@ class CompiledLoop:
                  forcing, x_history, forces, saturated, rate_limited)
 
 
-def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, step,
-                step_segments, read_column, read_row, read_value, read_count, reading_of,
+def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, samples, step,
+                step_segments, reading, reading_segments,
                 first, steady, filter_segments, at_rest, sensor, sensor_steps,
                 gain, gain_of, gain_entries, gain_count, force_gain, tracked, law_lag,
                 tracked_force,
@@ -346,27 +341,27 @@ def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, step,
     """
     Step the points' closed loops over ``start`` to ``stop`` (compiled by :func:`kernel`).
 
-    Each step in phases over the points: the sensors' reading, its delay and the Kalman
-    step's input ``q = [xi; y - at_rest]`` of every point; the fused Kalman step of every
-    point as one matrix product a segment (``filter_segments``: rows ``a:b`` of points
-    sharing matrix ``f``, ``out = q @ M_f.T``, BLAS's dgemm); the laws, delays and
-    actuators point by point; the state step ``[A_d B_act] [x; F]`` again one product a
-    segment (``step_segments``), plus the road's forcing. The matrices come transposed
-    (``M.T``, C order). The sensors' reading of ``[x; F]`` (86 % zeros for the sedan) and
-    the laws' gains (67-100 % zero columns) are summed over their nonzero entries only
-    (``read_*``, ``gain_entries``), in the dense sums' order: the terms left out are
+    Each step in phases over the points: the sensors' reading of ``z = [x; F]`` of every
+    point as one matrix product a segment (``reading_segments``: rows ``a:b`` of points
+    sharing matrix ``r``, ``samples = z @ R_r.T``, BLAS's dgemm); its delay and the
+    Kalman step's input ``q = [xi; y - at_rest]`` point by point; the fused Kalman step,
+    one product a segment (``filter_segments``); the laws, delays and actuators point by
+    point; the state step ``[A_d B_act] [x; F]``, one product a segment
+    (``step_segments``), plus the road's forcing. The matrices come transposed (``M.T``,
+    C order). The laws' gains (67-100 % zero columns) are summed over their nonzero
+    entries only (``gain_entries``), in the dense sums' order: the terms left out are
     exact zeros. What the sensors read of the road (``road_read``), plus their noise and
-    ``at_rest``, is added to their reading of ``[x; F]`` (the numpy loop's ``known``,
-    summed as it is). The products a segment at a time were 4-5 times faster than each
-    point's own sums (the points' rows one matrix product: dgemm's blocking and fused
-    multiply-adds); their sums' order is BLAS's, equal to rounding.
+    ``at_rest``, is added to their reading of ``z`` (the numpy loop's ``known``, summed
+    as it is). The products a segment at a time were 4-5 times faster than each point's
+    own sums (the points' rows one matrix product: dgemm's blocking and fused
+    multiply-adds; the reading's 86 % zeros summed over its nonzero entries took 0.6 ms
+    a point, the product 0.1); their sums' order is BLAS's, equal to rounding.
 
     """
     count = z.shape[0]
     n = advanced.shape[1]
     measurements = sensor.shape[2]
     inner = q.shape[1] - measurements
-    sample = np.empty(measurements)
     command = np.empty(2)
     # each delay line's slot of step k (k modulo its length), carried from step to step
     # (an integer division each a point-step cost more than the rest of its bookkeeping)
@@ -378,21 +373,20 @@ def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, step,
         ahead_slot[p] = start % (ahead_steps[p] + 1)
         command_slot[p] = start % (command_steps[p] + 1)
     for k in range(start, stop):
+        # the sensors read [x[k]; F[k-1]], a segment a product
+        for s in range(reading_segments.shape[0]):
+            a, b = reading_segments[s, 0], reading_segments[s, 1]
+            np.dot(z[a:b], reading[reading_segments[s, 2]], samples[a:b])
         for p in range(count):
-            sensors = reading_of[p]
             for i in range(n):
                 x_history[k, p, i] = z[p, i]
-            # the sensors read [x[k]; F[k-1]], the road and noise known; the sensor delay
-            sample[:] = 0.0
-            for e in range(read_count[sensors]):
-                sample[read_row[sensors, e]] += (read_value[sensors, e]
-                                                 * z[p, read_column[sensors, e]])
-            # what they read of the road (now and over the previous step), their noise
+            # what they read of the road (now and over the previous step), their noise,
+            # the road and noise known; the sensor delay
             slot = sensor_slot[p]
             for i in range(measurements):
-                sensor[p, slot, i] = sample[i] + (road_read[k - start, p, i]
-                                                  + draws[p, k - start, i] * noise[p, i]
-                                                  + at_rest[i])
+                sensor[p, slot, i] = samples[p, i] + (road_read[k - start, p, i]
+                                                      + draws[p, k - start, i] * noise[p, i]
+                                                      + at_rest[i])
             slot = 0 if slot == sensor_steps[p] else slot + 1   # sensor_steps ago
             sensor_slot[p] = slot
             # the Kalman step's input: q = [xi; y - AT_REST] (xi kept in q's head)
