@@ -133,7 +133,7 @@ def _columns(plant, x, u, roads, summary=False):
     for name, s in storage:
         for i, row in enumerate(s.across if s.storage == 'capacitive' else s.through):
             rows.add(('energy', name, i), row)
-    values = rows.apply(entries, _w_order(plant))                # (K, P, T)
+    values = rows.apply(entries, _w_order(plant))                # K of (P, T)
 
     def get(key):
         return values[rows.index[key]]
@@ -193,7 +193,7 @@ def _columns(plant, x, u, roads, summary=False):
         names = [name for name in names if name in SUMMARY_COLUMNS]
     for name in names:          # + 0.0: no '-0.0' in the CSV (in place: rows of new arrays)
         col[name] = np.add(col[name], 0.0, out=col[name] if col[name].base is None
-                           or col[name].base is values else None)
+                           or col[name].base is rows.product else None)
     return {name: col[name] for name in names}, names
 
 
@@ -237,14 +237,32 @@ class _Rows:
 
     def apply(self, entries, order):
         """
-        Return every row applied to ``w``, as (K, P, T), one matrix product.
+        Return every row applied to ``w``: a list of (P, T) arrays, in the rows' order.
 
-        ``entries`` (E, P, T): the entries ``order`` of ``w`` first (:func:`_entries`).
+        ``entries`` (E, P, T): the entries ``order`` of ``w`` first (:func:`_entries`). A
+        row of one nonzero entry ``a`` (24 of the sedan's 26: states, inputs, most
+        signals) is ``a`` times that entry (the entry itself where ``a`` is 1: a view of
+        ``entries``), what the product gives (its other terms exact zeros); the others
+        one matrix product (:attr:`product`, whose rows the caller may write).
 
         """
         count, steps = entries.shape[1:]
         rows = np.array(self._rows)[:, order]
-        return (rows @ entries[:len(order)].reshape(len(order), -1)).reshape(-1, count, steps)
+        values = [None] * len(rows)
+        dense = []
+        for r, row in enumerate(rows):
+            nonzero = np.flatnonzero(row)
+            if len(nonzero) != 1:
+                dense.append(r)
+                continue
+            j = int(nonzero[0])
+            values[r] = entries[j] if row[j] == 1.0 else row[j] * entries[j]
+        self.product = None
+        if dense:
+            self.product = rows[dense] @ entries[:len(order)].reshape(len(order), -1)
+            for r, value in zip(dense, self.product.reshape(-1, count, steps)):
+                values[r] = value
+        return values
 
 
 def _w_order(plant):
