@@ -520,7 +520,10 @@ def _closed_loop(points, workspace):
                          for p, loop in zip(points, loops)])[:, None]
     low_force, low_step = -max_force, -max_step
     if path == 'compiled':
-        compiled = batch_kernel.CompiledLoop(step, reading, estimator, law_objects, loops,
+        # the kernel's sensors read [x; F; u[k]; u[k-1]], the road's inputs in one product
+        read = StackedMatrix(np.concatenate([reading.stack, H_now.stack, H_prev.stack],
+                                            axis=2))
+        compiled = batch_kernel.CompiledLoop(step, read, estimator, law_objects, loops,
                                              lag[:, 0], max_force[:, 0], max_step[:, 0],
                                              noise)
     # time first: a step writes one contiguous block of every history; the buffers are
@@ -538,19 +541,19 @@ def _closed_loop(points, workspace):
         stop = min(start + NOISE_BLOCK, steps)
         for p in noisy:
             generators[p].standard_normal(out=draws[p, :stop - start])
+        if compiled is not None:
+            # the workspace's arrays whole (one compiled signature), the first points used;
+            # the kernel reads the road's inputs and adds the noise and AT_REST
+            compiled.run(start, stop, draws, workspace['u'], workspace['forcing'],
+                         workspace['x'], workspace['force'], workspace['saturated'],
+                         workspace['rate_limited'])
+            continue
         # what the sensors read of the road (now and over the previous step) and their
         # noise, for the block at once; the previous step's force is added step by step
         before = road_inputs[start - 1:stop - 1] if start else np.concatenate(
             [np.zeros((1, count, m)), road_inputs[:stop - 1]])
         road_read = H_now.rows(road_inputs[start:stop])
         road_read += H_prev.rows(before)
-        if compiled is not None:
-            # the workspace's arrays whole (one compiled signature), the first points used;
-            # the kernel adds the noise and AT_REST
-            compiled.run(start, stop, draws, road_read, workspace['forcing'],
-                         workspace['x'], workspace['force'], workspace['saturated'],
-                         workspace['rate_limited'])
-            continue
         known = road_read + np.moveaxis(draws[:, :stop - start], 0, 1) * noise + AT_REST
         for k in range(start, stop):
             x_history[k] = state

@@ -278,6 +278,7 @@ class CompiledLoop:
         self._out = np.empty((count, self._first.shape[2]))
         self._advanced = np.empty((count, self._n))
         self._samples = np.empty((count, measurements))
+        self._observed = np.empty((count, self._reading.shape[1]))
         self._sensor, self._sensor_steps = _ring([loop.sensor_steps for loop in loops],
                                                  measurements, AT_REST)
         width = 10 + estimator._n
@@ -304,19 +305,20 @@ class CompiledLoop:
         self._max_step = np.ascontiguousarray(max_step, dtype=float)
         self._at_rest = np.asarray(AT_REST, dtype=float)
 
-    def run(self, start, stop, draws, road_read, forcing, x_history, forces, saturated,
+    def run(self, start, stop, draws, road_inputs, forcing, x_history, forces, saturated,
             rate_limited):
         """
         Step every point over steps ``start`` to ``stop`` (the next block).
 
         ``draws`` (P, >= stop - start, measurements): the block's standard normal draws of
-        the sensor noise (times each point's ``noise``); ``road_read`` (stop - start, P,
-        measurements): what the sensors read of the road, ``H_now u[k] + H_prev u[k-1]``;
-        ``forcing`` (T, >= P, n): the road's part of each step; the histories (T, >= P,
-        ...) are written at those steps for the first P points.
+        the sensor noise (times each point's ``noise``); ``road_inputs`` (T, >= P, m): the
+        model's inputs of the road ``u`` (the actuators' columns zero), which the sensors
+        read as ``H_now u[k] + H_prev u[k-1]``; ``forcing`` (T, >= P, n): the road's part
+        of each step; the histories (T, >= P, ...) are written at those steps for the
+        first P points.
 
         """
-        kernel()(start, stop, draws, self._noise, np.ascontiguousarray(road_read),
+        kernel()(start, stop, draws, self._noise, road_inputs, self._observed,
                  self._z, self._q, self._out, self._advanced, self._samples,
                  self._step, self._step_segments, self._reading, self._reading_segments,
                  self._first, self._steady, self._filter_segments, self._at_rest,
@@ -330,7 +332,8 @@ class CompiledLoop:
                  forcing, x_history, forces, saturated, rate_limited)
 
 
-def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, samples, step,
+def _step_block(start, stop, draws, noise, road_inputs, observed, z, q, out, advanced, samples,
+                step,
                 step_segments, reading, reading_segments,
                 first, steady, filter_segments, at_rest, sensor, sensor_steps,
                 gain, gain_of, gain_entries, gain_count, force_gain, tracked, law_lag,
@@ -341,21 +344,22 @@ def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, sampl
     """
     Step the points' closed loops over ``start`` to ``stop`` (compiled by :func:`kernel`).
 
-    Each step in phases over the points: the sensors' reading of ``z = [x; F]`` of every
+    Each step in phases over the points: the sensors' reading of ``z = [x; F]`` and of
+    the road's inputs now and at the step before, ``observed = [z; u[k]; u[k-1]]``, of every
     point as one matrix product a segment (``reading_segments``: rows ``a:b`` of points
-    sharing matrix ``r``, ``samples = z @ R_r.T``, BLAS's dgemm); its delay and the
+    sharing matrix ``r``, ``samples = observed @ R_r.T``, BLAS's dgemm); its delay and the
     Kalman step's input ``q = [xi; y - at_rest]`` point by point; the fused Kalman step,
     one product a segment (``filter_segments``); the laws, delays and actuators point by
     point; the state step ``[A_d B_act] [x; F]``, one product a segment
     (``step_segments``), plus the road's forcing. The matrices come transposed (``M.T``,
     C order). The laws' gains (67-100 % zero columns) are summed over their nonzero
     entries only (``gain_entries``), in the dense sums' order: the terms left out are
-    exact zeros. What the sensors read of the road (``road_read``), plus their noise and
-    ``at_rest``, is added to their reading of ``z`` (the numpy loop's ``known``, summed
-    as it is). The products a segment at a time were 4-5 times faster than each point's
-    own sums (the points' rows one matrix product: dgemm's blocking and fused
-    multiply-adds; the reading's 86 % zeros summed over its nonzero entries took 0.6 ms
-    a point, the product 0.1); their sums' order is BLAS's, equal to rounding.
+    exact zeros. Their noise and ``at_rest`` are added to their reading (the numpy loop's
+    ``known``: its reading of the road summed in the product here). The products a
+    segment at a time were 4-5 times faster than each point's own sums (the points' rows
+    one matrix product: dgemm's blocking and fused multiply-adds; the reading's 86 %
+    zeros summed over its nonzero entries took 0.6 ms a point, the product 0.1); their
+    sums' order is BLAS's, equal to rounding.
 
     """
     count = z.shape[0]
@@ -372,20 +376,27 @@ def _step_block(start, stop, draws, noise, road_read, z, q, out, advanced, sampl
         sensor_slot[p] = start % (sensor_steps[p] + 1)
         ahead_slot[p] = start % (ahead_steps[p] + 1)
         command_slot[p] = start % (command_steps[p] + 1)
+    width, inputs = z.shape[1], road_inputs.shape[2]
     for k in range(start, stop):
-        # the sensors read [x[k]; F[k-1]], a segment a product
+        # the sensors read [x[k]; F[k-1]] and the road (now and over the previous step),
+        # a segment a product
+        for p in range(count):
+            for i in range(width):
+                observed[p, i] = z[p, i]
+            for j in range(inputs):
+                observed[p, width + j] = road_inputs[k, p, j]
+                observed[p, width + inputs + j] = (road_inputs[k - 1, p, j] if k > 0
+                                                   else 0.0)
         for s in range(reading_segments.shape[0]):
             a, b = reading_segments[s, 0], reading_segments[s, 1]
-            np.dot(z[a:b], reading[reading_segments[s, 2]], samples[a:b])
+            np.dot(observed[a:b], reading[reading_segments[s, 2]], samples[a:b])
         for p in range(count):
             for i in range(n):
                 x_history[k, p, i] = z[p, i]
-            # what they read of the road (now and over the previous step), their noise,
-            # the road and noise known; the sensor delay
+            # their noise; the sensor delay
             slot = sensor_slot[p]
             for i in range(measurements):
-                sensor[p, slot, i] = samples[p, i] + (road_read[k - start, p, i]
-                                                      + draws[p, k - start, i] * noise[p, i]
+                sensor[p, slot, i] = samples[p, i] + (draws[p, k - start, i] * noise[p, i]
                                                       + at_rest[i])
             slot = 0 if slot == sensor_steps[p] else slot + 1   # sensor_steps ago
             sensor_slot[p] = slot
