@@ -111,9 +111,17 @@ class VehiclePlant:
         road_height = np.asarray(road_height, dtype=float)
         shape = road_height.shape[:-1] + (self.model.ninputs,)
         u = np.zeros(shape)
-        if self._road_gain is not None:
-            u[..., self.road_columns] = road_height * self._road_gain
-        else:
-            u[..., self.road_columns] = road_rate
+        u[..., self.road_columns] = self.road_values(road_height, road_rate)
         u[..., self.actuator_columns] = actuator_force
         return u
+
+    def road_values(self, road_height, road_rate):
+        """
+        Return the model's road inputs (its ``road_columns`` of :meth:`inputs`), (..., 2).
+
+        ``F_road = K z_road`` in force mode, else ``v_road`` (``road_rate`` itself).
+
+        """
+        if self._road_gain is not None:
+            return np.asarray(road_height, dtype=float) * self._road_gain
+        return road_rate

@@ -475,9 +475,12 @@ def _closed_loop(points, workspace):
     H_now = StackedMatrix([H.H_now for H in sensors])
     forcing = np.stack([p.road.forcing for p in points], axis=1,
                        out=_buffer(workspace, 'forcing', (steps, count, n)))
-    road_inputs = np.stack([p.plant.inputs(p.road.height, p.road.rate,
-                                           np.zeros_like(p.road.height)) for p in points],
-                           axis=1, out=_buffer(workspace, 'u', (steps, count, m)))
+    # each point's plant.inputs(height, rate, 0), time first: its road's columns written
+    road_inputs = _buffer(workspace, 'u', (steps, count, m))
+    road_inputs[...] = 0.0
+    for p, point in enumerate(points):
+        road_inputs[:, p, point.plant.road_columns] = point.plant.road_values(
+            point.road.height, point.road.rate)
     noise = np.array([loop.noise for loop in loops], dtype=float)
     noisy = np.flatnonzero(np.any(noise != 0.0, axis=1))
     generators = [np.random.default_rng(loops[p].seed) for p in range(count)]
