@@ -30,9 +30,11 @@ from active_suspension.road.profiles import _on_interval, EDGE_TOLERANCE
 from active_suspension.sim import batch_kernel
 import numpy as np
 
-#: ISO roads sampled at once (memory: about 150 bytes a sample each, 15 MB for 10 s; the
-#: 16 roads' arrays below 32 MB, from malloc's heap: ``batch.freed_memory_kept``).
-ROAD_POINTS = 16
+#: ISO roads sampled at once (memory: about 320 bytes a sample each compiled; for 10 s each
+#: of the 24 roads' arrays below 32 MB, the largest the forcing's 31 MB, from malloc's heap:
+#: ``batch.freed_memory_kept``; the series' product over 24 roads took 1.2 ms a road, over
+#: 16 1.4).
+ROAD_POINTS = 24
 
 #: Roads whose coefficients are computed at once (memory: 8 (C 2N) bytes each, 2 MB for
 #: the sedan's ISO road over 200 m; 8 roads' arrays below 32 MB).
