@@ -164,6 +164,9 @@ def simulate_batch(scenario, overrides, mode='active', keep_columns=True):
                     for point, run in zip(chunk, _active_runs(chunk, workspace,
                                                               keep_columns)):
                         runs[point.index] = run
+                        # its road (2.2 MB for the sedan's 10 s) freed for the next chunk's:
+                        # the points of every chunk live until the call returns
+                        point.road = None
         finally:
             if sum(array.nbytes for array in workspace.values()) > WORKSPACE_BYTES:
                 workspace.clear()
